@@ -1,0 +1,3 @@
+//! ctool-compiler
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]

@@ -1,0 +1,506 @@
+//! pest parser and the conversion of its parse tree into the typed AST.
+
+use crate::ast::*;
+use crate::diag::{did_you_mean, Diagnostic, Diagnostics};
+use crate::lex;
+use pest::iterators::Pair;
+use pest::Parser as _;
+
+#[derive(pest_derive::Parser)]
+#[grammar = "ctool.pest"]
+struct CtoolParser;
+
+/// Parses a `.ctool` source text into its AST, or returns every syntax
+/// diagnostic found (an unterminated comment or string, the first parse
+/// error, and every malformed number).
+pub fn parse(src: &str) -> Result<File, Diagnostics> {
+    lex::scan(src).map_err(|d| Diagnostics(vec![d]))?;
+    let mut pairs = match CtoolParser::parse(Rule::file, src) {
+        Ok(p) => p,
+        Err(e) => return Err(Diagnostics(vec![pest_error(src, &e)])),
+    };
+    let file = pairs.next().expect("file rule");
+    let mut b = Builder { errors: Diagnostics::new() };
+    let tool = b.tool(file.into_inner().next().expect("tool"));
+    if b.errors.is_empty() {
+        Ok(File { tool })
+    } else {
+        Err(b.errors)
+    }
+}
+
+fn span_of(p: &Pair<'_, Rule>) -> Span {
+    let s = p.as_span();
+    Span::new(s.start(), s.end())
+}
+
+struct Builder {
+    errors: Diagnostics,
+}
+
+impl Builder {
+    fn tool(&mut self, p: Pair<'_, Rule>) -> Tool {
+        let span = span_of(&p);
+        let mut name = None;
+        let mut items = Vec::new();
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::name => name = Some(ident(&c)),
+                Rule::kw_tool | Rule::lbrace | Rule::rbrace => {}
+                _ => items.push(self.item(c)),
+            }
+        }
+        Tool { name: name.expect("tool name"), items, span }
+    }
+
+    fn item(&mut self, p: Pair<'_, Rule>) -> Item {
+        let span = span_of(&p);
+        match p.as_rule() {
+            Rule::handling => {
+                let q = p.into_inner().find(|c| c.as_rule() == Rule::quantity).expect("quantity");
+                Item::Handling(Handling { value: self.quantity(q), span })
+            }
+            Rule::variation => {
+                let q = p.into_inner().find(|c| c.as_rule() == Rule::quantity);
+                Item::Variation(Variation { value: q.map(|q| self.quantity(q)), span })
+            }
+            Rule::start => {
+                let full = p.into_inner().any(|c| c.as_rule() == Rule::kw_full);
+                let state = if full { StartState::Full } else { StartState::Empty };
+                Item::Start(Start { state, span })
+            }
+            Rule::module_decl => Item::Module(self.module(p)),
+            Rule::robot_decl => Item::Robot(self.robot(p)),
+            Rule::recipe => Item::Recipe(self.recipe(p)),
+            Rule::deadlock => Item::Deadlock(self.deadlock(p)),
+            Rule::settings_block => Item::Settings(self.settings(p)),
+            r => unreachable!("unexpected item rule {r:?}"),
+        }
+    }
+
+    fn module(&mut self, p: Pair<'_, Rule>) -> ModuleDecl {
+        let span = span_of(&p);
+        let mut inner = p.into_inner();
+        let kw = inner.next().expect("kind");
+        let kind = match kw.as_rule() {
+            Rule::kw_loadport => ModuleKind::LoadPort,
+            Rule::kw_airlock => ModuleKind::Airlock,
+            Rule::kw_module => ModuleKind::Process,
+            _ => ModuleKind::Buffer,
+        };
+        let name = ident(&inner.next().expect("name"));
+        let mut attrs = Vec::new();
+        for a in inner {
+            let aspan = span_of(&a);
+            let rule = a.as_rule();
+            let v = a.into_inner().nth(1).expect("attribute value");
+            attrs.push(match rule {
+                Rule::attr_at => ModuleAttr::At(self.position(v), aspan),
+                Rule::attr_process => ModuleAttr::Process(self.quantity(v), aspan),
+                _ => ModuleAttr::Wafers(self.number(&v), aspan),
+            });
+        }
+        ModuleDecl { kind, kind_span: span_of(&kw), name, attrs, span }
+    }
+
+    fn robot(&mut self, p: Pair<'_, Rule>) -> RobotDecl {
+        let span = span_of(&p);
+        let mut name = None;
+        let mut attrs = Vec::new();
+        let mut reach = Vec::new();
+        let mut body_start = span.end;
+        for c in p.into_inner() {
+            let cspan = span_of(&c);
+            match c.as_rule() {
+                Rule::kw_robot | Rule::rbrace => {}
+                Rule::lbrace => body_start = cspan.start,
+                Rule::name => name = Some(ident(&c)),
+                Rule::attr_arms => {
+                    let v = c.into_inner().nth(1).expect("arms");
+                    attrs.push(RobotAttr::Arms(self.number(&v), cspan));
+                }
+                Rule::attr_speed => {
+                    let v = c.into_inner().nth(1).expect("speed");
+                    attrs.push(RobotAttr::Speed(self.quantity(v), cspan));
+                }
+                Rule::attr_at => {
+                    let v = c.into_inner().nth(1).expect("position");
+                    attrs.push(RobotAttr::At(self.position(v), cspan));
+                }
+                _ => reach.push(self.reach(c)),
+            }
+        }
+        RobotDecl {
+            name: name.expect("robot name"),
+            attrs,
+            reach,
+            span,
+            body_span: Span::new(body_start, span.end),
+        }
+    }
+
+    fn reach(&mut self, p: Pair<'_, Rule>) -> Reach {
+        let span = span_of(&p);
+        let kind = match p.as_rule() {
+            Rule::reach_pick => ReachKind::Pick,
+            Rule::reach_place => ReachKind::Place,
+            Rule::reach_move => ReachKind::Move,
+            _ => ReachKind::Noop,
+        };
+        let mut arms = None;
+        let mut targets = Vec::new();
+        for c in p.into_inner() {
+            match c.as_rule() {
+                Rule::arm_list => {
+                    let list = c.into_inner().nth(1).expect("number list");
+                    arms = Some(self.number_list(list));
+                }
+                Rule::name_list => targets = name_list(c),
+                _ => {}
+            }
+        }
+        Reach { kind, arms, targets, span }
+    }
+
+    fn recipe(&mut self, p: Pair<'_, Rule>) -> Recipe {
+        let span = span_of(&p);
+        let steps = p
+            .into_inner()
+            .filter(|c| c.as_rule() == Rule::recipe_step)
+            .map(|s| {
+                let sspan = span_of(&s);
+                let mut patterns = Vec::new();
+                let mut bracketed = false;
+                for c in s.into_inner() {
+                    match c.as_rule() {
+                        Rule::name => patterns.push(ident(&c)),
+                        Rule::name_list => {
+                            bracketed = true;
+                            patterns = name_list(c);
+                        }
+                        _ => {}
+                    }
+                }
+                RecipeStep { patterns, bracketed, span: sspan }
+            })
+            .collect();
+        Recipe { steps, span }
+    }
+
+    fn deadlock(&mut self, p: Pair<'_, Rule>) -> Deadlock {
+        let span = span_of(&p);
+        let mut label = None;
+        let mut clauses = Vec::new();
+        for c in p.into_inner() {
+            let cspan = span_of(&c);
+            match c.as_rule() {
+                Rule::string => {
+                    let inner = c.into_inner().next().expect("string inner");
+                    label = Some(StringLit { text: inner.as_str().to_string(), span: cspan });
+                }
+                Rule::clause_holding => {
+                    let l = c.into_inner().nth(1).expect("names");
+                    clauses.push(DeadlockClause::Holding(name_list(l), cspan));
+                }
+                Rule::clause_full => {
+                    let l = c.into_inner().nth(1).expect("names");
+                    clauses.push(DeadlockClause::Full(name_list(l), cspan));
+                }
+                Rule::clause_step => {
+                    let l = c.into_inner().nth(1).expect("numbers");
+                    clauses.push(DeadlockClause::Step(self.number_list(l), cspan));
+                }
+                _ => {}
+            }
+        }
+        Deadlock { label, clauses, span }
+    }
+
+    fn settings(&mut self, p: Pair<'_, Rule>) -> SettingsBlock {
+        let span = span_of(&p);
+        let mut inner = p.into_inner();
+        let kw = inner.next().expect("kind");
+        let kind = match kw.as_rule() {
+            Rule::kw_reward => SettingsKind::Reward,
+            Rule::kw_padding => SettingsKind::Padding,
+            Rule::kw_run => SettingsKind::Run,
+            _ => SettingsKind::Options,
+        };
+        let mut entries = Vec::new();
+        for s in inner.filter(|c| c.as_rule() == Rule::setting) {
+            let sspan = span_of(&s);
+            let mut it = s.into_inner();
+            let key = ident(&it.next().expect("key"));
+            let v = it.next().expect("value");
+            let value = if v.as_rule() == Rule::quantity {
+                SettingValue::Quantity(self.quantity(v))
+            } else {
+                SettingValue::Word(ident(&v))
+            };
+            entries.push(Setting { key, value, span: sspan });
+        }
+        SettingsBlock { kind, kind_span: span_of(&kw), entries, span }
+    }
+
+    fn quantity(&mut self, p: Pair<'_, Rule>) -> Quantity {
+        let span = span_of(&p);
+        let mut inner = p.into_inner();
+        let number = self.number(&inner.next().expect("number"));
+        let unit = inner.next().map(|u| ident(&u));
+        Quantity { number, unit, span }
+    }
+
+    fn position(&mut self, p: Pair<'_, Rule>) -> Position {
+        let span = span_of(&p);
+        let coords =
+            p.into_inner().filter(|c| c.as_rule() == Rule::number).map(|c| self.number(&c)).collect();
+        Position { coords, span }
+    }
+
+    fn number_list(&mut self, p: Pair<'_, Rule>) -> Vec<Number> {
+        p.into_inner().filter(|c| c.as_rule() == Rule::number).map(|c| self.number(&c)).collect()
+    }
+
+    fn number(&mut self, p: &Pair<'_, Rule>) -> Number {
+        let text = p.as_str().to_string();
+        let span = span_of(p);
+        let value = match parse_number(&text) {
+            Some(v) => v,
+            None => {
+                self.errors.push(
+                    Diagnostic::error("ctool::syntax::bad-number", format!("invalid number `{text}`"))
+                        .with_primary(span, "not a number")
+                        .with_help("write a decimal number such as `45`, `1.5` or `1_000`"),
+                );
+                0.0
+            }
+        };
+        Number { text, value, span }
+    }
+}
+
+/// Parses a numeric literal: an optional sign, digits with at most one `.`,
+/// and `_` separators between digits.
+pub fn parse_number(text: &str) -> Option<f64> {
+    let body = text.strip_prefix(['+', '-']).unwrap_or(text);
+    if body.starts_with('_') || body.ends_with('_') || body.contains("__") {
+        return None;
+    }
+    if body.contains("._") || body.contains("_.") || body.matches('.').count() > 1 {
+        return None;
+    }
+    let cleaned: String = text.chars().filter(|&c| c != '_').collect();
+    let cleaned = cleaned.strip_prefix('+').unwrap_or(&cleaned);
+    let v: f64 = cleaned.parse().ok()?;
+    v.is_finite().then_some(v)
+}
+
+fn ident(p: &Pair<'_, Rule>) -> Ident {
+    Ident { text: p.as_str().to_string(), span: span_of(p) }
+}
+
+fn name_list(p: Pair<'_, Rule>) -> Vec<Ident> {
+    p.into_inner().filter(|c| c.as_rule() == Rule::name).map(|c| ident(&c)).collect()
+}
+
+// ------------------------------------------------------- syntax diagnostics
+
+const STATEMENTS: &[&str] = &[
+    "handling", "variation", "start", "loadport", "airlock", "module", "buffer", "robot",
+    "recipe", "deadlock", "reward", "padding", "run", "options",
+];
+
+fn describe(rule: Rule) -> Option<&'static str> {
+    Some(match rule {
+        Rule::kw_tool => "`tool`",
+        Rule::kw_handling => "`handling`",
+        Rule::kw_variation => "`variation`",
+        Rule::kw_start => "`start`",
+        Rule::kw_loadport => "`loadport`",
+        Rule::kw_airlock => "`airlock`",
+        Rule::kw_module => "`module`",
+        Rule::kw_buffer => "`buffer`",
+        Rule::kw_robot => "`robot`",
+        Rule::kw_recipe => "`recipe`",
+        Rule::kw_deadlock => "`deadlock`",
+        Rule::kw_reward => "`reward`",
+        Rule::kw_padding => "`padding`",
+        Rule::kw_run => "`run`",
+        Rule::kw_options => "`options`",
+        Rule::kw_at => "`at`",
+        Rule::kw_process => "`process`",
+        Rule::kw_wafers => "`wafers`",
+        Rule::kw_arms => "`arm`",
+        Rule::kw_speed => "`speed`",
+        Rule::kw_pick => "`pick`",
+        Rule::kw_place => "`place`",
+        Rule::kw_move => "`move`",
+        Rule::kw_noop => "`noop`",
+        Rule::kw_from => "`from`",
+        Rule::kw_into => "`into`",
+        Rule::kw_to => "`to`",
+        Rule::kw_holding => "`holding`",
+        Rule::kw_full => "`full`",
+        Rule::kw_empty => "`empty`",
+        Rule::kw_step => "`step`",
+        Rule::kw_none => "`none`",
+        Rule::lbrace => "`{`",
+        Rule::rbrace => "`}`",
+        Rule::lparen => "`(`",
+        Rule::rparen => "`)`",
+        Rule::lbracket => "`[`",
+        Rule::rbracket => "`]`",
+        Rule::comma => "`,`",
+        Rule::arrow => "`->`",
+        Rule::name | Rule::name_list => "a name",
+        Rule::number | Rule::number_list => "a number",
+        Rule::quantity => "a number with its unit",
+        Rule::unit => "a unit",
+        Rule::string => "a string",
+        Rule::word | Rule::setting => "a setting name",
+        Rule::position => "a position `(x, y, z)`",
+        Rule::recipe_step => "a recipe step",
+        Rule::EOI => "end of file",
+        Rule::tool => "`tool`",
+        Rule::handling => "`handling`",
+        Rule::variation => "`variation`",
+        Rule::start => "`start`",
+        Rule::recipe => "`recipe`",
+        Rule::deadlock => "`deadlock`",
+        Rule::attr_at => "`at`",
+        Rule::attr_process => "`process`",
+        Rule::attr_wafers => "`wafers`",
+        Rule::attr_arms => "`arms`",
+        Rule::attr_speed => "`speed`",
+        Rule::reach_pick => "`pick`",
+        Rule::reach_place => "`place`",
+        Rule::reach_move => "`move`",
+        Rule::reach_noop => "`noop`",
+        Rule::clause_holding => "`holding`",
+        Rule::clause_full => "`full`",
+        Rule::clause_step => "`step`",
+        Rule::arm_list => "`arm`",
+        _ => return None,
+    })
+}
+
+/// The token at `pos` as shown to the user.
+fn token_at(src: &str, pos: usize) -> String {
+    let rest = &src[pos.min(src.len())..];
+    if rest.is_empty() {
+        return "end of file".into();
+    }
+    let is_word = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '*' | '%' | '/');
+    let first = rest.chars().next().unwrap();
+    let tok: String = if is_word(first) || first == '-' || first == '+' {
+        let mut s: String = first.to_string();
+        s.extend(rest.chars().skip(1).take_while(|&c| is_word(c)));
+        s
+    } else {
+        first.to_string()
+    };
+    format!("`{tok}`")
+}
+
+fn token_len(src: &str, pos: usize) -> usize {
+    let rest = &src[pos.min(src.len())..];
+    let Some(first) = rest.chars().next() else { return 0 };
+    let is_word = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '*' | '%' | '/');
+    if is_word(first) || first == '-' || first == '+' {
+        first.len_utf8() + rest.chars().skip(1).take_while(|&c| is_word(c)).map(char::len_utf8).sum::<usize>()
+    } else {
+        first.len_utf8()
+    }
+}
+
+fn join_or(items: &[&str]) -> String {
+    match items {
+        [] => String::new(),
+        [a] => a.to_string(),
+        [init @ .., last] => format!("{} or {last}", init.join(", ")),
+    }
+}
+
+fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
+    use pest::error::{ErrorVariant, InputLocation};
+    let pos = match e.location {
+        InputLocation::Pos(p) => p,
+        InputLocation::Span((s, _)) => s,
+    };
+    let mut expected: Vec<&str> = Vec::new();
+    let mut rules: Vec<Rule> = Vec::new();
+    if let ErrorVariant::ParsingError { positives, .. } = &e.variant {
+        for r in positives {
+            rules.push(*r);
+            if let Some(d) = describe(*r) {
+                if !expected.contains(&d) {
+                    expected.push(d);
+                }
+            }
+        }
+    }
+    // Collapse the long lists into their meaning.
+    let mut summary: Vec<String> = Vec::new();
+    let stmt_kw: Vec<&str> = STATEMENTS.iter().map(|s| *s).collect();
+    let n_stmt = expected
+        .iter()
+        .filter(|d| stmt_kw.iter().any(|k| **d == format!("`{k}`")))
+        .count();
+    let reach = ["`pick`", "`place`", "`move`", "`noop`"];
+    let n_reach = expected.iter().filter(|d| reach.contains(d)).count();
+    let mut rest: Vec<&str> = expected.clone();
+    if n_stmt >= 4 {
+        rest.retain(|d| !stmt_kw.iter().any(|k| *d == format!("`{k}`")));
+        summary.push("a statement (`module`, `robot`, `recipe`, ...)".into());
+    }
+    if n_reach >= 3 {
+        rest.retain(|d| !reach.contains(d));
+        summary.push("a reach clause (`pick`, `place`, `move` or `noop`)".into());
+    }
+    summary.extend(rest.iter().map(|s| s.to_string()));
+    let summary_refs: Vec<&str> = summary.iter().map(String::as_str).collect();
+    let found = token_at(src, pos);
+    let len = token_len(src, pos).max(if pos < src.len() { 1 } else { 0 });
+    let label = if summary.is_empty() {
+        "unexpected here".to_string()
+    } else {
+        format!("expected {}", join_or(&summary_refs))
+    };
+    let mut d = Diagnostic::error(
+        "ctool::syntax::unexpected",
+        format!("unexpected {found}"),
+    )
+    .with_primary(Span::new(pos, pos + len), label);
+
+    // Help: a misspelt keyword, an unclosed block, or the reference.
+    let word = found.trim_matches('`');
+    let kw_candidates: Vec<&str> = expected
+        .iter()
+        .filter(|d| d.starts_with('`') && d[1..].chars().next().is_some_and(|c| c.is_ascii_alphabetic()))
+        .map(|d| d.trim_matches('`'))
+        .collect();
+    let open = lex::open_brackets(src, pos);
+    let expects_close = rules.iter().any(|r| matches!(r, Rule::rbrace | Rule::rparen | Rule::rbracket));
+    if let Some(kw) = did_you_mean(word, kw_candidates.iter().copied()).filter(|_| found != "end of file") {
+        d = d.with_help(format!("did you mean `{kw}`?"));
+    } else if let (true, Some(&(c, at))) = (expects_close, open.last()) {
+        let close = match c {
+            '{' => '}',
+            '(' => ')',
+            _ => ']',
+        };
+        d = d
+            .with_label(Span::new(at, at + 1), format!("this `{c}` is still open"))
+            .with_help(format!("close the block with `{close}` before this point"));
+    } else if word.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
+        && rules.iter().any(|r| matches!(r, Rule::kw_handling | Rule::kw_module))
+    {
+        d = d.with_help(format!(
+            "`{word}` is not a statement; statements start with {}",
+            join_or(&STATEMENTS.iter().map(|s| format!("`{s}`")).collect::<Vec<_>>().iter().map(String::as_str).collect::<Vec<_>>())
+        ));
+    } else {
+        d = d.with_help("see docs/language.md for the syntax of each statement");
+    }
+    d
+}
