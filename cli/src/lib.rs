@@ -1,1 +1,21 @@
-//! ctoolc
+//! # ctoolc
+//!
+//! The command-line front end of ctool, and the only crate that renders
+//! diagnostics. The library half holds the commands so that the integration
+//! tests can run them without spawning processes.
+
+#![warn(missing_docs)]
+#![forbid(unsafe_code)]
+
+pub mod check;
+pub mod render;
+
+/// Process exit codes.
+pub mod exit {
+    /// Everything valid.
+    pub const OK: i32 = 0;
+    /// A spec was invalid (diagnostics were printed).
+    pub const INVALID: i32 = 1;
+    /// Usage error: bad arguments, missing or unreadable file.
+    pub const USAGE: i32 = 2;
+}

@@ -1,1 +1,174 @@
-fn main() {}
+//! `ctoolc`: check, compile and format `.ctool` specs.
+
+use clap::{Parser, Subcommand, ValueEnum};
+use ctoolc::render::Style;
+use ctoolc::{check, exit};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+#[derive(Parser)]
+#[command(
+    name = "ctoolc",
+    version,
+    about = "Scheduling toolchain for semiconductor cluster tools"
+)]
+struct Cli {
+    /// When to colour diagnostics.
+    #[arg(long, value_enum, default_value_t = Color::Auto, global = true)]
+    color: Color,
+    #[command(subcommand)]
+    command: Cmd,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
+enum Color {
+    Auto,
+    Always,
+    Never,
+}
+
+#[derive(Clone, Copy, ValueEnum, PartialEq)]
+enum Format {
+    Text,
+    Json,
+}
+
+#[derive(Subcommand)]
+enum Cmd {
+    /// Check specs: syntax, names, units, wildcards; print a summary.
+    ///
+    /// Exit status: 0 when every file is valid, 1 when one is invalid,
+    /// 2 on usage errors (missing or unreadable file).
+    Check {
+        /// The `.ctool` files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Output format: text for people, json for scripts (one object per
+        /// file; an array when several files are given).
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
+    /// Format specs in the canonical style (comments are kept).
+    ///
+    /// Prints the formatted text, or rewrites the files with --write, or
+    /// only reports files that are not formatted with --check (exit 1).
+    Fmt {
+        /// The `.ctool` files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// Rewrite the files in place.
+        #[arg(long, conflicts_with = "check")]
+        write: bool,
+        /// Exit 1 if a file is not formatted; print nothing else.
+        #[arg(long)]
+        check: bool,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let color = match cli.color {
+        Color::Always => true,
+        Color::Never => false,
+        Color::Auto => std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none(),
+    };
+    let width = if std::io::stderr().is_terminal() {
+        100
+    } else {
+        100
+    };
+    let style = Style { color, width };
+    let code = match cli.command {
+        Cmd::Check { files, format } => cmd_check(&files, format, style),
+        Cmd::Fmt {
+            files,
+            write,
+            check,
+        } => cmd_fmt(&files, write, check, style),
+    };
+    ExitCode::from(code as u8)
+}
+
+fn read(path: &PathBuf) -> Result<String, i32> {
+    std::fs::read_to_string(path).map_err(|e| {
+        eprintln!("error: cannot read `{}`: {e}", path.display());
+        exit::USAGE
+    })
+}
+
+fn cmd_check(files: &[PathBuf], format: Format, style: Style) -> i32 {
+    let mut code = exit::OK;
+    let mut reports = Vec::new();
+    for path in files {
+        let src = match read(path) {
+            Ok(s) => s,
+            Err(c) => return c,
+        };
+        let name = path.display().to_string();
+        let out = check::check_source(&src);
+        if !out.ok() {
+            code = exit::INVALID;
+        }
+        match format {
+            Format::Json => reports.push(check::json_report(&name, &src, &out)),
+            Format::Text => {
+                if !out.diagnostics.is_empty() {
+                    eprint!("{}", check::diagnostics_text(&out, &name, &src, style));
+                }
+                match &out.tool {
+                    Some(t) => print!("{}", check::summary_text(&check::summary(t, &src), &name)),
+                    None => {
+                        let n = out.diagnostics.error_count();
+                        eprintln!("{name}: {n} error{}", if n == 1 { "" } else { "s" });
+                    }
+                }
+            }
+        }
+    }
+    if format == Format::Json {
+        let text = if reports.len() == 1 {
+            serde_json::to_string_pretty(&reports[0])
+        } else {
+            serde_json::to_string_pretty(&reports)
+        };
+        println!("{}", text.expect("serialisable"));
+    }
+    code
+}
+
+fn cmd_fmt(files: &[PathBuf], write: bool, check_only: bool, style: Style) -> i32 {
+    let mut code = exit::OK;
+    for path in files {
+        let src = match read(path) {
+            Ok(s) => s,
+            Err(c) => return c,
+        };
+        let name = path.display().to_string();
+        let file = match ctool_grammar::parse(&src) {
+            Ok(f) => f,
+            Err(d) => {
+                eprint!("{}", ctoolc::render::render_all(&d, &name, &src, style));
+                code = exit::INVALID;
+                continue;
+            }
+        };
+        let formatted = ctool_grammar::format(&file, &src);
+        if check_only {
+            if formatted != src {
+                println!("{name}: not formatted");
+                code = exit::INVALID;
+            }
+        } else if write {
+            if formatted != src {
+                if let Err(e) = std::fs::write(path, &formatted) {
+                    eprintln!("error: cannot write `{name}`: {e}");
+                    return exit::USAGE;
+                }
+            }
+        } else {
+            print!("{formatted}");
+        }
+    }
+    code
+}

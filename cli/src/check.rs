@@ -1,0 +1,209 @@
+//! `ctoolc check`: parse and check specs, print a summary or diagnostics.
+
+use crate::render::{self, JsonDiagnostic, Style};
+use ctool_compiler::model::{Command, Tool};
+use ctool_compiler::Diagnostics;
+use serde::Serialize;
+use std::fmt::Write as _;
+
+/// The outcome of checking one source text.
+pub struct Outcome {
+    /// The checked tool, when valid.
+    pub tool: Option<Tool>,
+    /// Every diagnostic (errors and warnings).
+    pub diagnostics: Diagnostics,
+}
+
+impl Outcome {
+    /// True when the spec is valid.
+    pub fn ok(&self) -> bool {
+        self.tool.is_some()
+    }
+}
+
+/// Checks one source text.
+pub fn check_source(src: &str) -> Outcome {
+    match ctool_compiler::check_source(src) {
+        Ok(c) => Outcome {
+            tool: Some(c.tool),
+            diagnostics: c.warnings,
+        },
+        Err(d) => Outcome {
+            tool: None,
+            diagnostics: d,
+        },
+    }
+}
+
+/// Summary of a valid tool as printed by `check`.
+#[derive(Serialize)]
+pub struct Summary {
+    /// Tool name.
+    pub tool: String,
+    /// Number of modules.
+    pub modules: usize,
+    /// Recipe steps.
+    pub recipe: Vec<StepSummary>,
+    /// Robots.
+    pub robots: Vec<RobotSummary>,
+    /// Total number of actions.
+    pub actions: usize,
+}
+
+/// One recipe step in the summary.
+#[derive(Serialize)]
+pub struct StepSummary {
+    /// 1-based step number.
+    pub step: usize,
+    /// The step as written.
+    pub written: String,
+    /// Modules of the step.
+    pub modules: Vec<String>,
+}
+
+/// One robot in the summary.
+#[derive(Serialize)]
+pub struct RobotSummary {
+    /// Name.
+    pub name: String,
+    /// Arm count.
+    pub arms: u32,
+    /// Number of actions.
+    pub actions: usize,
+    /// First action ID.
+    pub first_action: usize,
+    /// Last action ID.
+    pub last_action: usize,
+    /// Actions by command: no_op, pick, place, move.
+    pub by_command: [usize; 4],
+}
+
+/// Builds the summary of a checked tool.
+pub fn summary(tool: &Tool, src: &str) -> Summary {
+    Summary {
+        tool: tool.name.clone(),
+        modules: tool.modules.len(),
+        recipe: tool
+            .recipe
+            .iter()
+            .enumerate()
+            .map(|(i, s)| StepSummary {
+                step: i + 1,
+                written: src[s.span.start..s.span.end].to_string(),
+                modules: s
+                    .modules
+                    .iter()
+                    .map(|&m| tool.modules[m].name.clone())
+                    .collect(),
+            })
+            .collect(),
+        robots: tool
+            .robots
+            .iter()
+            .map(|r| {
+                let mut by = [0; 4];
+                for a in &tool.actions[r.actions.clone()] {
+                    by[match a.command {
+                        Command::NoOp => 0,
+                        Command::Pick => 1,
+                        Command::Place => 2,
+                        Command::Move => 3,
+                    }] += 1;
+                }
+                RobotSummary {
+                    name: r.name.clone(),
+                    arms: r.arms,
+                    actions: r.actions.len(),
+                    first_action: r.actions.start,
+                    last_action: r.actions.end.saturating_sub(1),
+                    by_command: by,
+                }
+            })
+            .collect(),
+        actions: tool.actions.len(),
+    }
+}
+
+/// The text summary.
+pub fn summary_text(s: &Summary, file_name: &str) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "{file_name}: tool `{}` is valid: {} modules, {} robots, {} actions",
+        s.tool,
+        s.modules,
+        s.robots.len(),
+        s.actions
+    );
+    let _ = writeln!(o, "  recipe ({} steps)", s.recipe.len());
+    let w = s
+        .recipe
+        .iter()
+        .map(|st| st.written.len())
+        .max()
+        .unwrap_or(0);
+    for st in &s.recipe {
+        let n = st.modules.len();
+        let list = if n <= 6 {
+            st.modules.join(", ")
+        } else {
+            format!("{}, ..., {}", st.modules[..3].join(", "), st.modules[n - 1])
+        };
+        let _ = writeln!(
+            o,
+            "    {:>2}  {:<w$}  {n} module{}: {list}",
+            st.step,
+            st.written,
+            if n == 1 { "" } else { "s" }
+        );
+    }
+    let _ = writeln!(o, "  robots ({})", s.robots.len());
+    let w = s.robots.iter().map(|r| r.name.len()).max().unwrap_or(0);
+    for r in &s.robots {
+        let [n, pk, pl, mv] = r.by_command;
+        let _ = writeln!(
+            o,
+            "    {:<w$}  {} arm{}  {:>3} actions (ids {}-{}): {n} no-op, {pk} pick, {pl} place, {mv} move",
+            r.name,
+            r.arms,
+            if r.arms == 1 { " " } else { "s" },
+            r.actions,
+            r.first_action,
+            r.last_action
+        );
+    }
+    let _ = writeln!(o, "  actions: {} in total", s.actions);
+    o
+}
+
+/// The JSON report of one file for `--format json`.
+#[derive(Serialize)]
+pub struct JsonReport {
+    /// File name as given.
+    pub file: String,
+    /// True when valid.
+    pub ok: bool,
+    /// Summary when valid.
+    pub summary: Option<Summary>,
+    /// Errors and warnings.
+    pub diagnostics: Vec<JsonDiagnostic>,
+}
+
+/// Builds the JSON report.
+pub fn json_report(file_name: &str, src: &str, out: &Outcome) -> JsonReport {
+    JsonReport {
+        file: file_name.to_string(),
+        ok: out.ok(),
+        summary: out.tool.as_ref().map(|t| summary(t, src)),
+        diagnostics: out
+            .diagnostics
+            .iter()
+            .map(|d| JsonDiagnostic::new(d, src))
+            .collect(),
+    }
+}
+
+/// Renders the diagnostics of an outcome for humans.
+pub fn diagnostics_text(out: &Outcome, file_name: &str, src: &str, style: Style) -> String {
+    render::render_all(&out.diagnostics, file_name, src, style)
+}
