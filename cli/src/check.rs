@@ -1,7 +1,9 @@
 //! `ctoolc check`: parse and check specs, print a summary or diagnostics.
 
 use crate::render::{self, JsonDiagnostic, Style};
+use ctool_compiler::ceiling::Ceiling;
 use ctool_compiler::model::{Command, Tool};
+use ctool_compiler::Compiled;
 use ctool_compiler::Diagnostics;
 use serde::Serialize;
 use std::fmt::Write as _;
@@ -10,6 +12,8 @@ use std::fmt::Write as _;
 pub struct Outcome {
     /// The checked tool, when valid.
     pub tool: Option<Tool>,
+    /// The compiled program and ceiling, when valid.
+    pub compiled: Option<Compiled>,
     /// Every diagnostic (errors and warnings).
     pub diagnostics: Diagnostics,
 }
@@ -21,18 +25,46 @@ impl Outcome {
     }
 }
 
-/// Checks one source text.
+/// Checks one source text: every compiler pass runs.
 pub fn check_source(src: &str) -> Outcome {
-    match ctool_compiler::check_source(src) {
-        Ok(c) => Outcome {
-            tool: Some(c.tool),
-            diagnostics: c.warnings,
-        },
-        Err(d) => Outcome {
-            tool: None,
-            diagnostics: d,
-        },
+    match ctool_compiler::compile_source(src) {
+        Ok(c) => Outcome { tool: Some(c.tool.clone()), diagnostics: c.warnings.clone(), compiled: Some(c) },
+        Err(d) => Outcome { tool: None, compiled: None, diagnostics: d },
     }
+}
+
+/// The throughput ceiling as text (indented to follow the summary).
+pub fn ceiling_text(c: &Ceiling) -> String {
+    let mut o = String::new();
+    let _ = writeln!(
+        o,
+        "  throughput ceiling: {:.1} wafers/h, bottleneck {}",
+        c.wafers_per_hour,
+        c.bottleneck.iter().map(|b| format!("`{b}`")).collect::<Vec<_>>().join(", ")
+    );
+    let w = c.groups.iter().map(|g| g.written.len()).max().unwrap_or(5).max(5);
+    let _ = writeln!(o, "    {:<w$}  modules   cycle >=   wafers/h", "group");
+    for g in &c.groups {
+        let cycle = if (g.max_cycle - g.min_cycle).abs() < 1e-9 {
+            format!("{:.1} s", g.min_cycle)
+        } else {
+            format!("{:.1}-{:.1} s", g.min_cycle, g.max_cycle)
+        };
+        let _ = writeln!(o, "    {:<w$}  {:>7}  {:>9}  {:>9.1}", g.written, g.modules, cycle, g.capacity);
+    }
+    let w = c.robots.iter().map(|r| r.robot.len()).max().unwrap_or(5).max(5);
+    let _ = writeln!(o, "    {:<w$}  {:<16}  busy >= s/wafer   wafers/h", "robot", "own moves");
+    for r in &c.robots {
+        let moves = if r.moves.is_empty() {
+            "-".to_string()
+        } else {
+            r.moves.iter().map(|k| format!("{k}->{}", k + 1)).collect::<Vec<_>>().join(" ")
+        };
+        let cap = r.capacity.map_or("unbounded".to_string(), |x| format!("{x:.1}"));
+        let _ =
+            writeln!(o, "    {:<w$}  {:<16}  {:>15.2}  {:>9}", r.robot, moves, r.handling_time + r.travel_time, cap);
+    }
+    o
 }
 
 /// Summary of a valid tool as printed by `check`.
@@ -90,11 +122,7 @@ pub fn summary(tool: &Tool, src: &str) -> Summary {
             .map(|(i, s)| StepSummary {
                 step: i + 1,
                 written: src[s.span.start..s.span.end].to_string(),
-                modules: s
-                    .modules
-                    .iter()
-                    .map(|&m| tool.modules[m].name.clone())
-                    .collect(),
+                modules: s.modules.iter().map(|&m| tool.modules[m].name.clone()).collect(),
             })
             .collect(),
         robots: tool
@@ -136,12 +164,7 @@ pub fn summary_text(s: &Summary, file_name: &str) -> String {
         s.actions
     );
     let _ = writeln!(o, "  recipe ({} steps)", s.recipe.len());
-    let w = s
-        .recipe
-        .iter()
-        .map(|st| st.written.len())
-        .max()
-        .unwrap_or(0);
+    let w = s.recipe.iter().map(|st| st.written.len()).max().unwrap_or(0);
     for st in &s.recipe {
         let n = st.modules.len();
         let list = if n <= 6 {
@@ -149,13 +172,8 @@ pub fn summary_text(s: &Summary, file_name: &str) -> String {
         } else {
             format!("{}, ..., {}", st.modules[..3].join(", "), st.modules[n - 1])
         };
-        let _ = writeln!(
-            o,
-            "    {:>2}  {:<w$}  {n} module{}: {list}",
-            st.step,
-            st.written,
-            if n == 1 { "" } else { "s" }
-        );
+        let _ =
+            writeln!(o, "    {:>2}  {:<w$}  {n} module{}: {list}", st.step, st.written, if n == 1 { "" } else { "s" });
     }
     let _ = writeln!(o, "  robots ({})", s.robots.len());
     let w = s.robots.iter().map(|r| r.name.len()).max().unwrap_or(0);
@@ -185,6 +203,10 @@ pub struct JsonReport {
     pub ok: bool,
     /// Summary when valid.
     pub summary: Option<Summary>,
+    /// Throughput ceiling when valid.
+    pub ceiling: Option<Ceiling>,
+    /// Program hash when valid.
+    pub program_hash: Option<String>,
     /// Errors and warnings.
     pub diagnostics: Vec<JsonDiagnostic>,
 }
@@ -195,11 +217,9 @@ pub fn json_report(file_name: &str, src: &str, out: &Outcome) -> JsonReport {
         file: file_name.to_string(),
         ok: out.ok(),
         summary: out.tool.as_ref().map(|t| summary(t, src)),
-        diagnostics: out
-            .diagnostics
-            .iter()
-            .map(|d| JsonDiagnostic::new(d, src))
-            .collect(),
+        ceiling: out.compiled.as_ref().map(|c| c.ceiling.clone()),
+        program_hash: out.compiled.as_ref().map(|c| c.program.hash.clone()),
+        diagnostics: out.diagnostics.iter().map(|d| JsonDiagnostic::new(d, src)).collect(),
     }
 }
 

@@ -8,6 +8,7 @@
 #![forbid(unsafe_code)]
 
 pub mod check;
+pub mod dump;
 pub mod render;
 
 /// Process exit codes.

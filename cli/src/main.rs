@@ -8,11 +8,7 @@ use std::path::PathBuf;
 use std::process::ExitCode;
 
 #[derive(Parser)]
-#[command(
-    name = "ctoolc",
-    version,
-    about = "Scheduling toolchain for semiconductor cluster tools"
-)]
+#[command(name = "ctoolc", version, about = "Scheduling toolchain for semiconductor cluster tools")]
 struct Cli {
     /// When to colour diagnostics.
     #[arg(long, value_enum, default_value_t = Color::Auto, global = true)]
@@ -34,6 +30,13 @@ enum Format {
     Json,
 }
 
+#[derive(Clone, Copy, ValueEnum)]
+enum Emit {
+    Actions,
+    Bytecode,
+    Program,
+}
+
 #[derive(Subcommand)]
 enum Cmd {
     /// Check specs: syntax, names, units, wildcards; print a summary.
@@ -49,6 +52,21 @@ enum Cmd {
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
+    /// Compile a spec into a program (the runtime's and trainer's input).
+    ///
+    /// Without --emit, writes the program as JSON to -o FILE (or stdout).
+    /// --emit actions|bytecode|program prints a readable dump instead.
+    Compile {
+        /// The `.ctool` file.
+        file: PathBuf,
+        /// What to print: the action table, the mask bytecode disassembly,
+        /// or the program as JSON.
+        #[arg(long, value_enum)]
+        emit: Option<Emit>,
+        /// Write the output to this file instead of stdout.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
     /// Format specs in the canonical style (comments are kept).
     ///
     /// Prints the formatted text, or rewrites the files with --write, or
@@ -60,7 +78,7 @@ enum Cmd {
         /// Rewrite the files in place.
         #[arg(long, conflicts_with = "check")]
         write: bool,
-        /// Exit 1 if a file is not formatted; print nothing else.
+        /// Only list the files that are not formatted (exit 1 if any).
         #[arg(long)]
         check: bool,
     },
@@ -73,19 +91,12 @@ fn main() -> ExitCode {
         Color::Never => false,
         Color::Auto => std::io::stderr().is_terminal() && std::env::var_os("NO_COLOR").is_none(),
     };
-    let width = if std::io::stderr().is_terminal() {
-        100
-    } else {
-        100
-    };
+    let width = if std::io::stderr().is_terminal() { 100 } else { 100 };
     let style = Style { color, width };
     let code = match cli.command {
         Cmd::Check { files, format } => cmd_check(&files, format, style),
-        Cmd::Fmt {
-            files,
-            write,
-            check,
-        } => cmd_fmt(&files, write, check, style),
+        Cmd::Fmt { files, write, check } => cmd_fmt(&files, write, check, style),
+        Cmd::Compile { file, emit, output } => cmd_compile(&file, emit, output.as_ref(), style),
     };
     ExitCode::from(code as u8)
 }
@@ -116,9 +127,12 @@ fn cmd_check(files: &[PathBuf], format: Format, style: Style) -> i32 {
                 if !out.diagnostics.is_empty() {
                     eprint!("{}", check::diagnostics_text(&out, &name, &src, style));
                 }
-                match &out.tool {
-                    Some(t) => print!("{}", check::summary_text(&check::summary(t, &src), &name)),
-                    None => {
+                match (&out.tool, &out.compiled) {
+                    (Some(t), Some(c)) => {
+                        print!("{}", check::summary_text(&check::summary(t, &src), &name));
+                        print!("{}", check::ceiling_text(&c.ceiling));
+                    }
+                    _ => {
                         let n = out.diagnostics.error_count();
                         eprintln!("{name}: {n} error{}", if n == 1 { "" } else { "s" });
                     }
@@ -171,4 +185,36 @@ fn cmd_fmt(files: &[PathBuf], write: bool, check_only: bool, style: Style) -> i3
         }
     }
     code
+}
+
+fn cmd_compile(path: &PathBuf, emit: Option<Emit>, output: Option<&PathBuf>, style: Style) -> i32 {
+    let src = match read(path) {
+        Ok(s) => s,
+        Err(c) => return c,
+    };
+    let name = path.display().to_string();
+    let out = check::check_source(&src);
+    if !out.diagnostics.is_empty() {
+        eprint!("{}", check::diagnostics_text(&out, &name, &src, style));
+    }
+    let Some(c) = out.compiled else {
+        let n = out.diagnostics.error_count();
+        eprintln!("{name}: {n} error{}", if n == 1 { "" } else { "s" });
+        return exit::INVALID;
+    };
+    let text = match emit {
+        Some(Emit::Actions) => ctoolc::dump::actions(&c.program, &name),
+        Some(Emit::Bytecode) => ctoolc::dump::bytecode(&c.program, &name),
+        Some(Emit::Program) | None => c.program.to_json() + "\n",
+    };
+    match output {
+        Some(o) => {
+            if let Err(e) = std::fs::write(o, text) {
+                eprintln!("error: cannot write `{}`: {e}", o.display());
+                return exit::USAGE;
+            }
+        }
+        None => print!("{text}"),
+    }
+    exit::OK
 }

@@ -16,36 +16,23 @@ pub struct Style {
 
 impl Style {
     /// No colour, fixed width: what the snapshot tests use.
-    pub const PLAIN: Style = Style {
-        color: false,
-        width: 100,
-    };
+    pub const PLAIN: Style = Style { color: false, width: 100 };
 }
 
 /// Renders one diagnostic against its source file.
 pub fn render(diag: &Diagnostic, file_name: &str, src: &str, style: Style) -> String {
-    let theme = if style.color {
-        GraphicalTheme::unicode()
-    } else {
-        GraphicalTheme::unicode_nocolor()
-    };
+    let theme = if style.color { GraphicalTheme::unicode() } else { GraphicalTheme::unicode_nocolor() };
     let handler = GraphicalReportHandler::new_themed(theme).with_width(style.width);
     let report = miette::Report::new(diag.clone())
         .with_source_code(NamedSource::new(file_name, src.to_string()).with_language("ctool"));
     let mut out = String::new();
-    handler
-        .render_report(&mut out, report.as_ref())
-        .expect("writing to a String cannot fail");
+    handler.render_report(&mut out, report.as_ref()).expect("writing to a String cannot fail");
     out
 }
 
 /// Renders every diagnostic, errors and warnings in the order found.
 pub fn render_all(diags: &Diagnostics, file_name: &str, src: &str, style: Style) -> String {
-    diags
-        .iter()
-        .map(|d| render(d, file_name, src, style))
-        .collect::<Vec<_>>()
-        .join("\n")
+    diags.iter().map(|d| render(d, file_name, src, style)).collect::<Vec<_>>().join("\n")
 }
 
 /// 1-based line and column of a byte offset.
@@ -105,13 +92,7 @@ impl JsonDiagnostic {
                 .map(|l| {
                     let Span { start, end } = l.span;
                     let (line, column) = line_col(src, start);
-                    JsonLabel {
-                        message: l.message.clone(),
-                        line,
-                        column,
-                        span: [start, end],
-                        primary: l.primary,
-                    }
+                    JsonLabel { message: l.message.clone(), line, column, span: [start, end], primary: l.primary }
                 })
                 .collect(),
         }

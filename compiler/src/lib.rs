@@ -1,11 +1,19 @@
 //! # ctool-compiler
 //!
-//! Turns a parsed `.ctool` file into a checked, resolved tool. The passes are
-//! one per file, named after what they do; each collects every error it finds
-//! instead of stopping at the first:
+//! Turns a parsed `.ctool` file into a checked, self-contained
+//! [`Program`](program::Program). One pass per file, named after what it does;
+//! each collects every error it finds instead of stopping at the first:
 //!
 //! * [`resolve`]: names, wildcards, units, numbers and arities; expands the
 //!   robots' reach into the action list in the reference order.
+//! * [`transfer`]: the transfer graph (petgraph); recipe steps no robot
+//!   connects, reach clauses no wafer can use.
+//! * [`flow`]: the recipe starts and ends at the load port; every module is
+//!   reachable and can pass its wafers on.
+//! * [`cycles`]: re-entrant cycles, as full paths `A -> B -> A`.
+//! * [`ceiling`]: the throughput ceiling and its bottleneck.
+//! * [`lower`]: the action table, observation layout, progress constants and
+//!   the mask bytecode ([`bytecode`]).
 //!
 //! ```
 //! let src = r#"
@@ -22,27 +30,36 @@
 //!     recipe LP -> PM.* -> LP
 //! }
 //! "#;
-//! let checked = ctool_compiler::check_source(src).expect("a valid tool");
-//! let tool = &checked.tool;
-//! assert_eq!(tool.modules.len(), 3);
+//! let compiled = ctool_compiler::compile_source(src).expect("a valid tool");
+//! let program = &compiled.program;
 //! // no-op + 2 arms x 3 picks + 2 arms x 3 places + 3 moves
-//! assert_eq!(tool.actions.len(), 1 + 6 + 6 + 3);
-//! assert_eq!(tool.recipe[1].modules, vec![1, 2]);
+//! assert_eq!(program.actions.len(), 16);
+//! assert_eq!(program.observation.len, 3 * 8 + 20 + 1);
+//! // Two 30 s modules, 1.5 s pick + 1.5 s place each: 2 * 3600 / 33 wafers/h.
+//! assert!((compiled.ceiling.wafers_per_hour - 218.18).abs() < 0.01);
+//! // The program is self-contained and its hash is reproducible.
+//! assert_eq!(program.hash, program.content_hash());
 //! ```
-//!
-//! Later passes (graph checks, lowering to an action table and mask bytecode)
-//! build on [`model::Tool`].
 
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod bytecode;
+pub mod ceiling;
+pub mod cycles;
+pub mod flow;
+pub mod import;
+pub mod lower;
 pub mod model;
+pub mod program;
 pub mod resolve;
+pub mod transfer;
 
 pub use ctool_grammar::{Diagnostic, Diagnostics};
 pub use model::Tool;
+pub use program::Program;
 
-/// A tool that passed every check, with the warnings found on the way.
+/// A tool that passed name resolution, with the warnings found on the way.
 #[derive(Clone, Debug)]
 pub struct Checked {
     /// The resolved tool.
@@ -51,9 +68,39 @@ pub struct Checked {
     pub warnings: Diagnostics,
 }
 
-/// Parses and checks a `.ctool` source text.
+/// Parses and resolves a `.ctool` source text (the first pass only).
 pub fn check_source(src: &str) -> Result<Checked, Diagnostics> {
     let file = ctool_grammar::parse(src)?;
     let (tool, warnings) = resolve::resolve(&file)?;
     Ok(Checked { tool, warnings })
+}
+
+/// A compiled tool: the program, the ceiling and every warning.
+#[derive(Clone, Debug)]
+pub struct Compiled {
+    /// The resolved tool (with spans, for diagnostics).
+    pub tool: Tool,
+    /// The program.
+    pub program: Program,
+    /// The throughput ceiling.
+    pub ceiling: ceiling::Ceiling,
+    /// Warnings and advice of every pass.
+    pub warnings: Diagnostics,
+}
+
+/// Runs every pass on a source text. On failure returns every diagnostic
+/// (errors and warnings) of the passes that ran.
+pub fn compile_source(src: &str) -> Result<Compiled, Diagnostics> {
+    let Checked { tool, warnings } = check_source(src)?;
+    let mut diags = warnings;
+    let g = transfer::TransferGraph::build(&tool);
+    diags.extend(transfer::check(&tool, &g, src));
+    diags.extend(flow::check(&tool, &g, src));
+    if diags.has_errors() {
+        return Err(diags);
+    }
+    diags.extend(cycles::check(&tool, &g));
+    let ceiling = ceiling::compute(&tool, &g, src);
+    let program = lower::lower(&tool, src);
+    Ok(Compiled { tool, program, ceiling, warnings: diags })
 }

@@ -3,11 +3,11 @@
 //! Spans point back into the `.ctool` source for diagnostics.
 
 use ctool_grammar::ast::Span;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 use std::ops::Range;
 
 /// The kind of a module.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum ModuleKind {
     /// The wafer supply and sink (exactly one per tool).
     LoadPort,
@@ -76,7 +76,7 @@ pub struct Robot {
 }
 
 /// What an action does.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum Command {
     /// Do nothing this round.
     NoOp,
@@ -168,7 +168,7 @@ pub struct DeadlockPattern {
 }
 
 /// Initial fill.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub enum StartState {
     /// Every module empty.
     Empty,
@@ -177,7 +177,7 @@ pub enum StartState {
 }
 
 /// Reward weights (semantics §7).
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RewardWeights {
     /// Per wafer returned to the load port (`reward_when_each_wafer_done`).
     pub completion: f64,
@@ -195,14 +195,8 @@ pub struct RewardWeights {
 
 impl RewardWeights {
     /// Keys of the `reward` block.
-    pub const KEYS: &'static [&'static str] = &[
-        "completion",
-        "progress",
-        "idle_move",
-        "prediction_move",
-        "parallel_processing",
-        "pending_time",
-    ];
+    pub const KEYS: &'static [&'static str] =
+        &["completion", "progress", "idle_move", "prediction_move", "parallel_processing", "pending_time"];
 
     pub(crate) fn set(&mut self, key: &str, v: f64) {
         match key {
@@ -245,7 +239,7 @@ pub struct Padding {
 }
 
 /// Run parameters that commands use as defaults.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunParams {
     /// Episode length in s.
     pub horizon: f64,
@@ -255,15 +249,12 @@ pub struct RunParams {
 
 impl Default for RunParams {
     fn default() -> Self {
-        RunParams {
-            horizon: 1000.0,
-            dt: 1.0,
-        }
+        RunParams { horizon: 1000.0, dt: 1.0 }
     }
 }
 
 /// Switches of the reference simulator.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Options {
     /// Robots decide in declaration order (`selection sequential`).
     pub sequential: bool,
@@ -275,11 +266,7 @@ pub struct Options {
 
 impl Default for Options {
     fn default() -> Self {
-        Options {
-            sequential: true,
-            pair_actions: false,
-            random_init_states: 0,
-        }
+        Options { sequential: true, pair_actions: false, random_init_states: 0 }
     }
 }
 
@@ -322,9 +309,6 @@ pub struct Tool {
 impl Tool {
     /// Index of the load port.
     pub fn loadport(&self) -> usize {
-        self.modules
-            .iter()
-            .position(|m| m.kind == ModuleKind::LoadPort)
-            .expect("resolved tools have a load port")
+        self.modules.iter().position(|m| m.kind == ModuleKind::LoadPort).expect("resolved tools have a load port")
     }
 }

@@ -17,9 +17,7 @@ pub const MAX_ARMS: u32 = 2;
 /// Resolves a parsed file. On success returns the resolved tool and its
 /// warnings; on failure every error and warning found.
 pub fn resolve(file: &ast::File) -> Result<(Tool, Diagnostics), Diagnostics> {
-    let mut r = Resolver {
-        diags: Diagnostics::new(),
-    };
+    let mut r = Resolver { diags: Diagnostics::new() };
     let tool = r.tool(&file.tool);
     if r.diags.has_errors() {
         Err(r.diags)
@@ -70,9 +68,7 @@ impl Dim {
 }
 
 fn unit_dim(unit: &str) -> Option<Dim> {
-    [Dim::Time, Dim::Speed, Dim::Percent]
-        .into_iter()
-        .find(|d| d.factor(unit).is_some())
+    [Dim::Time, Dim::Speed, Dim::Percent].into_iter().find(|d| d.factor(unit).is_some())
 }
 
 const KNOWN_UNITS: &[&str] = &["s", "ms", "min", "mm/s", "m/s", "%"];
@@ -98,39 +94,29 @@ impl Resolver {
     fn quantity(&mut self, q: &ast::Quantity, dim: Dim, what: &str) -> Option<f64> {
         let Some(unit) = &q.unit else {
             self.err(
-                Diagnostic::error(
-                    "ctool::resolve::missing-unit",
-                    format!("{what} needs a unit"),
-                )
-                .with_primary(q.span, format!("expected {}", dim.what()))
-                .with_help(format!(
-                    "write the unit after the number, e.g. {}",
-                    dim.example()
-                )),
+                Diagnostic::error("ctool::resolve::missing-unit", format!("{what} needs a unit"))
+                    .with_primary(q.span, format!("expected {}", dim.what()))
+                    .with_help(format!("write the unit after the number, e.g. {}", dim.example())),
             );
             return None;
         };
         if dim.factor(&unit.text).is_some() {
             return Some(scale(q.number.value, &unit.text));
         }
-        let mut d = Diagnostic::error(
-            "ctool::resolve::bad-unit",
-            format!("`{}` is not a unit of {}", unit.text, dim.what()),
-        );
+        let mut d =
+            Diagnostic::error("ctool::resolve::bad-unit", format!("`{}` is not a unit of {}", unit.text, dim.what()));
         d = match unit_dim(&unit.text) {
-            Some(other) => d
-                .with_primary(unit.span, format!("this is {}", other.what()))
-                .with_help(format!("{what} is {}, e.g. {}", dim.what(), dim.example())),
+            Some(other) => d.with_primary(unit.span, format!("this is {}", other.what())).with_help(format!(
+                "{what} is {}, e.g. {}",
+                dim.what(),
+                dim.example()
+            )),
             None => {
                 let label = match did_you_mean(&unit.text, KNOWN_UNITS.iter().copied()) {
                     Some(s) => format!("unknown unit; did you mean `{s}`?"),
                     None => "unknown unit".to_string(),
                 };
-                d.with_primary(unit.span, label).with_help(format!(
-                    "{what} is {}, e.g. {}",
-                    dim.what(),
-                    dim.example()
-                ))
+                d.with_primary(unit.span, label).with_help(format!("{what} is {}, e.g. {}", dim.what(), dim.example()))
             }
         };
         self.err(d);
@@ -141,15 +127,9 @@ impl Resolver {
     fn plain(&mut self, q: &ast::Quantity, what: &str) -> Option<f64> {
         if let Some(u) = &q.unit {
             self.err(
-                Diagnostic::error(
-                    "ctool::resolve::unexpected-unit",
-                    format!("{what} takes no unit"),
-                )
-                .with_primary(u.span, "remove this unit")
-                .with_help(format!(
-                    "write {what} as a plain number, e.g. `{}`",
-                    q.number.text
-                )),
+                Diagnostic::error("ctool::resolve::unexpected-unit", format!("{what} takes no unit"))
+                    .with_primary(u.span, "remove this unit")
+                    .with_help(format!("write {what} as a plain number, e.g. `{}`", q.number.text)),
             );
             return None;
         }
@@ -160,18 +140,11 @@ impl Resolver {
     fn integer(&mut self, n: &ast::Number, what: &str, min: u64) -> Option<u64> {
         let v = n.value;
         if v.fract() != 0.0 || v < min as f64 || v > u32::MAX as f64 {
-            let range = if min == 0 {
-                "a whole number >= 0"
-            } else {
-                "a whole number >= 1"
-            };
+            let range = if min == 0 { "a whole number >= 0" } else { "a whole number >= 1" };
             self.err(
-                Diagnostic::error(
-                    "ctool::resolve::bad-integer",
-                    format!("{what} must be {range}"),
-                )
-                .with_primary(n.span, format!("`{}` is not allowed here", n.text))
-                .with_help(format!("write {what} as {range}, e.g. `{min}`")),
+                Diagnostic::error("ctool::resolve::bad-integer", format!("{what} must be {range}"))
+                    .with_primary(n.span, format!("`{}` is not allowed here", n.text))
+                    .with_help(format!("write {what} as {range}, e.g. `{min}`")),
             );
             return None;
         }
@@ -187,21 +160,14 @@ impl Resolver {
                     p.coords[0].text, p.coords[1].text
                 )
             } else {
-                "positions have three coordinates (x, y, z) in mm, e.g. `(1500, 600, 0)`"
-                    .to_string()
+                "positions have three coordinates (x, y, z) in mm, e.g. `(1500, 600, 0)`".to_string()
             };
             self.err(
                 Diagnostic::error(
                     "ctool::resolve::position-arity",
-                    format!(
-                        "the position of `{owner}` has {n} coordinate{}, not 3",
-                        if n == 1 { "" } else { "s" }
-                    ),
+                    format!("the position of `{owner}` has {n} coordinate{}, not 3", if n == 1 { "" } else { "s" }),
                 )
-                .with_primary(
-                    p.span,
-                    format!("{n} coordinate{}", if n == 1 { "" } else { "s" }),
-                )
+                .with_primary(p.span, format!("{n} coordinate{}", if n == 1 { "" } else { "s" }))
                 .with_help(help),
             );
             return None;
@@ -209,18 +175,32 @@ impl Resolver {
         Some([p.coords[0].value, p.coords[1].value, p.coords[2].value])
     }
 
-    fn duplicate(&mut self, what: &str, name: &str, first: Span, again: Span) {
+    /// `first_kind` declared `name` at `first`; a `second_kind` declares it again.
+    fn duplicate(&mut self, first_kind: &str, second_kind: &str, name: &str, first: Span, again: Span) {
+        let message = if first_kind == second_kind {
+            format!("{first_kind} `{name}` is declared twice")
+        } else {
+            format!("the name `{name}` of this {second_kind} is already the name of a {first_kind}")
+        };
         self.err(
-            Diagnostic::error(
-                "ctool::resolve::duplicate",
-                format!("{what} `{name}` is declared twice"),
-            )
-            .with_primary(again, "declared again here")
-            .with_label(first, "first declared here")
-            .with_help(format!(
-                "rename or remove one of the two; names must be unique"
-            )),
+            Diagnostic::error("ctool::resolve::duplicate", message)
+                .with_primary(again, "declared again here")
+                .with_label(first, format!("first declared here, as a {first_kind}"))
+                .with_help("rename or remove one of the two; names of modules and robots must be unique"),
         );
+    }
+
+    /// Declared names cannot be patterns.
+    fn plain_name(&mut self, name: &Ident, what: &str) -> bool {
+        if !name.is_pattern() {
+            return true;
+        }
+        self.err(
+            Diagnostic::error("ctool::resolve::star-in-name", format!("the name of a {what} cannot contain `*`"))
+                .with_primary(name.span, "`*` is the wildcard of patterns")
+                .with_help(format!("rename it, e.g. `{}`", name.text.replace('*', "_"))),
+        );
+        false
     }
 
     fn tool(&mut self, t: &ast::Tool) -> Option<Tool> {
@@ -240,20 +220,19 @@ impl Resolver {
         for item in &t.items {
             match item {
                 Item::Module(m) => {
-                    if let Some((first, _)) = by_name.get(&m.name.text) {
-                        let first = *first;
-                        self.duplicate("module", &m.name.text, first, m.name.span);
+                    if let Some(&(first, is_module)) = by_name.get(&m.name.text) {
+                        let what = if is_module { "module" } else { "robot" };
+                        self.duplicate(what, "module", &m.name.text, first, m.name.span);
                         ok = false;
                         continue;
                     }
+                    ok &= self.plain_name(&m.name, m.kind.keyword());
                     by_name.insert(m.name.text.clone(), (m.name.span, true));
+                    if m.kind == ast::ModuleKind::LoadPort {
+                        loadports.push(m.name.span);
+                    }
                     match self.module(m) {
-                        Some(md) => {
-                            if md.kind == ModuleKind::LoadPort {
-                                loadports.push(m.name.span);
-                            }
-                            modules.push(md)
-                        }
+                        Some(md) => modules.push(md),
                         None => {
                             ok = false;
                             // Keep a placeholder so later names still resolve.
@@ -270,13 +249,13 @@ impl Resolver {
                     }
                 }
                 Item::Robot(r) => {
-                    if let Some((first, is_module)) = by_name.get(&r.name.text) {
-                        let first = *first;
-                        let what = if *is_module { "name" } else { "robot" };
-                        self.duplicate(what, &r.name.text, first, r.name.span);
+                    if let Some(&(first, is_module)) = by_name.get(&r.name.text) {
+                        let what = if is_module { "module" } else { "robot" };
+                        self.duplicate(what, "robot", &r.name.text, first, r.name.span);
                         ok = false;
                         continue;
                     }
+                    ok &= self.plain_name(&r.name, "robot");
                     by_name.insert(r.name.text.clone(), (r.name.span, false));
                     match self.robot(r) {
                         Some(rb) => robots.push(rb),
@@ -300,12 +279,9 @@ impl Resolver {
 
         if loadports.is_empty() {
             self.err(
-                Diagnostic::error(
-                    "ctool::resolve::no-loadport",
-                    format!("tool `{}` has no load port", t.name.text),
-                )
-                .with_primary(t.name.span, "declared here")
-                .with_help("declare the wafer supply, e.g. `loadport LoadPort at (0, 1000, 0)`"),
+                Diagnostic::error("ctool::resolve::no-loadport", format!("tool `{}` has no load port", t.name.text))
+                    .with_primary(t.name.span, "declared here")
+                    .with_help("declare the wafer supply, e.g. `loadport LoadPort at (0, 1000, 0)`"),
             );
             ok = false;
         } else if loadports.len() > 1 {
@@ -319,16 +295,11 @@ impl Resolver {
             )
             .with_primary(loadports[1], "second load port");
             d = d.with_label(loadports[0], "first load port");
-            self.err(
-                d.with_help("declare one `loadport`; model other stations as `buffer` or `module`"),
-            );
+            self.err(d.with_help("declare one `loadport`; model other stations as `buffer` or `module`"));
             ok = false;
         }
 
-        let names = Names {
-            modules: &modules,
-            robots: &robots,
-        };
+        let names = Names { modules: &modules, robots: &robots };
 
         // Settings and the rest.
         let mut recipe: Option<(Vec<Step>, Span)> = None;
@@ -340,13 +311,10 @@ impl Resolver {
         let mut single = |this: &mut Self, key: &'static str, span: Span| -> bool {
             if let Some(first) = seen_single.get(key) {
                 this.err(
-                    Diagnostic::error(
-                        "ctool::resolve::duplicate-setting",
-                        format!("`{key}` is given twice"),
-                    )
-                    .with_primary(span, "given again here")
-                    .with_label(*first, "first given here")
-                    .with_help(format!("keep one `{key}`")),
+                    Diagnostic::error("ctool::resolve::duplicate-setting", format!("`{key}` is given twice"))
+                        .with_primary(span, "given again here")
+                        .with_label(*first, "first given here")
+                        .with_help(format!("keep one `{key}`")),
                 );
                 false
             } else {
@@ -372,10 +340,9 @@ impl Resolver {
                     if single(self, "variation", v.span) {
                         match &v.value {
                             None => variation = Some((0.0, v.span)),
-                            Some(q) => {
-                                match self.quantity(q, Dim::Percent, "the process-time variation") {
-                                    Some(x) if !(0.0..1.0).contains(&x) => {
-                                        self.err(
+                            Some(q) => match self.quantity(q, Dim::Percent, "the process-time variation") {
+                                Some(x) if !(0.0..1.0).contains(&x) => {
+                                    self.err(
                                         Diagnostic::error(
                                             "ctool::resolve::out-of-range",
                                             "the process-time variation must be at least 0 % and below 100 %",
@@ -383,12 +350,11 @@ impl Resolver {
                                         .with_primary(q.span, "out of range")
                                         .with_help("process times vary by a factor in [1 - v, 1 + v]; write e.g. `variation 10 %`"),
                                     );
-                                        ok = false;
-                                    }
-                                    Some(x) => variation = Some((x, v.span)),
-                                    None => ok = false,
+                                    ok = false;
                                 }
-                            }
+                                Some(x) => variation = Some((x, v.span)),
+                                None => ok = false,
+                            },
                         }
                     }
                 }
@@ -407,13 +373,10 @@ impl Resolver {
                     if let Some((_, first)) = &recipe {
                         let first = *first;
                         self.err(
-                            Diagnostic::error(
-                                "ctool::resolve::many-recipes",
-                                "a tool has exactly one recipe",
-                            )
-                            .with_primary(rc.span, "second recipe")
-                            .with_label(first, "first recipe")
-                            .with_help("join the two into one linear recipe `A -> B -> ...`"),
+                            Diagnostic::error("ctool::resolve::many-recipes", "a tool has exactly one recipe")
+                                .with_primary(rc.span, "second recipe")
+                                .with_label(first, "first recipe")
+                                .with_help("join the two into one linear recipe `A -> B -> ...`"),
                         );
                         ok = false;
                     } else {
@@ -449,29 +412,37 @@ impl Resolver {
             }
         }
 
-        let Some((handling, _)) = handling else {
-            self.err(
-                Diagnostic::error(
-                    "ctool::resolve::missing-handling",
-                    format!("tool `{}` has no handling time", t.name.text),
-                )
-                .with_primary(t.name.span, "declared here")
-                .with_help("add the time of one pick or place, e.g. `handling 1.5 s`"),
-            );
-            return None;
+        let handling = match handling {
+            Some((v, _)) => v,
+            None => {
+                // An invalid `handling` was reported where it was written.
+                if !seen_single.contains_key("handling") {
+                    self.err(
+                        Diagnostic::error(
+                            "ctool::resolve::missing-handling",
+                            format!("tool `{}` has no handling time", t.name.text),
+                        )
+                        .with_primary(t.name.span, "declared here")
+                        .with_help("add the time of one pick or place, e.g. `handling 1.5 s`"),
+                    );
+                }
+                ok = false;
+                0.0
+            }
         };
 
         let recipe_ok = recipe.as_ref().is_some_and(|r| !r.0.is_empty());
-        let Some((steps, _)) = recipe else {
-            self.err(
-                Diagnostic::error(
-                    "ctool::resolve::missing-recipe",
-                    format!("tool `{}` has no recipe", t.name.text),
-                )
-                .with_primary(t.name.span, "declared here")
-                .with_help("add the flow, e.g. `recipe LoadPort -> Chamber* -> LoadPort`"),
-            );
-            return None;
+        let steps = match recipe {
+            Some((steps, _)) => steps,
+            None => {
+                self.err(
+                    Diagnostic::error("ctool::resolve::missing-recipe", format!("tool `{}` has no recipe", t.name.text))
+                        .with_primary(t.name.span, "declared here")
+                        .with_help("add the flow, e.g. `recipe LoadPort -> Chamber* -> LoadPort`"),
+                );
+                ok = false;
+                Vec::new()
+            }
         };
         // Actions, in robot order then clause order then target order.
         let mut actions = Vec::new();
@@ -511,16 +482,10 @@ impl Resolver {
                 self.err(
                     Diagnostic::error(
                         "ctool::resolve::padding-too-small",
-                        format!(
-                            "padding for {units} modules is less than the {} declared",
-                            modules.len()
-                        ),
+                        format!("padding for {units} modules is less than the {} declared", modules.len()),
                     )
                     .with_primary(padding.units_span, "too small")
-                    .with_help(format!(
-                        "use at least `units {}`, or 0 for no padding",
-                        modules.len()
-                    )),
+                    .with_help(format!("use at least `units {}`, or 0 for no padding", modules.len())),
                 );
                 ok = false;
             }
@@ -530,16 +495,10 @@ impl Resolver {
                 self.err(
                     Diagnostic::error(
                         "ctool::resolve::padding-too-small",
-                        format!(
-                            "padding for {n} robots is less than the {} declared",
-                            robots.len()
-                        ),
+                        format!("padding for {n} robots is less than the {} declared", robots.len()),
                     )
                     .with_primary(padding.robots_span, "too small")
-                    .with_help(format!(
-                        "use at least `robots {}`, or 0 for no padding",
-                        robots.len()
-                    )),
+                    .with_help(format!("use at least `robots {}`, or 0 for no padding", robots.len())),
                 );
                 ok = false;
             }
@@ -548,11 +507,7 @@ impl Resolver {
         if !ok || self.diags.has_errors() {
             return None;
         }
-        let wafers = modules
-            .iter()
-            .find(|m| m.kind == ModuleKind::LoadPort)
-            .and_then(|m| m.wafers)
-            .unwrap_or(1000);
+        let wafers = modules.iter().find(|m| m.kind == ModuleKind::LoadPort).and_then(|m| m.wafers).unwrap_or(1000);
         Some(Tool {
             name: t.name.text.clone(),
             name_span: t.name.span,
@@ -574,12 +529,9 @@ impl Resolver {
 
     fn negative(&mut self, q: &ast::Quantity, what: &str) {
         self.err(
-            Diagnostic::error(
-                "ctool::resolve::negative",
-                format!("{what} cannot be negative"),
-            )
-            .with_primary(q.span, "negative")
-            .with_help(format!("write {what} as a value >= 0")),
+            Diagnostic::error("ctool::resolve::negative", format!("{what} cannot be negative"))
+                .with_primary(q.span, "negative")
+                .with_help(format!("write {what} as a value >= 0")),
         );
     }
 
@@ -636,10 +588,7 @@ impl Resolver {
                                 "ctool::resolve::wafers-not-loadport",
                                 "only the load port holds a wafer supply",
                             )
-                            .with_primary(
-                                *s,
-                                format!("`{}` is a {}", m.name.text, m.kind.keyword()),
-                            )
+                            .with_primary(*s, format!("`{}` is a {}", m.name.text, m.kind.keyword()))
                             .with_help("move `wafers N` to the `loadport` declaration"),
                         );
                         ok = false;
@@ -676,9 +625,7 @@ impl Resolver {
                         format!("{} `{}` has no process time", kind.keyword(), m.name.text),
                     )
                     .with_primary(m.name.span, "declared here")
-                    .with_help(
-                        "add e.g. `process 45 s` (a station without processing is a `buffer`)",
-                    ),
+                    .with_help("add e.g. `process 45 s` (a station without processing is a `buffer`)"),
                 );
                 None
             }
@@ -735,9 +682,14 @@ impl Resolver {
                     let v = match v {
                         Some(v) if v > MAX_ARMS => {
                             self.err(
-                                Diagnostic::error("ctool::resolve::too-many-arms", format!("robot `{}` has {v} arms; at most {MAX_ARMS} are supported", r.name.text))
-                                    .with_primary(n.span, "too many arms")
-                                    .with_help("use `arms 1` or `arms 2` (the observation layout holds two arms per robot)"),
+                                Diagnostic::error(
+                                    "ctool::resolve::too-many-arms",
+                                    format!("robot `{}` has {v} arms; at most {MAX_ARMS} are supported", r.name.text),
+                                )
+                                .with_primary(n.span, "too many arms")
+                                .with_help(
+                                    "use `arms 1` or `arms 2` (the observation layout holds two arms per robot)",
+                                ),
                             );
                             None
                         }
@@ -753,14 +705,7 @@ impl Resolver {
                                     "ctool::resolve::bad-speed",
                                     format!("robot `{}` must have a positive speed", r.name.text),
                                 )
-                                .with_primary(
-                                    q.span,
-                                    if v == 0.0 {
-                                        "zero speed"
-                                    } else {
-                                        "negative speed"
-                                    },
-                                )
+                                .with_primary(q.span, if v == 0.0 { "zero speed" } else { "negative speed" })
                                 .with_help("give the travel speed in mm/s, e.g. `speed 1000 mm/s`"),
                             );
                             None
@@ -784,24 +729,9 @@ impl Resolver {
                 );
             }
         };
-        need(
-            self,
-            arms.is_some(),
-            "arm count",
-            "e.g. `arms 2` after the robot's name",
-        );
-        need(
-            self,
-            speed.is_some(),
-            "speed",
-            "e.g. `speed 1000 mm/s` after the robot's name",
-        );
-        need(
-            self,
-            at.is_some(),
-            "start position",
-            "e.g. `at (2000, 1000, 0)` after the robot's name",
-        );
+        need(self, arms.is_some(), "arm count", "e.g. `arms 2` after the robot's name");
+        need(self, speed.is_some(), "speed", "e.g. `speed 1000 mm/s` after the robot's name");
+        need(self, at.is_some(), "start position", "e.g. `at (2000, 1000, 0)` after the robot's name");
         if !ok {
             return None;
         }
@@ -831,19 +761,12 @@ impl Resolver {
                 return None;
             }
             let prefix = &p.text[..star];
-            let hits: Vec<usize> = names
-                .modules
-                .iter()
-                .enumerate()
-                .filter(|(_, m)| m.name.starts_with(prefix))
-                .map(|(i, _)| i)
-                .collect();
+            let hits: Vec<usize> =
+                names.modules.iter().enumerate().filter(|(_, m)| m.name.starts_with(prefix)).map(|(i, _)| i).collect();
             if hits.is_empty() {
-                let mut d = Diagnostic::error(
-                    "ctool::resolve::empty-pattern",
-                    format!("`{}` matches no module", p.text),
-                )
-                .with_primary(p.span, format!("no module name starts with `{prefix}`"));
+                let mut d =
+                    Diagnostic::error("ctool::resolve::empty-pattern", format!("`{}` matches no module", p.text))
+                        .with_primary(p.span, format!("no module name starts with `{prefix}`"));
                 let prefixes: Vec<String> = names.modules.iter().map(|m| m.name.clone()).collect();
                 d = match did_you_mean(
                     prefix,
@@ -853,9 +776,7 @@ impl Resolver {
                     }),
                 ) {
                     Some(close) => d.with_help(format!("did you mean `{close}*`?")),
-                    None => d.with_help(format!(
-                        "{context}: check the module names declared in this tool"
-                    )),
+                    None => d.with_help(format!("{context}: check the module names declared in this tool")),
                 };
                 self.err(d);
                 return None;
@@ -865,24 +786,16 @@ impl Resolver {
         if let Some(i) = names.modules.iter().position(|m| m.name == p.text) {
             return Some(vec![i]);
         }
-        let mut d = Diagnostic::error(
-            "ctool::resolve::unknown-module",
-            format!("unknown module `{}`", p.text),
-        );
+        let mut d = Diagnostic::error("ctool::resolve::unknown-module", format!("unknown module `{}`", p.text));
         if names.robots.iter().any(|r| r.name == p.text) {
             d = d
                 .with_primary(p.span, "this is a robot, not a module")
-                .with_help(format!(
-                    "{context} names modules; robots are not places wafers can go"
-                ));
+                .with_help(format!("{context} names modules; robots are not places wafers can go"));
         } else {
             d = d.with_primary(p.span, "not declared");
             d = match did_you_mean(&p.text, names.modules.iter().map(|m| m.name.as_str())) {
                 Some(s) => d.with_help(format!("did you mean `{s}`?")),
-                None => d.with_help(format!(
-                    "declare it, e.g. `module {} at (0, 0, 0) process 10 s`",
-                    p.text
-                )),
+                None => d.with_help(format!("declare it, e.g. `module {} at (0, 0, 0) process 10 s`", p.text)),
             };
         }
         self.err(d);
@@ -903,10 +816,7 @@ impl Resolver {
                                 self.diags.push(
                                     Diagnostic::warning(
                                         "ctool::resolve::duplicate-target",
-                                        format!(
-                                            "`{}` is listed twice in this step",
-                                            names.modules[m].name
-                                        ),
+                                        format!("`{}` is listed twice in this step", names.modules[m].name),
                                     )
                                     .with_primary(p.span, "listed again")
                                     .with_help("remove the repetition"),
@@ -920,11 +830,7 @@ impl Resolver {
                     None => ok = false,
                 }
             }
-            steps.push(Step {
-                modules,
-                spans,
-                span: s.span,
-            });
+            steps.push(Step { modules, spans, span: s.span });
         }
         ok.then_some(steps)
     }
@@ -938,17 +844,18 @@ impl Resolver {
         out: &mut Vec<Action>,
     ) -> bool {
         let mut ok = true;
-        let noops: Vec<&ast::Reach> = r
-            .reach
-            .iter()
-            .filter(|c| c.kind == ast::ReachKind::Noop)
-            .collect();
+        let noops: Vec<&ast::Reach> = r.reach.iter().filter(|c| c.kind == ast::ReachKind::Noop).collect();
         if noops.len() > 1 {
             self.err(
-                Diagnostic::error("ctool::resolve::duplicate-noop", format!("robot `{}` has more than one `noop`", r.name.text))
-                    .with_primary(noops[1].span, "second `noop`")
-                    .with_label(noops[0].span, "first `noop`")
-                    .with_help("a robot has exactly one no-op action; keep one `noop` clause (or none: it then comes first)"),
+                Diagnostic::error(
+                    "ctool::resolve::duplicate-noop",
+                    format!("robot `{}` has more than one `noop`", r.name.text),
+                )
+                .with_primary(noops[1].span, "second `noop`")
+                .with_label(noops[0].span, "first `noop`")
+                .with_help(
+                    "a robot has exactly one no-op action; keep one `noop` clause (or none: it then comes first)",
+                ),
             );
             ok = false;
         }
@@ -1035,26 +942,14 @@ impl Resolver {
             }
             for &(arm, _) in &arms {
                 for &(t, span) in &targets {
-                    out.push(Action {
-                        robot: ri,
-                        command,
-                        arm,
-                        target: Some(t),
-                        span,
-                        clause: c.span,
-                    });
+                    out.push(Action { robot: ri, command, arm, target: Some(t), span, clause: c.span });
                 }
             }
         }
         ok
     }
 
-    fn deadlock(
-        &mut self,
-        d: &ast::Deadlock,
-        names: &Names<'_>,
-        n_steps: Option<usize>,
-    ) -> Option<DeadlockPattern> {
+    fn deadlock(&mut self, d: &ast::Deadlock, names: &Names<'_>, n_steps: Option<usize>) -> Option<DeadlockPattern> {
         let mut ok = true;
         let mut holding: Option<(Vec<(usize, u32, Span)>, Span)> = None;
         let mut full: Option<(Vec<(usize, Span)>, Span)> = None;
@@ -1073,9 +968,7 @@ impl Resolver {
                     )
                     .with_primary(c.span(), "given again here")
                     .with_label(first, "first given here")
-                    .with_help(format!(
-                        "list everything in one `{key}` clause, separated by commas"
-                    )),
+                    .with_help(format!("list everything in one `{key}` clause, separated by commas")),
                 );
                 ok = false;
                 continue;
@@ -1113,9 +1006,7 @@ impl Resolver {
                                         format!("the recipe has no step {k}"),
                                     )
                                     .with_primary(n.span, format!("the recipe has {n_steps} steps"))
-                                    .with_help(format!(
-                                        "steps are numbered 1 to {n_steps} in recipe order"
-                                    )),
+                                    .with_help(format!("steps are numbered 1 to {n_steps} in recipe order")),
                                 );
                                 ok = false;
                             }
@@ -1130,9 +1021,7 @@ impl Resolver {
         let what = d
             .label
             .as_ref()
-            .map_or("this deadlock pattern".to_string(), |l| {
-                format!("deadlock pattern \"{}\"", l.text)
-            });
+            .map_or("this deadlock pattern".to_string(), |l| format!("deadlock pattern \"{}\"", l.text));
         if holding.is_none() {
             self.err(
                 Diagnostic::error("ctool::resolve::deadlock-without-holding", format!("{what} names no robot arm"))
@@ -1143,12 +1032,9 @@ impl Resolver {
         }
         if steps.is_none() {
             self.err(
-                Diagnostic::error(
-                    "ctool::resolve::deadlock-without-step",
-                    format!("{what} has no `step` clause"),
-                )
-                .with_primary(d.span.start_span(8), "here")
-                .with_help("add the recipe step of the wafer whose pick it forbids, e.g. `step 2`"),
+                Diagnostic::error("ctool::resolve::deadlock-without-step", format!("{what} has no `step` clause"))
+                    .with_primary(d.span.start_span(8), "here")
+                    .with_help("add the recipe step of the wafer whose pick it forbids, e.g. `step 2`"),
             );
             ok = false;
         }
@@ -1164,14 +1050,7 @@ impl Resolver {
         }
         Some(DeadlockPattern {
             label: d.label.as_ref().map(|l| l.text.clone()),
-            holding: holding
-                .iter()
-                .map(|&(r, a, s)| ArmRef {
-                    robot: r,
-                    arm: a,
-                    span: s,
-                })
-                .collect(),
+            holding: holding.iter().map(|&(r, a, s)| ArmRef { robot: r, arm: a, span: s }).collect(),
             full: full
                 .map(|f| f.0)
                 .unwrap_or_default()
@@ -1188,38 +1067,21 @@ impl Resolver {
     fn arm_ref(&mut self, it: &Ident, names: &Names<'_>) -> Option<(usize, u32, Span)> {
         let Some(dot) = it.text.rfind('.') else {
             self.err(
-                Diagnostic::error(
-                    "ctool::resolve::bad-arm-ref",
-                    format!("`{}` is not an arm", it.text),
-                )
-                .with_primary(it.span, "expected `ROBOT.ARM`")
-                .with_help(format!(
-                    "name the robot and the arm number, e.g. `{}.1`",
-                    it.text
-                )),
+                Diagnostic::error("ctool::resolve::bad-arm-ref", format!("`{}` is not an arm", it.text))
+                    .with_primary(it.span, "expected `ROBOT.ARM`")
+                    .with_help(format!("name the robot and the arm number, e.g. `{}.1`", it.text)),
             );
             return None;
         };
         let (rname, arm) = (&it.text[..dot], &it.text[dot + 1..]);
         let Some(ri) = names.robots.iter().position(|r| r.name == rname) else {
-            let mut d = Diagnostic::error(
-                "ctool::resolve::unknown-robot",
-                format!("unknown robot `{rname}`"),
-            )
-            .with_primary(
-                Span::new(it.span.start, it.span.start + dot),
-                "no robot has this name",
-            );
+            let mut d = Diagnostic::error("ctool::resolve::unknown-robot", format!("unknown robot `{rname}`"))
+                .with_primary(Span::new(it.span.start, it.span.start + dot), "no robot has this name");
             d = match did_you_mean(rname, names.robots.iter().map(|r| r.name.as_str())) {
                 Some(s) => d.with_help(format!("did you mean `{s}`?")),
                 None => d.with_help(format!(
                     "robots declared in this tool: {}",
-                    names
-                        .robots
-                        .iter()
-                        .map(|r| format!("`{}`", r.name))
-                        .collect::<Vec<_>>()
-                        .join(", ")
+                    names.robots.iter().map(|r| format!("`{}`", r.name)).collect::<Vec<_>>().join(", ")
                 )),
             };
             self.err(d);
@@ -1231,19 +1093,12 @@ impl Resolver {
             Ok(a) if a >= 1 && a <= robot.arms => Some((ri, a, it.span)),
             _ => {
                 self.err(
-                    Diagnostic::error(
-                        "ctool::resolve::no-such-arm",
-                        format!("robot `{rname}` has no arm `{arm}`"),
-                    )
-                    .with_primary(
-                        arm_span,
-                        format!(
-                            "`{rname}` has {} arm{}",
-                            robot.arms,
-                            if robot.arms == 1 { "" } else { "s" }
-                        ),
-                    )
-                    .with_help(format!("arms are numbered 1 to {}", robot.arms)),
+                    Diagnostic::error("ctool::resolve::no-such-arm", format!("robot `{rname}` has no arm `{arm}`"))
+                        .with_primary(
+                            arm_span,
+                            format!("`{rname}` has {} arm{}", robot.arms, if robot.arms == 1 { "" } else { "s" }),
+                        )
+                        .with_help(format!("arms are numbered 1 to {}", robot.arms)),
                 );
                 None
             }
@@ -1260,29 +1115,19 @@ impl Resolver {
                     format!("unknown setting `{}` in `{}`", e.key.text, b.kind.keyword()),
                 )
                 .with_primary(e.key.span, "unknown");
-                let list = known
-                    .iter()
-                    .map(|k| format!("`{k}`"))
-                    .collect::<Vec<_>>()
-                    .join(", ");
+                let list = known.iter().map(|k| format!("`{k}`")).collect::<Vec<_>>().join(", ");
                 d = match did_you_mean(&e.key.text, known.iter().copied()) {
-                    Some(s) => d.with_help(format!(
-                        "did you mean `{s}`? (`{}` takes {list})",
-                        b.kind.keyword()
-                    )),
+                    Some(s) => d.with_help(format!("did you mean `{s}`? (`{}` takes {list})", b.kind.keyword())),
                     None => d.with_help(format!("`{}` takes {list}", b.kind.keyword())),
                 };
                 self.err(d);
                 ok = false;
             } else if let Some(first) = seen.get(e.key.text.as_str()) {
                 self.err(
-                    Diagnostic::error(
-                        "ctool::resolve::duplicate-setting",
-                        format!("`{}` is given twice", e.key.text),
-                    )
-                    .with_primary(e.key.span, "given again here")
-                    .with_label(*first, "first given here")
-                    .with_help(format!("keep one `{}`", e.key.text)),
+                    Diagnostic::error("ctool::resolve::duplicate-setting", format!("`{}` is given twice", e.key.text))
+                        .with_primary(e.key.span, "given again here")
+                        .with_label(*first, "first given here")
+                        .with_help(format!("keep one `{}`", e.key.text)),
                 );
                 ok = false;
             } else {
@@ -1297,12 +1142,9 @@ impl Resolver {
             ast::SettingValue::Quantity(q) => Some(q),
             ast::SettingValue::Word(w) => {
                 self.err(
-                    Diagnostic::error(
-                        "ctool::resolve::expected-number",
-                        format!("`{}` takes a number", e.key.text),
-                    )
-                    .with_primary(w.span, "not a number")
-                    .with_help(format!("write e.g. `{} 1`", e.key.text)),
+                    Diagnostic::error("ctool::resolve::expected-number", format!("`{}` takes a number", e.key.text))
+                        .with_primary(w.span, "not a number")
+                        .with_help(format!("write e.g. `{} 1`", e.key.text)),
                 );
                 None
             }
@@ -1322,9 +1164,12 @@ impl Resolver {
             match self.plain(q, "a reward weight") {
                 Some(v) if v < 0.0 => {
                     self.err(
-                        Diagnostic::error("ctool::resolve::negative-weight", format!("reward weight `{}` is negative", e.key.text))
-                            .with_primary(q.span, "negative")
-                            .with_help("weights are >= 0; penalties (`idle_move`, `pending_time`) already subtract"),
+                        Diagnostic::error(
+                            "ctool::resolve::negative-weight",
+                            format!("reward weight `{}` is negative", e.key.text),
+                        )
+                        .with_primary(q.span, "negative")
+                        .with_help("weights are >= 0; penalties (`idle_move`, `pending_time`) already subtract"),
                     );
                     ok = false;
                 }
@@ -1376,20 +1221,13 @@ impl Resolver {
                 ok = false;
                 continue;
             };
-            let what = if key == "horizon" {
-                "the episode length"
-            } else {
-                "the time step"
-            };
+            let what = if key == "horizon" { "the episode length" } else { "the time step" };
             match self.quantity(q, Dim::Time, what) {
                 Some(v) if key == "horizon" && v <= 0.0 => {
                     self.err(
-                        Diagnostic::error(
-                            "ctool::resolve::out-of-range",
-                            "the episode length must be positive",
-                        )
-                        .with_primary(q.span, "not positive")
-                        .with_help("write e.g. `horizon 1000 s`"),
+                        Diagnostic::error("ctool::resolve::out-of-range", "the episode length must be positive")
+                            .with_primary(q.span, "not positive")
+                            .with_help("write e.g. `horizon 1000 s`"),
                     );
                     ok = false;
                 }
@@ -1409,22 +1247,14 @@ impl Resolver {
         let mut ok = self.check_keys(b, &["selection", "pair_actions", "random_init_states"]);
         for e in &b.entries {
             match (e.key.text.as_str(), &e.value) {
-                ("selection", ast::SettingValue::Word(w)) if w.text == "sequential" => {
-                    o.sequential = true
-                }
-                ("selection", ast::SettingValue::Word(w)) if w.text == "free" => {
-                    o.sequential = false
-                }
+                ("selection", ast::SettingValue::Word(w)) if w.text == "sequential" => o.sequential = true,
+                ("selection", ast::SettingValue::Word(w)) if w.text == "free" => o.sequential = false,
                 ("selection", v) => {
                     self.bad_word(v.span(), "selection", "`sequential` or `free`");
                     ok = false;
                 }
-                ("pair_actions", ast::SettingValue::Word(w)) if w.text == "on" => {
-                    o.pair_actions = true
-                }
-                ("pair_actions", ast::SettingValue::Word(w)) if w.text == "off" => {
-                    o.pair_actions = false
-                }
+                ("pair_actions", ast::SettingValue::Word(w)) if w.text == "on" => o.pair_actions = true,
+                ("pair_actions", ast::SettingValue::Word(w)) if w.text == "off" => o.pair_actions = false,
                 ("pair_actions", v) => {
                     self.bad_word(v.span(), "pair_actions", "`on` or `off`");
                     ok = false;
@@ -1434,10 +1264,7 @@ impl Resolver {
                         ok = false;
                         continue;
                     };
-                    match self
-                        .plain(q, "a count")
-                        .and_then(|_| self.integer(&q.number, "a count", 0))
-                    {
+                    match self.plain(q, "a count").and_then(|_| self.integer(&q.number, "a count", 0)) {
                         Some(v) => o.random_init_states = v as u32,
                         None => ok = false,
                     }
@@ -1450,12 +1277,9 @@ impl Resolver {
 
     fn bad_word(&mut self, span: Span, key: &str, allowed: &str) {
         self.err(
-            Diagnostic::error(
-                "ctool::resolve::bad-value",
-                format!("`{key}` takes {allowed}"),
-            )
-            .with_primary(span, "not allowed here")
-            .with_help(format!("write `{key}` followed by {allowed}")),
+            Diagnostic::error("ctool::resolve::bad-value", format!("`{key}` takes {allowed}"))
+                .with_primary(span, "not allowed here")
+                .with_help(format!("write `{key}` followed by {allowed}")),
         );
     }
 }

@@ -359,9 +359,7 @@ impl DeadlockClause {
     /// The clause's span.
     pub fn span(&self) -> Span {
         match self {
-            DeadlockClause::Holding(_, s)
-            | DeadlockClause::Full(_, s)
-            | DeadlockClause::Step(_, s) => *s,
+            DeadlockClause::Holding(_, s) | DeadlockClause::Full(_, s) | DeadlockClause::Step(_, s) => *s,
         }
     }
 }

@@ -57,32 +57,18 @@ impl Diagnostic {
 
     /// A new warning with the given code and message.
     pub fn warning(code: impl Into<String>, message: impl Into<String>) -> Self {
-        Diagnostic {
-            severity: Severity::Warning,
-            ..Diagnostic::error(code, message)
-        }
+        Diagnostic { severity: Severity::Warning, ..Diagnostic::error(code, message) }
     }
 
     /// Adds the primary label.
     pub fn with_primary(mut self, span: Span, message: impl Into<String>) -> Self {
-        self.labels.insert(
-            0,
-            Label {
-                span,
-                message: message.into(),
-                primary: true,
-            },
-        );
+        self.labels.insert(0, Label { span, message: message.into(), primary: true });
         self
     }
 
     /// Adds a secondary label.
     pub fn with_label(mut self, span: Span, message: impl Into<String>) -> Self {
-        self.labels.push(Label {
-            span,
-            message: message.into(),
-            primary: false,
-        });
+        self.labels.push(Label { span, message: message.into(), primary: false });
         self
     }
 
@@ -99,11 +85,7 @@ impl Diagnostic {
 
     /// The span of the primary label, if any.
     pub fn primary_span(&self) -> Option<Span> {
-        self.labels
-            .iter()
-            .find(|l| l.primary)
-            .or(self.labels.first())
-            .map(|l| l.span)
+        self.labels.iter().find(|l| l.primary).or(self.labels.first()).map(|l| l.span)
     }
 }
 
@@ -129,9 +111,7 @@ impl miette::Diagnostic for Diagnostic {
     }
 
     fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
-        self.help
-            .as_ref()
-            .map(|h| Box::new(h) as Box<dyn fmt::Display>)
+        self.help.as_ref().map(|h| Box::new(h) as Box<dyn fmt::Display>)
     }
 
     fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
@@ -139,11 +119,7 @@ impl miette::Diagnostic for Diagnostic {
             return None;
         }
         Some(Box::new(self.labels.iter().map(|l| {
-            let text = if l.message.is_empty() {
-                None
-            } else {
-                Some(l.message.clone())
-            };
+            let text = if l.message.is_empty() { None } else { Some(l.message.clone()) };
             let span = miette::SourceSpan::new(l.span.start.into(), l.span.len());
             if l.primary {
                 miette::LabeledSpan::new_primary_with_span(text, span)

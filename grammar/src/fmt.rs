@@ -12,13 +12,7 @@ const MAX_WIDTH: usize = 100;
 /// and blank lines).
 pub fn format(file: &File, src: &str) -> String {
     let comments = lex::scan(src).map(|s| s.comments).unwrap_or_default();
-    let mut p = Printer {
-        src,
-        comments,
-        next: 0,
-        out: String::new(),
-        last_end: 0,
-    };
+    let mut p = Printer { src, comments, next: 0, out: String::new(), last_end: 0 };
     p.tool(&file.tool);
     p.out
 }
@@ -46,10 +40,7 @@ impl Printer<'_> {
                 self.out.push_str(&c.text);
                 self.out.push('\n');
             } else {
-                if gap.matches('\n').count() >= 2
-                    && !self.out.ends_with("{\n")
-                    && !self.out.is_empty()
-                {
+                if gap.matches('\n').count() >= 2 && !self.out.ends_with("{\n") && !self.out.is_empty() {
                     self.out.push('\n');
                 }
                 for (i, line) in c.text.lines().enumerate() {
@@ -124,17 +115,12 @@ impl Printer<'_> {
                 self.end(span);
             }
             Item::Module(m) => {
-                self.out
-                    .push_str(&format!("{} {}", m.kind.keyword(), m.name.text));
+                self.out.push_str(&format!("{} {}", m.kind.keyword(), m.name.text));
                 for a in &m.attrs {
                     match a {
                         ModuleAttr::At(p, _) => self.out.push_str(&format!(" at {}", position(p))),
-                        ModuleAttr::Process(q, _) => {
-                            self.out.push_str(&format!(" process {}", quantity(q)))
-                        }
-                        ModuleAttr::Wafers(n, _) => {
-                            self.out.push_str(&format!(" wafers {}", n.text))
-                        }
+                        ModuleAttr::Process(q, _) => self.out.push_str(&format!(" process {}", quantity(q))),
+                        ModuleAttr::Wafers(n, _) => self.out.push_str(&format!(" wafers {}", n.text)),
                     }
                 }
                 self.end(span);
@@ -160,15 +146,10 @@ impl Printer<'_> {
         for c in &r.reach {
             self.begin(c.span, 2);
             let targets = names(&c.targets);
-            let arms = c.arms.as_ref().map(|a| {
-                format!(
-                    " arm {}",
-                    a.iter()
-                        .map(|n| n.text.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )
-            });
+            let arms = c
+                .arms
+                .as_ref()
+                .map(|a| format!(" arm {}", a.iter().map(|n| n.text.as_str()).collect::<Vec<_>>().join(", ")));
             let arms = arms.unwrap_or_default();
             match c.kind {
                 ReachKind::Pick => self.out.push_str(&format!("pick{arms} from {targets}")),
@@ -192,13 +173,7 @@ impl Printer<'_> {
         let steps: Vec<String> = r
             .steps
             .iter()
-            .map(|s| {
-                if s.bracketed {
-                    format!("[{}]", names(&s.patterns))
-                } else {
-                    names(&s.patterns)
-                }
-            })
+            .map(|s| if s.bracketed { format!("[{}]", names(&s.patterns)) } else { names(&s.patterns) })
             .collect();
         let one_line = format!("recipe {}", steps.join(" -> "));
         if one_line.len() + INDENT.len() <= MAX_WIDTH {
@@ -224,17 +199,11 @@ impl Printer<'_> {
         for c in &d.clauses {
             self.begin(c.span(), 2);
             match c {
-                DeadlockClause::Holding(n, _) => {
-                    self.out.push_str(&format!("holding {}", names(n)))
-                }
+                DeadlockClause::Holding(n, _) => self.out.push_str(&format!("holding {}", names(n))),
                 DeadlockClause::Full(n, _) => self.out.push_str(&format!("full {}", names(n))),
-                DeadlockClause::Step(n, _) => self.out.push_str(&format!(
-                    "step {}",
-                    n.iter()
-                        .map(|x| x.text.as_str())
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                )),
+                DeadlockClause::Step(n, _) => self
+                    .out
+                    .push_str(&format!("step {}", n.iter().map(|x| x.text.as_str()).collect::<Vec<_>>().join(", "))),
             }
             self.end(c.span());
         }
@@ -265,19 +234,9 @@ fn quantity(q: &Quantity) -> String {
 }
 
 fn position(p: &Position) -> String {
-    format!(
-        "({})",
-        p.coords
-            .iter()
-            .map(|c| c.text.as_str())
-            .collect::<Vec<_>>()
-            .join(", ")
-    )
+    format!("({})", p.coords.iter().map(|c| c.text.as_str()).collect::<Vec<_>>().join(", "))
 }
 
 fn names(n: &[Ident]) -> String {
-    n.iter()
-        .map(|i| i.text.as_str())
-        .collect::<Vec<_>>()
-        .join(", ")
+    n.iter().map(|i| i.text.as_str()).collect::<Vec<_>>().join(", ")
 }

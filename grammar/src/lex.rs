@@ -70,12 +70,9 @@ pub fn scan(src: &str) -> Result<Scan, Diagnostic> {
                     i += 1;
                 }
                 if i >= b.len() || b[i] == b'\n' {
-                    return Err(Diagnostic::error(
-                        "ctool::syntax::unterminated-string",
-                        "unterminated string",
-                    )
-                    .with_primary(Span::new(start, i), "this string is never closed")
-                    .with_help("end the string with `\"` on the same line"));
+                    return Err(Diagnostic::error("ctool::syntax::unterminated-string", "unterminated string")
+                        .with_primary(Span::new(start, i), "this string is never closed")
+                        .with_help("end the string with `\"` on the same line"));
                 }
                 i += 1;
             }

@@ -20,9 +20,7 @@ pub fn parse(src: &str) -> Result<File, Diagnostics> {
         Err(e) => return Err(Diagnostics(vec![pest_error(src, &e)])),
     };
     let file = pairs.next().expect("file rule");
-    let mut b = Builder {
-        errors: Diagnostics::new(),
-    };
+    let mut b = Builder { errors: Diagnostics::new() };
     let tool = b.tool(file.into_inner().next().expect("tool"));
     if b.errors.is_empty() {
         Ok(File { tool })
@@ -52,40 +50,23 @@ impl Builder {
                 _ => items.push(self.item(c)),
             }
         }
-        Tool {
-            name: name.expect("tool name"),
-            items,
-            span,
-        }
+        Tool { name: name.expect("tool name"), items, span }
     }
 
     fn item(&mut self, p: Pair<'_, Rule>) -> Item {
         let span = span_of(&p);
         match p.as_rule() {
             Rule::handling => {
-                let q = p
-                    .into_inner()
-                    .find(|c| c.as_rule() == Rule::quantity)
-                    .expect("quantity");
-                Item::Handling(Handling {
-                    value: self.quantity(q),
-                    span,
-                })
+                let q = p.into_inner().find(|c| c.as_rule() == Rule::quantity).expect("quantity");
+                Item::Handling(Handling { value: self.quantity(q), span })
             }
             Rule::variation => {
                 let q = p.into_inner().find(|c| c.as_rule() == Rule::quantity);
-                Item::Variation(Variation {
-                    value: q.map(|q| self.quantity(q)),
-                    span,
-                })
+                Item::Variation(Variation { value: q.map(|q| self.quantity(q)), span })
             }
             Rule::start => {
                 let full = p.into_inner().any(|c| c.as_rule() == Rule::kw_full);
-                let state = if full {
-                    StartState::Full
-                } else {
-                    StartState::Empty
-                };
+                let state = if full { StartState::Full } else { StartState::Empty };
                 Item::Start(Start { state, span })
             }
             Rule::module_decl => Item::Module(self.module(p)),
@@ -119,13 +100,7 @@ impl Builder {
                 _ => ModuleAttr::Wafers(self.number(&v), aspan),
             });
         }
-        ModuleDecl {
-            kind,
-            kind_span: span_of(&kw),
-            name,
-            attrs,
-            span,
-        }
+        ModuleDecl { kind, kind_span: span_of(&kw), name, attrs, span }
     }
 
     fn robot(&mut self, p: Pair<'_, Rule>) -> RobotDecl {
@@ -155,13 +130,7 @@ impl Builder {
                 _ => reach.push(self.reach(c)),
             }
         }
-        RobotDecl {
-            name: name.expect("robot name"),
-            attrs,
-            reach,
-            span,
-            body_span: Span::new(body_start, span.end),
-        }
+        RobotDecl { name: name.expect("robot name"), attrs, reach, span, body_span: Span::new(body_start, span.end) }
     }
 
     fn reach(&mut self, p: Pair<'_, Rule>) -> Reach {
@@ -184,12 +153,7 @@ impl Builder {
                 _ => {}
             }
         }
-        Reach {
-            kind,
-            arms,
-            targets,
-            span,
-        }
+        Reach { kind, arms, targets, span }
     }
 
     fn recipe(&mut self, p: Pair<'_, Rule>) -> Recipe {
@@ -211,11 +175,7 @@ impl Builder {
                         _ => {}
                     }
                 }
-                RecipeStep {
-                    patterns,
-                    bracketed,
-                    span: sspan,
-                }
+                RecipeStep { patterns, bracketed, span: sspan }
             })
             .collect();
         Recipe { steps, span }
@@ -230,10 +190,7 @@ impl Builder {
             match c.as_rule() {
                 Rule::string => {
                     let inner = c.into_inner().next().expect("string inner");
-                    label = Some(StringLit {
-                        text: inner.as_str().to_string(),
-                        span: cspan,
-                    });
+                    label = Some(StringLit { text: inner.as_str().to_string(), span: cspan });
                 }
                 Rule::clause_holding => {
                     let l = c.into_inner().nth(1).expect("names");
@@ -250,11 +207,7 @@ impl Builder {
                 _ => {}
             }
         }
-        Deadlock {
-            label,
-            clauses,
-            span,
-        }
+        Deadlock { label, clauses, span }
     }
 
     fn settings(&mut self, p: Pair<'_, Rule>) -> SettingsBlock {
@@ -278,18 +231,9 @@ impl Builder {
             } else {
                 SettingValue::Word(ident(&v))
             };
-            entries.push(Setting {
-                key,
-                value,
-                span: sspan,
-            });
+            entries.push(Setting { key, value, span: sspan });
         }
-        SettingsBlock {
-            kind,
-            kind_span: span_of(&kw),
-            entries,
-            span,
-        }
+        SettingsBlock { kind, kind_span: span_of(&kw), entries, span }
     }
 
     fn quantity(&mut self, p: Pair<'_, Rule>) -> Quantity {
@@ -302,19 +246,12 @@ impl Builder {
 
     fn position(&mut self, p: Pair<'_, Rule>) -> Position {
         let span = span_of(&p);
-        let coords = p
-            .into_inner()
-            .filter(|c| c.as_rule() == Rule::number)
-            .map(|c| self.number(&c))
-            .collect();
+        let coords = p.into_inner().filter(|c| c.as_rule() == Rule::number).map(|c| self.number(&c)).collect();
         Position { coords, span }
     }
 
     fn number_list(&mut self, p: Pair<'_, Rule>) -> Vec<Number> {
-        p.into_inner()
-            .filter(|c| c.as_rule() == Rule::number)
-            .map(|c| self.number(&c))
-            .collect()
+        p.into_inner().filter(|c| c.as_rule() == Rule::number).map(|c| self.number(&c)).collect()
     }
 
     fn number(&mut self, p: &Pair<'_, Rule>) -> Number {
@@ -324,12 +261,9 @@ impl Builder {
             Some(v) => v,
             None => {
                 self.errors.push(
-                    Diagnostic::error(
-                        "ctool::syntax::bad-number",
-                        format!("invalid number `{text}`"),
-                    )
-                    .with_primary(span, "not a number")
-                    .with_help("write a decimal number such as `45`, `1.5` or `1_000`"),
+                    Diagnostic::error("ctool::syntax::bad-number", format!("invalid number `{text}`"))
+                        .with_primary(span, "not a number")
+                        .with_help("write a decimal number such as `45`, `1.5` or `1_000`"),
                 );
                 0.0
             }
@@ -355,17 +289,11 @@ pub fn parse_number(text: &str) -> Option<f64> {
 }
 
 fn ident(p: &Pair<'_, Rule>) -> Ident {
-    Ident {
-        text: p.as_str().to_string(),
-        span: span_of(p),
-    }
+    Ident { text: p.as_str().to_string(), span: span_of(p) }
 }
 
 fn name_list(p: Pair<'_, Rule>) -> Vec<Ident> {
-    p.into_inner()
-        .filter(|c| c.as_rule() == Rule::name)
-        .map(|c| ident(&c))
-        .collect()
+    p.into_inner().filter(|c| c.as_rule() == Rule::name).map(|c| ident(&c)).collect()
 }
 
 // ------------------------------------------------------- syntax diagnostics
@@ -493,13 +421,7 @@ fn token_len(src: &str, pos: usize) -> usize {
     };
     let is_word = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '*' | '%' | '/');
     if is_word(first) || first == '-' || first == '+' {
-        first.len_utf8()
-            + rest
-                .chars()
-                .skip(1)
-                .take_while(|&c| is_word(c))
-                .map(char::len_utf8)
-                .sum::<usize>()
+        first.len_utf8() + rest.chars().skip(1).take_while(|&c| is_word(c)).map(char::len_utf8).sum::<usize>()
     } else {
         first.len_utf8()
     }
@@ -534,10 +456,7 @@ fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     // Collapse the long lists into their meaning.
     let mut summary: Vec<String> = Vec::new();
     let stmt_kw: Vec<&str> = STATEMENTS.iter().map(|s| *s).collect();
-    let n_stmt = expected
-        .iter()
-        .filter(|d| stmt_kw.iter().any(|k| **d == format!("`{k}`")))
-        .count();
+    let n_stmt = expected.iter().filter(|d| stmt_kw.iter().any(|k| **d == format!("`{k}`"))).count();
     let reach = ["`pick`", "`place`", "`move`", "`noop`"];
     let n_reach = expected.iter().filter(|d| reach.contains(d)).count();
     let mut rest: Vec<&str> = expected.clone();
@@ -553,11 +472,8 @@ fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     let summary_refs: Vec<&str> = summary.iter().map(String::as_str).collect();
     let found = token_at(src, pos);
     let len = token_len(src, pos).max(if pos < src.len() { 1 } else { 0 });
-    let label = if summary.is_empty() {
-        "unexpected here".to_string()
-    } else {
-        format!("expected {}", join_or(&summary_refs))
-    };
+    let label =
+        if summary.is_empty() { "unexpected here".to_string() } else { format!("expected {}", join_or(&summary_refs)) };
     let mut d = Diagnostic::error("ctool::syntax::unexpected", format!("unexpected {found}"))
         .with_primary(Span::new(pos, pos + len), label);
 
@@ -565,23 +481,19 @@ fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     let word = found.trim_matches('`');
     let kw_candidates: Vec<&str> = expected
         .iter()
-        .filter(|d| {
-            d.starts_with('`')
-                && d[1..]
-                    .chars()
-                    .next()
-                    .is_some_and(|c| c.is_ascii_alphabetic())
-        })
+        .filter(|d| d.starts_with('`') && d[1..].chars().next().is_some_and(|c| c.is_ascii_alphabetic()))
         .map(|d| d.trim_matches('`'))
         .collect();
     let open = lex::open_brackets(src, pos);
-    let expects_close = rules
-        .iter()
-        .any(|r| matches!(r, Rule::rbrace | Rule::rparen | Rule::rbracket));
-    if let Some(kw) =
-        did_you_mean(word, kw_candidates.iter().copied()).filter(|_| found != "end of file")
-    {
+    let expects_close = rules.iter().any(|r| matches!(r, Rule::rbrace | Rule::rparen | Rule::rbracket));
+    let is_word = word.chars().next().is_some_and(|c| c.is_ascii_alphabetic());
+    let at_statement = n_stmt >= 4;
+    if let Some(kw) = did_you_mean(word, kw_candidates.iter().copied()).filter(|_| found != "end of file") {
         d = d.with_help(format!("did you mean `{kw}`?"));
+    } else if is_word && at_statement {
+        let list: Vec<String> = STATEMENTS.iter().map(|s| format!("`{s}`")).collect();
+        let refs: Vec<&str> = list.iter().map(String::as_str).collect();
+        d = d.with_help(format!("`{word}` is not a statement; statements start with {}", join_or(&refs)));
     } else if let (true, Some(&(c, at))) = (expects_close, open.last()) {
         let close = match c {
             '{' => '}',
@@ -591,23 +503,6 @@ fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
         d = d
             .with_label(Span::new(at, at + 1), format!("this `{c}` is still open"))
             .with_help(format!("close the block with `{close}` before this point"));
-    } else if word.chars().next().is_some_and(|c| c.is_ascii_alphabetic())
-        && rules
-            .iter()
-            .any(|r| matches!(r, Rule::kw_handling | Rule::kw_module))
-    {
-        d = d.with_help(format!(
-            "`{word}` is not a statement; statements start with {}",
-            join_or(
-                &STATEMENTS
-                    .iter()
-                    .map(|s| format!("`{s}`"))
-                    .collect::<Vec<_>>()
-                    .iter()
-                    .map(String::as_str)
-                    .collect::<Vec<_>>()
-            )
-        ));
     } else {
         d = d.with_help("see docs/language.md for the syntax of each statement");
     }

@@ -1,0 +1,334 @@
+//! Lowering: a resolved, checked tool becomes a [`Program`]: the action
+//! table, the observation layout, the progress constants and the mask
+//! bytecode (the rules of semantics §4.2 and §5 for every action, with the
+//! constant parts folded away).
+
+use crate::bytecode::{DeadlockGuard, Instr, MaskCode, Op, Reason, SrcRef};
+use crate::model::{Command, ModuleKind, Tool};
+use crate::program::*;
+use crate::transfer::source_steps;
+use ctool_grammar::ast::Span;
+use std::collections::BTreeMap;
+
+/// Python's `round(x, digits)` for the values the reference rounds: the
+/// correctly rounded decimal (ties to even on the exact binary value).
+pub fn py_round(x: f64, digits: usize) -> f64 {
+    format!("{x:.digits$}").parse().expect("a formatted float parses")
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let (dx, dy, dz) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    (dx * dx + dy * dy + dz * dz).sqrt()
+}
+
+fn line_col(src: &str, offset: usize) -> (u32, u32) {
+    let offset = offset.min(src.len());
+    let before = &src[..offset];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line as u32, col as u32)
+}
+
+fn bits(steps: &[u32]) -> u64 {
+    steps.iter().filter(|&&k| k < 64).fold(0, |b, &k| b | 1 << k)
+}
+
+/// Lowers a tool; `src` is its source text (for source locations).
+pub fn lower(tool: &Tool, src: &str) -> Program {
+    let k_max = tool.recipe.len() as u32;
+    let lp = tool.loadport();
+    let modules: Vec<ProgModule> = tool
+        .modules
+        .iter()
+        .map(|m| ProgModule {
+            name: m.name.clone(),
+            kind: m.kind,
+            position: m.position,
+            process_time: m.process_time,
+            steps: m.steps.clone(),
+            step_bits: bits(&m.steps),
+        })
+        .collect();
+    let robots: Vec<ProgRobot> = tool
+        .robots
+        .iter()
+        .map(|r| ProgRobot {
+            name: r.name.clone(),
+            arms: r.arms,
+            speed: r.speed,
+            position: r.position,
+            first_action: r.actions.start as u32,
+            action_count: r.actions.len() as u32,
+        })
+        .collect();
+    let actions: Vec<ProgAction> = tool
+        .actions
+        .iter()
+        .enumerate()
+        .map(|(i, a)| {
+            let (line, column) = line_col(src, a.span.start);
+            ProgAction {
+                id: i as u32,
+                robot: a.robot as u32,
+                command: a.command,
+                arm: a.arm,
+                target: a.target.map(|t| t as u32),
+                line,
+                column,
+            }
+        })
+        .collect();
+    let deadlocks = tool
+        .deadlocks
+        .iter()
+        .map(|d| ProgDeadlock {
+            label: d.label.clone(),
+            holding: d.holding.iter().map(|h| (h.robot as u32, h.arm)).collect(),
+            full: d.full.iter().map(|f| f.module as u32).collect(),
+            steps: d.steps.clone(),
+            robots: d.robots.iter().map(|&r| r as u32).collect(),
+            line: line_col(src, d.span.start).0,
+        })
+        .collect();
+
+    let mut p = Program {
+        format_version: FORMAT_VERSION,
+        hash: String::new(),
+        tool: tool.name.clone(),
+        handling: tool.handling,
+        variation: tool.variation,
+        start: tool.start,
+        wafers: tool.wafers,
+        modules,
+        loadport: lp as u32,
+        robots,
+        recipe: tool.recipe.iter().map(|s| s.modules.iter().map(|&m| m as u32).collect()).collect(),
+        actions,
+        observation: observation(tool),
+        progress: progress(tool),
+        reward: tool.reward,
+        run: tool.run,
+        options: tool.options,
+        deadlocks,
+        masks: masks(tool, src, k_max),
+    };
+    p.hash = p.content_hash();
+    p
+}
+
+fn observation(tool: &Tool) -> ObsLayout {
+    let n_units = tool.modules.len() as u32;
+    let n_robots = tool.robots.len() as u32;
+    let unit_rows = match tool.padding.units {
+        Some(u) if u > 0 => u.max(n_units),
+        _ => n_units,
+    };
+    let robot_rows = match tool.padding.robots {
+        Some(r) if r > 0 => r.max(n_robots),
+        _ => n_robots,
+    };
+    // The reference normalises by the longest process time of its `unit`
+    // modules (airlocks and the load port excluded) and by the largest module
+    // coordinate; a tool where those are 0 would divide by zero there, so
+    // ctool falls back to a scale of 1.
+    let max_p = tool
+        .modules
+        .iter()
+        .filter(|m| matches!(m.kind, ModuleKind::Process | ModuleKind::Buffer))
+        .map(|m| m.process_time)
+        .fold(0.0, f64::max);
+    let max_c = tool.modules.iter().flat_map(|m| m.position).fold(0.0, f64::max);
+    let robot_offset = unit_rows * 8;
+    let time_offset = robot_offset + robot_rows * 20;
+    ObsLayout {
+        unit_width: 8,
+        robot_width: 20,
+        unit_rows,
+        robot_rows,
+        robot_offset,
+        time_offset,
+        len: time_offset + 1,
+        time_scale: if max_p > 0.0 { py_round(1.0 / max_p, 4) } else { 1.0 },
+        waypoint_scale: py_round(1.0 / tool.recipe.len() as f64, 4),
+        position_scale: if max_c > 0.0 { py_round(1.0 / max_c, 4) } else { 1.0 },
+        wafer_id_scale: py_round(1.0 / 1000.0, 5),
+        time_value_scale: 0.1,
+    }
+}
+
+fn progress(tool: &Tool) -> Progress {
+    let k_max = tool.recipe.len();
+    let lp = tool.loadport();
+    let mut p = Vec::with_capacity(k_max);
+    let mut d = vec![0.0];
+    for (k, step) in tool.recipe.iter().enumerate() {
+        let last = *step.modules.last().expect("steps are not empty");
+        p.push(if step.modules.contains(&lp) { 0.0 } else { tool.modules[last].process_time });
+        if k == 0 {
+            continue;
+        }
+        let a = tool.recipe[k - 1].modules[0];
+        let b = step.modules[0];
+        // The first robot (in action order) with a pick on `a` and a place
+        // on `b`; the reference falls back to 1 mm/s when there is none.
+        let speed = tool
+            .robots
+            .iter()
+            .find(|r| {
+                let acts = &tool.actions[r.actions.clone()];
+                acts.iter().any(|x| x.command == Command::Pick && x.target == Some(a))
+                    && acts.iter().any(|x| x.command == Command::Place && x.target == Some(b))
+            })
+            .map_or(1.0, |r| r.speed);
+        d.push(py_round(dist(tool.modules[a].position, tool.modules[b].position) / speed, 5));
+    }
+    let mut ap = vec![0.0];
+    for &x in &p {
+        ap.push(ap.last().unwrap() + x);
+    }
+    let mut am = vec![0.0];
+    for &x in &d[1..] {
+        am.push(am.last().unwrap() + x);
+    }
+    let done_value = ap[k_max] + am[k_max - 1];
+    Progress { p, d, ap, am, done_value }
+}
+
+struct Sources<'a> {
+    src: &'a str,
+    list: Vec<SrcRef>,
+    index: BTreeMap<(usize, usize, String), u32>,
+}
+
+impl Sources<'_> {
+    fn get(&mut self, span: Span, what: String) -> u32 {
+        let key = (span.start, span.end, what.clone());
+        if let Some(&i) = self.index.get(&key) {
+            return i;
+        }
+        let (line, column) = line_col(self.src, span.start);
+        let i = self.list.len() as u32;
+        self.list.push(SrcRef { span: (span.start, span.end), line, column, what });
+        self.index.insert(key, i);
+        i
+    }
+}
+
+fn masks(tool: &Tool, src: &str, k_max: u32) -> MaskCode {
+    let lp = tool.loadport();
+    let mut s = Sources { src, list: Vec::new(), index: BTreeMap::new() };
+    let mut code = MaskCode::default();
+    // Who can have a pick or place in flight at a module: only those robots
+    // can reserve it.
+    let mut touchers: BTreeMap<usize, Vec<usize>> = BTreeMap::new();
+    for a in &tool.actions {
+        if let (Command::Pick | Command::Place, Some(t)) = (a.command, a.target) {
+            let e = touchers.entry(t).or_default();
+            if !e.contains(&a.robot) {
+                e.push(a.robot);
+            }
+        }
+    }
+    // The steps a wafer on (robot, arm) can be at: those of the modules that
+    // arm picks from.
+    let mut arm_steps: BTreeMap<(usize, u32), Vec<u32>> = BTreeMap::new();
+    for a in &tool.actions {
+        if let (Command::Pick, Some(t)) = (a.command, a.target) {
+            let e = arm_steps.entry((a.robot, a.arm)).or_default();
+            for k in source_steps(tool, t, k_max) {
+                if !e.contains(&k) {
+                    e.push(k);
+                }
+            }
+        }
+    }
+    let recipe_span = tool.recipe.first().map_or(tool.name_span, |f| f.span.join(tool.recipe.last().unwrap().span));
+    for a in &tool.actions {
+        code.entry.push(code.code.len() as u32);
+        let robot = &tool.robots[a.robot];
+        let r = a.robot as u32;
+        let clause = src[a.clause.start..a.clause.end].split_whitespace().next().unwrap_or("").to_string();
+        let clause_src = s.get(a.clause, format!("{clause} clause"));
+        let robot_src = s.get(robot.span, format!("robot {}", robot.name));
+        let mut push = |op: Op, src: u32| code.code.push(Instr { op, src });
+        if a.command == Command::NoOp {
+            continue;
+        }
+        push(Op::RobotIdle { robot: r }, robot_src);
+        if tool.options.pair_actions {
+            let command = match a.command {
+                Command::Move => 0,
+                Command::Pick => 1,
+                _ => 2,
+            };
+            push(Op::PairRule { robot: r, command }, robot_src);
+        }
+        let Some(t) = a.target else { continue };
+        if a.command == Command::Move {
+            continue;
+        }
+        let m = t as u32;
+        let target_src = s.get(a.span, format!("{clause} clause"));
+        // The load port is never busy.
+        if t != lp {
+            push(Op::ModuleIdle { module: m }, target_src);
+        }
+        if touchers.get(&t).is_some_and(|v| v.iter().any(|&o| o != a.robot)) {
+            push(Op::Unreserved { module: m }, target_src);
+        }
+        match a.command {
+            Command::Pick => {
+                push(Op::ArmEmpty { robot: r, arm: a.arm }, clause_src);
+                push(Op::ReadyToPick { module: m }, target_src);
+                for (pi, pat) in tool.deadlocks.iter().enumerate() {
+                    if !pat.robots.contains(&a.robot) {
+                        continue;
+                    }
+                    let what =
+                        pat.label.as_ref().map_or(format!("deadlock #{}", pi + 1), |l| format!("deadlock \"{l}\""));
+                    let dsrc = s.get(pat.span, what);
+                    // A wafer in `t` is at one of `t`'s steps (the load port
+                    // hands out step-1 wafers only).
+                    let possible = source_steps(tool, t, k_max);
+                    let matching: Vec<u32> = possible.iter().copied().filter(|k| pat.steps.contains(k)).collect();
+                    if matching.is_empty() {
+                        continue; // the step test can never pass
+                    }
+                    let steps = if matching.len() == possible.len() { None } else { Some(bits(&pat.steps)) };
+                    // `t` itself is full whenever the pick passes ready_pick.
+                    let mut full: Vec<u32> = pat.full.iter().map(|f| f.module as u32).filter(|&f| f != m).collect();
+                    full.sort_unstable();
+                    full.dedup();
+                    let mut holding: Vec<(u32, u32)> =
+                        pat.holding.iter().filter(|h| h.arm != a.arm).map(|h| (h.robot as u32, h.arm)).collect();
+                    holding.dedup();
+                    if full.is_empty() && holding.is_empty() && steps.is_none() {
+                        push(Op::Reject { reason: Reason::Deadlock }, dsrc);
+                        continue;
+                    }
+                    let mut full_bits = vec![0u64; tool.modules.len().div_ceil(64)];
+                    for &f in &full {
+                        full_bits[f as usize / 64] |= 1 << (f % 64);
+                    }
+                    let g = code.guards.len() as u32;
+                    code.guards.push(DeadlockGuard { pattern: pi as u32, full, full_bits, holding, steps, module: m });
+                    push(Op::NotDeadlock { guard: g }, dsrc);
+                }
+            }
+            Command::Place => {
+                push(Op::ArmHolding { robot: r, arm: a.arm }, clause_src);
+                push(Op::ReadyToPlace { module: m }, target_src);
+                let target_steps = &tool.modules[t].steps;
+                let held = arm_steps.get(&(a.robot, a.arm)).cloned().unwrap_or_default();
+                if !held.iter().all(|w| target_steps.contains(&(w + 1))) {
+                    let rsrc = s.get(recipe_span, "recipe".to_string());
+                    push(Op::NextStepIn { robot: r, arm: a.arm, steps: bits(target_steps) }, rsrc);
+                }
+            }
+            _ => {}
+        }
+    }
+    code.entry.push(code.code.len() as u32);
+    code.sources = s.list;
+    code
+}

@@ -1,0 +1,294 @@
+//! The compiled program: everything the runtime and the trainer need, in one
+//! self-contained, serialisable, versioned value. They consume it and never
+//! re-derive anything from the `.ctool` source.
+
+use crate::bytecode::MaskCode;
+use crate::model::{Command, ModuleKind, Options, RewardWeights, RunParams, StartState};
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+
+/// Version of the program format; bumped on every incompatible change.
+pub const FORMAT_VERSION: u32 = 1;
+
+/// A compiled tool.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Program {
+    /// Always [`FORMAT_VERSION`] when written by this compiler.
+    pub format_version: u32,
+    /// SHA-256 (hex) of the program serialised with this field empty.
+    pub hash: String,
+    /// Tool name.
+    pub tool: String,
+    /// Time of every pick and every place, s.
+    pub handling: f64,
+    /// Process-time variation v: factors drawn from U[1 - v, 1 + v].
+    pub variation: f64,
+    /// Initial fill.
+    pub start: StartState,
+    /// Wafers in the load port at reset.
+    pub wafers: u32,
+    /// Modules in declaration order (their index is the module ID - 1).
+    pub modules: Vec<ProgModule>,
+    /// Index of the load port in `modules`.
+    pub loadport: u32,
+    /// Robots in decision order.
+    pub robots: Vec<ProgRobot>,
+    /// Recipe: step k (1-based) is `recipe[k - 1]`, a list of module indices.
+    pub recipe: Vec<Vec<u32>>,
+    /// The action table in the reference order.
+    pub actions: Vec<ProgAction>,
+    /// Observation layout.
+    pub observation: ObsLayout,
+    /// Progress-potential constants (semantics §7.1).
+    pub progress: Progress,
+    /// Reward weights.
+    pub reward: RewardWeights,
+    /// Default run parameters.
+    pub run: RunParams,
+    /// Reference switches.
+    pub options: Options,
+    /// Deadlock patterns as declared (the bytecode refers to them by index).
+    pub deadlocks: Vec<ProgDeadlock>,
+    /// Mask programs.
+    pub masks: MaskCode,
+}
+
+/// A module.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProgModule {
+    /// Name.
+    pub name: String,
+    /// Kind.
+    pub kind: ModuleKind,
+    /// Position, mm.
+    pub position: [f64; 3],
+    /// Nominal process time, s.
+    pub process_time: f64,
+    /// Recipe steps it serves, ascending.
+    pub steps: Vec<u32>,
+    /// The same as a bitset (bit k = step k).
+    pub step_bits: u64,
+}
+
+/// A robot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProgRobot {
+    /// Name.
+    pub name: String,
+    /// Arm count (1 or 2).
+    pub arms: u32,
+    /// Speed, mm/s.
+    pub speed: f64,
+    /// Start position, mm.
+    pub position: [f64; 3],
+    /// First action ID.
+    pub first_action: u32,
+    /// Number of actions (contiguous from `first_action`).
+    pub action_count: u32,
+}
+
+/// One entry of the action table.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProgAction {
+    /// Action ID (its index).
+    pub id: u32,
+    /// Robot index.
+    pub robot: u32,
+    /// Command.
+    pub command: Command,
+    /// Arm (1-based); 0 for no-op and move.
+    pub arm: u32,
+    /// Target module index; `None` for no-op.
+    pub target: Option<u32>,
+    /// 1-based source line of the pattern that produced it.
+    pub line: u32,
+    /// 1-based source column.
+    pub column: u32,
+}
+
+/// A deadlock pattern as declared.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ProgDeadlock {
+    /// Label, if any.
+    pub label: Option<String>,
+    /// Arms `(robot, arm)` that must hold a wafer.
+    pub holding: Vec<(u32, u32)>,
+    /// Modules that must be full.
+    pub full: Vec<u32>,
+    /// Steps of the picked wafer.
+    pub steps: Vec<u32>,
+    /// Robots it applies to.
+    pub robots: Vec<u32>,
+    /// 1-based source line.
+    pub line: u32,
+}
+
+/// Names of the 8 values of a module row (semantics §6.1).
+pub const UNIT_FIELDS: [&str; 8] =
+    ["remaining", "waypoint", "ready_to_pick", "ready_to_place", "wafer_id", "x", "y", "z"];
+
+/// Names of the 20 values of a robot row (semantics §6.2).
+pub const ROBOT_FIELDS: [&str; 20] = [
+    "selected",
+    "remaining",
+    "cmd_no_op",
+    "cmd_pick",
+    "cmd_place",
+    "cmd_move",
+    "target_x",
+    "target_y",
+    "target_z",
+    "x",
+    "y",
+    "z",
+    "arm1_ready_to_pick",
+    "arm2_ready_to_pick",
+    "arm1_ready_to_place",
+    "arm2_ready_to_place",
+    "arm1_waypoint",
+    "arm2_waypoint",
+    "arm1_wafer_id",
+    "arm2_wafer_id",
+];
+
+/// The reference observation layout (semantics §6, §11.2).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ObsLayout {
+    /// Values per module row (8).
+    pub unit_width: u32,
+    /// Values per robot row (20).
+    pub robot_width: u32,
+    /// Module rows including padding.
+    pub unit_rows: u32,
+    /// Robot rows including padding.
+    pub robot_rows: u32,
+    /// Offset of the first robot row.
+    pub robot_offset: u32,
+    /// Offset of the global time value.
+    pub time_offset: u32,
+    /// Total length.
+    pub len: u32,
+    /// round(1 / max process time of process modules, 4).
+    pub time_scale: f64,
+    /// round(1 / number of steps, 4).
+    pub waypoint_scale: f64,
+    /// round(1 / max module coordinate, 4).
+    pub position_scale: f64,
+    /// Wafer-ID scale (0.001).
+    pub wafer_id_scale: f64,
+    /// Factor of the time value (0.1: the reference's round(t / 10, 2)).
+    pub time_value_scale: f64,
+}
+
+impl ObsLayout {
+    /// Offset of value `field` (0..8) of module row `m`.
+    pub fn unit(&self, m: usize, field: usize) -> usize {
+        m * self.unit_width as usize + field
+    }
+    /// Offset of value `field` (0..20) of robot row `r`.
+    pub fn robot(&self, r: usize, field: usize) -> usize {
+        self.robot_offset as usize + r * self.robot_width as usize + field
+    }
+    /// The name of the value at `offset`, e.g. `unit[Chamber1.1].waypoint`.
+    pub fn field_name(&self, offset: usize, p: &Program) -> String {
+        let uw = self.unit_width as usize;
+        let rw = self.robot_width as usize;
+        if offset < self.robot_offset as usize {
+            let (row, f) = (offset / uw, offset % uw);
+            let name = p.modules.get(row).map_or(format!("pad{row}"), |m| m.name.clone());
+            format!("unit[{name}].{}", UNIT_FIELDS[f])
+        } else if offset < self.time_offset as usize {
+            let o = offset - self.robot_offset as usize;
+            let (row, f) = (o / rw, o % rw);
+            let name = p.robots.get(row).map_or(format!("pad{row}"), |r| r.name.clone());
+            format!("robot[{name}].{}", ROBOT_FIELDS[f])
+        } else {
+            "time".to_string()
+        }
+    }
+}
+
+/// Progress-potential constants (semantics §7.1), all in seconds.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Progress {
+    /// p_k, k = 1..K (index k - 1): process time of the last module of step k.
+    pub p: Vec<f64>,
+    /// d_k, k = 1..K (d_1 = 0): travel time between the first modules of
+    /// steps k - 1 and k, rounded to 5 decimals.
+    pub d: Vec<f64>,
+    /// AP_k, k = 0..K (running sums of p).
+    pub ap: Vec<f64>,
+    /// AM_k, k = 1..K (index k - 1; running sums of d).
+    pub am: Vec<f64>,
+    /// Value of a finished wafer: AP_K + AM_K.
+    pub done_value: f64,
+}
+
+impl Program {
+    /// Computes the content hash (SHA-256 of the JSON with an empty `hash`).
+    pub fn content_hash(&self) -> String {
+        let mut copy = self.clone();
+        copy.hash = String::new();
+        let bytes = serde_json::to_vec(&copy).expect("programs serialise");
+        let digest = Sha256::digest(&bytes);
+        digest.iter().map(|b| format!("{b:02x}")).collect()
+    }
+
+    /// Serialises to pretty JSON (byte-identical for identical programs).
+    pub fn to_json(&self) -> String {
+        serde_json::to_string_pretty(self).expect("programs serialise")
+    }
+
+    /// Reads a program, refusing other format versions and wrong hashes.
+    pub fn from_json(text: &str) -> Result<Program, ProgramError> {
+        let v: serde_json::Value = serde_json::from_str(text).map_err(|e| ProgramError::Json(e.to_string()))?;
+        let version = v.get("format_version").and_then(|x| x.as_u64()).unwrap_or(0);
+        if version != FORMAT_VERSION as u64 {
+            return Err(ProgramError::Version(version));
+        }
+        let p: Program = serde_json::from_value(v).map_err(|e| ProgramError::Json(e.to_string()))?;
+        let h = p.content_hash();
+        if h != p.hash {
+            return Err(ProgramError::Hash { stored: p.hash.clone(), computed: h });
+        }
+        Ok(p)
+    }
+
+    /// Actions of robot `r`.
+    pub fn robot_actions(&self, r: usize) -> std::ops::Range<usize> {
+        let rb = &self.robots[r];
+        rb.first_action as usize..(rb.first_action + rb.action_count) as usize
+    }
+}
+
+/// Why a program file cannot be used.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum ProgramError {
+    /// Not valid JSON for a program.
+    Json(String),
+    /// Written by another format version.
+    Version(u64),
+    /// The content does not match its hash (edited or corrupted).
+    Hash {
+        /// Hash in the file.
+        stored: String,
+        /// Hash of the content.
+        computed: String,
+    },
+}
+
+impl std::fmt::Display for ProgramError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ProgramError::Json(e) => write!(f, "not a ctool program: {e}"),
+            ProgramError::Version(v) => {
+                write!(f, "program format version {v} is not supported (this ctool reads version {FORMAT_VERSION}); recompile the spec")
+            }
+            ProgramError::Hash { stored, computed } => {
+                write!(f, "program content does not match its hash (stored {stored}, computed {computed}); recompile the spec")
+            }
+        }
+    }
+}
+
+impl std::error::Error for ProgramError {}
