@@ -67,6 +67,17 @@ enum Cmd {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// Convert a reference simulator JSON config into a `.ctool` spec.
+    ///
+    /// Names, order, numbers and settings are preserved; the result is
+    /// checked before it is written.
+    Import {
+        /// The reference JSON file (e.g. radial_type/simulator.json).
+        file: PathBuf,
+        /// Write the spec to this file instead of stdout.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
     /// Format specs in the canonical style (comments are kept).
     ///
     /// Prints the formatted text, or rewrites the files with --write, or
@@ -97,6 +108,7 @@ fn main() -> ExitCode {
         Cmd::Check { files, format } => cmd_check(&files, format, style),
         Cmd::Fmt { files, write, check } => cmd_fmt(&files, write, check, style),
         Cmd::Compile { file, emit, output } => cmd_compile(&file, emit, output.as_ref(), style),
+        Cmd::Import { file, output } => cmd_import(&file, output.as_ref(), style),
     };
     ExitCode::from(code as u8)
 }
@@ -217,4 +229,35 @@ fn cmd_compile(path: &PathBuf, emit: Option<Emit>, output: Option<&PathBuf>, sty
         None => print!("{text}"),
     }
     exit::OK
+}
+
+fn cmd_import(path: &PathBuf, output: Option<&PathBuf>, style: Style) -> i32 {
+    let src = match read(path) {
+        Ok(s) => s,
+        Err(c) => return c,
+    };
+    let name = path.display().to_string();
+    match ctool_compiler::import::import_json_file(&src, &name) {
+        Ok(imported) => {
+            if !imported.warnings.is_empty() {
+                eprint!("{}", ctoolc::render::render_all(&imported.warnings, &name, &src, style));
+            }
+            match output {
+                Some(o) => {
+                    if let Err(e) = std::fs::write(o, &imported.text) {
+                        eprintln!("error: cannot write `{}`: {e}", o.display());
+                        return exit::USAGE;
+                    }
+                }
+                None => print!("{}", imported.text),
+            }
+            exit::OK
+        }
+        Err(d) => {
+            eprint!("{}", ctoolc::render::render_all(&d, &name, &src, style));
+            let n = d.error_count();
+            eprintln!("{name}: {n} error{}", if n == 1 { "" } else { "s" });
+            exit::INVALID
+        }
+    }
 }

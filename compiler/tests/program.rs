@@ -135,3 +135,21 @@ fn mask_programs_fold_constants() {
     let udbuf_pick = b.masks.program(2);
     assert!(!udbuf_pick.iter().any(|i| matches!(i.op, Op::NotDeadlock { .. })));
 }
+
+#[test]
+fn imported_reference_configs_compile_to_the_examples_tables() {
+    for (json, example) in [("radial.json", "radial.ctool"), ("track.json", "track.ctool")] {
+        let path = format!("{}/../tests/data/reference/{json}", env!("CARGO_MANIFEST_DIR"));
+        let text = std::fs::read_to_string(path).unwrap();
+        let imported = ctool_compiler::import::import_json(&text, json.trim_end_matches(".json")).unwrap();
+        let a = compile_source(&imported.text).unwrap().program;
+        let b = compile(example).program;
+        let strip = |p: &ctool_compiler::Program| {
+            p.actions.iter().map(|x| (x.robot, x.command, x.arm, x.target)).collect::<Vec<_>>()
+        };
+        assert_eq!(strip(&a), strip(&b), "{json}");
+        assert_eq!(a.observation, b.observation, "{json}");
+        assert_eq!(a.progress, b.progress, "{json}");
+        assert_eq!(a.masks.code.iter().map(|i| &i.op).collect::<Vec<_>>(), b.masks.code.iter().map(|i| &i.op).collect::<Vec<_>>());
+    }
+}
