@@ -1,9 +1,37 @@
-//! # ctool-runtime (skeleton)
+//! # ctool-runtime
 //!
-//! This crate will hold the simulator that executes a compiled ctool program:
-//! the mask VM, the time model, rewards, observations, baseline schedulers and
-//! event logs (see the runtime issue). **Nothing is implemented yet**: it
-//! exports no API, so nothing can mistake it for a working simulator.
+//! The simulator that executes a compiled ctool [`Program`](ctool_compiler::Program):
+//! the time model, the mask VM, observations and rewards of the reference
+//! (semantics.md §2–§8), plus vectorised environments.
+//!
+//! ```
+//! use std::sync::Arc;
+//! use ctool_runtime::{Env, EnvConfig};
+//!
+//! let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/radial.ctool")).unwrap();
+//! let program = Arc::new(ctool_compiler::compile_source(&src).unwrap().program);
+//! let mut env = Env::new(program.clone(), EnvConfig::from_program(&program)).unwrap();
+//! env.reset(7);
+//! assert_eq!(env.obs().len(), 97);
+//! // The ATM decides first; its no-op (action 0) is always valid.
+//! assert_eq!(env.current_robot(), 0);
+//! assert!(env.mask()[0]);
+//! // Take the first valid action of each robot for a simulated minute.
+//! while env.time() < 60.0 {
+//!     let a = env.mask().iter().rposition(|&m| m).unwrap();
+//!     env.step(a);
+//! }
+//! ```
 
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
+
+pub mod env;
+pub mod obs;
+pub mod rng;
+pub mod trace;
+pub mod vm;
+
+pub use env::{Env, EnvConfig, EnvError, Event, State, StepResult};
+pub use obs::ObsKind;
+pub use rng::RngMode;

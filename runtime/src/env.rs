@@ -1,0 +1,769 @@
+//! The simulator: one environment executing a compiled program exactly as
+//! the reference simulator does (semantics.md §2–§8), driven only by the
+//! [`Program`].
+//!
+//! One [`Env::step`] is one robot decision (a sub-step); robots decide in
+//! declaration order and time advances by `dt` after the last robot's
+//! decision. Nothing in `step` allocates.
+
+use crate::obs::{self, ObsKind};
+use crate::rng::{Noise, PyRandom, RngMode, Xoshiro};
+use crate::vm;
+use ctool_compiler::model::{Command, ModuleKind, RewardWeights, StartState};
+use ctool_compiler::Program;
+use std::sync::Arc;
+
+/// No robot.
+pub(crate) const NONE: u32 = u32::MAX;
+
+/// How an environment runs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EnvConfig {
+    /// Time step in s; 0 selects the event-driven mode (semantics §2.6).
+    pub dt: f64,
+    /// Episode length in s: the episode ends at the first sub-step after
+    /// which simulated time is at least this.
+    pub horizon: f64,
+    /// Which generator draws the variation factors.
+    pub rng: RngMode,
+    /// Stream of the seeded generator (one per vectorised env).
+    pub stream: u64,
+    /// Reward weights.
+    pub reward: RewardWeights,
+    /// Process-time variation v (factors from U[1 - v, 1 + v]); 0 = none.
+    pub variation: f64,
+    /// Reproduce the reference's quirks that ctool fixes: the first-step
+    /// progress spike (Φ_prev = 0 at reset), idle-move bookkeeping that
+    /// survives resets, and the time limit reported as `terminated`.
+    pub reference_quirks: bool,
+    /// Reserve a module for a robot whose pick or place targets it (masked
+    /// for the other robots). The reference has none; it changes nothing on
+    /// tools where each (module, command) has one owner robot.
+    pub reservations: bool,
+    /// Observation layout.
+    pub obs: ObsKind,
+}
+
+impl EnvConfig {
+    /// The program's defaults: its `run` block, reward weights and variation,
+    /// the seeded generator, quirks fixed, reservations on.
+    pub fn from_program(p: &Program) -> Self {
+        EnvConfig {
+            dt: p.run.dt,
+            horizon: p.run.horizon,
+            rng: RngMode::Seeded,
+            stream: 0,
+            reward: p.reward,
+            variation: p.variation,
+            reference_quirks: false,
+            reservations: true,
+            obs: ObsKind::Reference,
+        }
+    }
+}
+
+/// Why an environment cannot be built.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum EnvError {
+    /// The program uses a reference feature the runtime does not support.
+    Unsupported(String),
+    /// A bad configuration value.
+    Config(String),
+}
+
+impl std::fmt::Display for EnvError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            EnvError::Unsupported(s) => write!(f, "unsupported: {s}"),
+            EnvError::Config(s) => write!(f, "bad configuration: {s}"),
+        }
+    }
+}
+
+impl std::error::Error for EnvError {}
+
+/// The outcome of one sub-step.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepResult {
+    /// Reward of this sub-step.
+    pub reward: f64,
+    /// The episode ended by itself (the tool ran empty; with reference quirks
+    /// also the time limit).
+    pub terminated: bool,
+    /// The episode hit its time limit.
+    pub truncated: bool,
+    /// Simulated seconds this sub-step advanced (0 except on a round's last).
+    pub time_advanced: f64,
+    /// The action was masked; it was ignored (as the reference does).
+    pub invalid: bool,
+}
+
+/// What an action did to the idle-move bookkeeping (semantics §7.2).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum MoveNote {
+    Ok,
+    IdleMove,
+    HitTheMove,
+}
+
+/// A wafer on an arm or in a module: its ID (0 = none) and recipe step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Slot {
+    /// Wafer ID (1-based); 0 when empty.
+    pub wafer: u32,
+    /// The wafer's step (waypoint); 0 when empty.
+    pub step: u32,
+}
+
+impl Slot {
+    /// True when a wafer is here.
+    pub fn full(&self) -> bool {
+        self.wafer != 0
+    }
+}
+
+/// State of one module.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct ModuleState {
+    /// The wafer it holds.
+    pub slot: Slot,
+    /// Remaining process or pump time, s.
+    pub remaining: f64,
+    /// Time spent ready to pick, s.
+    pub pending: f64,
+    /// Robot whose pick or place in flight targets it ([`u32::MAX`]: none).
+    pub reserved_by: u32,
+}
+
+/// The robot's running action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Running {
+    /// Command (never no-op).
+    pub command: Command,
+    /// Arm (1-based; 0 for move).
+    pub arm: u32,
+    /// Target module.
+    pub target: u32,
+}
+
+/// State of one robot.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RobotState {
+    /// Remaining busy time, s.
+    pub remaining: f64,
+    /// Position, mm (integer-truncated while travelling).
+    pub pos: [f64; 3],
+    /// The running action.
+    pub action: Option<Running>,
+    /// Wafers on arm 1 and arm 2.
+    pub arms: [Slot; 2],
+    /// Chose an action this round.
+    pub selected: bool,
+    /// Idle-move flag: a move was issued and no pick/place since.
+    pub idle_flag: bool,
+    /// Target of the last move.
+    pub last_move: u32,
+    /// Command of the last completed pick or place.
+    pub last_pick_place: Option<Command>,
+}
+
+/// The full simulator state (read-only outside the crate).
+#[derive(Clone, Debug, PartialEq)]
+pub struct State {
+    /// Simulated time, s (accumulated by repeated addition, as the reference).
+    pub time: f64,
+    /// Index of the robot whose turn it is.
+    pub current: usize,
+    /// Modules in declaration order.
+    pub modules: Vec<ModuleState>,
+    /// Unprocessed wafers left in the load port.
+    pub before: u32,
+    /// Finished wafers returned to the load port (the done count).
+    pub after: u32,
+    /// Robots in decision order.
+    pub robots: Vec<RobotState>,
+    /// Cumulative moving distance, mm (sum of truncated per-frame distances).
+    pub moving_dist: u64,
+    /// Sub-steps since reset.
+    pub substeps: u64,
+}
+
+/// Static per-module data, precomputed from the program.
+#[derive(Clone, Debug)]
+pub(crate) struct ModInfo {
+    pub kind: ModuleKind,
+    pub pos: [f64; 3],
+    pub process: f64,
+    pub step_bits: u64,
+}
+
+/// Events a sub-step produced, for logs; filled only when recording.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Event {
+    /// A robot started an action.
+    Issued {
+        /// Robot.
+        robot: u32,
+        /// Action ID.
+        action: u32,
+    },
+    /// A pick or place (or move) completed.
+    Completed {
+        /// Robot.
+        robot: u32,
+        /// Command.
+        command: Command,
+        /// Arm (0 for move).
+        arm: u32,
+        /// Target module.
+        target: u32,
+        /// Wafer handed over (0 for move).
+        wafer: u32,
+    },
+    /// A module started processing (or pumping back, for an airlock after a pick).
+    ProcessStart {
+        /// Module.
+        module: u32,
+        /// Wafer (0 when an airlock pumps back empty).
+        wafer: u32,
+        /// Duration, s.
+        duration: f64,
+    },
+    /// A wafer returned to the load port.
+    WaferDone {
+        /// Wafer.
+        wafer: u32,
+    },
+}
+
+/// One simulated cluster tool.
+#[derive(Clone, Debug)]
+pub struct Env {
+    pub(crate) p: Arc<Program>,
+    pub(crate) cfg: EnvConfig,
+    pub(crate) info: Vec<ModInfo>,
+    pub(crate) s: State,
+    pub(crate) noise: Noise,
+    pub(crate) obs: Vec<f64>,
+    pub(crate) mask: Vec<bool>,
+    /// Mask range currently set (so clearing it is cheap).
+    mask_range: (usize, usize),
+    phi_prev: f64,
+    done_prev: u32,
+    /// Per step k: AP_{k-1} + AM_k (value at placement, before process terms).
+    place_base: Vec<f64>,
+    /// Per step k: AP_k + AM_k (value on a robot, last taken from step k).
+    carried: Vec<f64>,
+    lp: usize,
+    seed: u64,
+    pub(crate) record: bool,
+    pub(crate) events: Vec<Event>,
+    ended: bool,
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    let (dx, dy, dz) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    (dx * dx + dy * dy + dz * dz).sqrt()
+}
+
+impl Env {
+    /// A new environment (call [`Env::reset`] before stepping).
+    pub fn new(program: Arc<Program>, cfg: EnvConfig) -> Result<Env, EnvError> {
+        let p = &program;
+        if p.options.random_init_states > 0 {
+            return Err(EnvError::Unsupported(
+                "random initial states (`options { random_init_states N }`): the reference draws them from an \
+                 unseeded generator, so they cannot be reproduced"
+                    .into(),
+            ));
+        }
+        if !(cfg.dt >= 0.0 && cfg.dt.is_finite()) {
+            return Err(EnvError::Config(format!("the time step must be >= 0 s, not {}", cfg.dt)));
+        }
+        if !(cfg.horizon > 0.0 && cfg.horizon.is_finite()) {
+            return Err(EnvError::Config(format!("the episode length must be > 0 s, not {}", cfg.horizon)));
+        }
+        if !(0.0..1.0).contains(&cfg.variation) {
+            return Err(EnvError::Config(format!("the variation must be in [0, 1), not {}", cfg.variation)));
+        }
+        let info = p
+            .modules
+            .iter()
+            .map(|m| ModInfo { kind: m.kind, pos: m.position, process: m.process_time, step_bits: m.step_bits })
+            .collect();
+        let k_max = p.recipe.len();
+        let pr = &p.progress;
+        let mut place_base = vec![0.0; k_max + 2];
+        let mut carried = vec![0.0; k_max + 2];
+        for k in 1..=k_max {
+            place_base[k] = pr.ap[k - 1] + pr.am[k - 1];
+            carried[k] = pr.ap[k] + pr.am[k - 1];
+        }
+        let n_actions = p.actions.len();
+        let obs_len = obs::len(p, cfg.obs);
+        let lp = p.loadport as usize;
+        let mut env = Env {
+            info,
+            s: State {
+                time: 0.0,
+                current: 0,
+                modules: vec![ModuleState { reserved_by: NONE, ..Default::default() }; p.modules.len()],
+                before: p.wafers,
+                after: 0,
+                robots: p
+                    .robots
+                    .iter()
+                    .map(|r| RobotState {
+                        remaining: 0.0,
+                        pos: r.position,
+                        action: None,
+                        arms: [Slot::default(); 2],
+                        selected: false,
+                        idle_flag: false,
+                        last_move: NONE,
+                        last_pick_place: None,
+                    })
+                    .collect(),
+                moving_dist: 0,
+                substeps: 0,
+            },
+            noise: Noise::Xo(Xoshiro::new(0, cfg.stream)),
+            obs: vec![0.0; obs_len],
+            mask: vec![false; n_actions],
+            mask_range: (0, 0),
+            phi_prev: 0.0,
+            done_prev: 0,
+            place_base,
+            carried,
+            lp,
+            seed: 0,
+            record: false,
+            events: Vec::new(),
+            ended: false,
+            cfg,
+            p: program,
+        };
+        env.reset(0);
+        Ok(env)
+    }
+
+    /// The program.
+    pub fn program(&self) -> &Arc<Program> {
+        &self.p
+    }
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.cfg
+    }
+    /// The state.
+    pub fn state(&self) -> &State {
+        &self.s
+    }
+    /// The observation after the last reset or step.
+    pub fn obs(&self) -> &[f64] {
+        &self.obs
+    }
+    /// Validity of every action for the current decision.
+    pub fn mask(&self) -> &[bool] {
+        &self.mask
+    }
+    /// The robot whose turn it is.
+    pub fn current_robot(&self) -> usize {
+        self.s.current
+    }
+    /// Wafers returned to the load port.
+    pub fn done_count(&self) -> u32 {
+        self.s.after
+    }
+    /// Simulated time, s.
+    pub fn time(&self) -> f64 {
+        self.s.time
+    }
+    /// The seed of the last reset.
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+    /// True once the episode has ended (terminated or truncated).
+    pub fn ended(&self) -> bool {
+        self.ended
+    }
+    /// Turns event recording on or off (off by default: the hot loop).
+    pub fn set_recording(&mut self, on: bool) {
+        self.record = on;
+        self.events.clear();
+    }
+    /// Events of the last sub-step (or reset) when recording.
+    pub fn events(&self) -> &[Event] {
+        &self.events
+    }
+
+    /// Starts a new episode. `seed` seeds the default generator; in
+    /// reference mode the generator is seeded with 42 as the reference does.
+    pub fn reset(&mut self, seed: u64) -> &[f64] {
+        self.seed = seed;
+        self.ended = false;
+        self.events.clear();
+        self.noise = match self.cfg.rng {
+            RngMode::Reference => Noise::Py(PyRandom::new(42)),
+            RngMode::Seeded => Noise::Xo(Xoshiro::new(seed, self.cfg.stream)),
+        };
+        let s = &mut self.s;
+        s.time = 0.0;
+        s.current = 0;
+        s.before = self.p.wafers;
+        s.after = 0;
+        s.moving_dist = 0;
+        s.substeps = 0;
+        for m in &mut s.modules {
+            *m = ModuleState { reserved_by: NONE, ..Default::default() };
+        }
+        for (r, rb) in s.robots.iter_mut().zip(&self.p.robots) {
+            r.remaining = 0.0;
+            r.pos = rb.position;
+            r.action = None;
+            r.arms = [Slot::default(); 2];
+            r.selected = false;
+            if !self.cfg.reference_quirks {
+                r.idle_flag = false;
+                r.last_move = NONE;
+                r.last_pick_place = None;
+            }
+        }
+        if self.p.start == StartState::Full {
+            self.fill();
+        }
+        self.done_prev = 0;
+        self.phi_prev = if self.cfg.reference_quirks { 0.0 } else { self.potential() };
+        obs::write(self);
+        self.update_mask();
+        &self.obs
+    }
+
+    /// The initial fill of `start full` (semantics §3.4): modules grouped by
+    /// their first step, steps in descending order, each gets the next
+    /// load-port wafer as a finished wafer of that step.
+    fn fill(&mut self) {
+        if let Noise::Py(py) = &mut self.noise {
+            // The reference picks its initial-state sample with
+            // `random.choice` from a one-element list.
+            py.skip_choice_of_one();
+        }
+        let k_max = self.p.recipe.len() as u32;
+        for k in (1..=k_max).rev() {
+            for m in 0..self.info.len() {
+                if m == self.lp || self.p.modules[m].steps.first() != Some(&k) || self.s.before == 0 {
+                    continue;
+                }
+                let wafer = self.p.wafers - self.s.before + 1;
+                self.s.before -= 1;
+                self.s.modules[m].slot = Slot { wafer, step: k };
+                let _ = self.draw_factor(); // drawn, then the fill forces the time to 0
+                self.s.modules[m].remaining = 0.0;
+            }
+        }
+    }
+
+    fn draw_factor(&mut self) -> f64 {
+        let v = self.cfg.variation;
+        if v == 0.0 {
+            return 1.0;
+        }
+        self.noise.uniform(1.0 - v, 1.0 + v)
+    }
+
+    /// The progress potential Φ, evaluated in the reference's exact order (§7.1).
+    pub fn potential(&self) -> f64 {
+        let mut sum = 0.0;
+        for (m, ms) in self.s.modules.iter().enumerate() {
+            if m == self.lp || !ms.slot.full() {
+                continue;
+            }
+            let k = ms.slot.step as usize;
+            sum += (self.place_base[k] + self.info[m].process) - ms.remaining;
+        }
+        sum += self.s.after as f64 * self.p.progress.done_value;
+        for r in &self.s.robots {
+            for a in &r.arms {
+                if a.full() {
+                    sum += self.carried[a.step as usize];
+                }
+            }
+        }
+        sum
+    }
+
+    /// True when `a` is valid now.
+    pub fn is_valid(&self, a: usize) -> bool {
+        a < self.mask.len() && self.mask[a]
+    }
+
+    /// Takes the current robot's decision `action` and advances the
+    /// simulation by one sub-step.
+    pub fn step(&mut self, action: usize) -> StepResult {
+        if self.record {
+            self.events.clear();
+        }
+        let n = self.s.robots.len();
+        let valid = self.is_valid(action);
+        let mut note = MoveNote::Ok;
+        let acting = self.p.actions.get(action).map_or(self.s.current, |a| a.robot as usize);
+        if valid {
+            note = self.set_action(action);
+        }
+        self.s.current = (self.s.current + 1) % n;
+        let all = self.s.robots.iter().all(|r| r.selected);
+        let frame = if all { self.frame_length() } else { 0.0 };
+        self.advance(frame);
+        self.s.time += frame;
+        self.s.substeps += 1;
+        let _ = acting;
+
+        // Reward, in the reference's order of terms.
+        let w = self.cfg.reward;
+        let mut r = 0.0;
+        let phi = if w.progress > 0.0 { self.potential() } else { 0.0 };
+        if w.completion > 0.0 {
+            r += w.completion * (self.s.after - self.done_prev) as f64;
+        }
+        if w.prediction_move > 0.0 && note == MoveNote::HitTheMove {
+            r += w.prediction_move;
+        }
+        if w.progress > 0.0 {
+            r += w.progress * (phi - self.phi_prev);
+        }
+        if w.parallel_processing > 0.0 && frame > 0.0 {
+            let busy = self.s.modules.iter().filter(|m| m.remaining > 0.0).count();
+            r += w.parallel_processing * busy as f64;
+        }
+        if w.pending_time > 0.0 {
+            let pending: f64 = self.s.modules.iter().map(|m| m.pending).sum();
+            r += w.pending_time * (-(pending * frame));
+        }
+        if w.idle_move > 0.0 && note == MoveNote::IdleMove {
+            r += w.idle_move * -1.0;
+        }
+        self.phi_prev = phi;
+        self.done_prev = self.s.after;
+
+        let time_up = self.s.time >= self.cfg.horizon;
+        let empty = self.tool_empty();
+        let (terminated, truncated) = if self.cfg.reference_quirks {
+            (time_up || empty, false)
+        } else {
+            (empty, time_up && !empty)
+        };
+        self.ended = terminated || truncated;
+        obs::write(self);
+        self.update_mask();
+        StepResult { reward: r, terminated, truncated, time_advanced: frame, invalid: !valid }
+    }
+
+    fn tool_empty(&self) -> bool {
+        self.s.before == 0
+            && self.s.modules.iter().enumerate().all(|(m, ms)| m == self.lp || (!ms.slot.full() && ms.remaining == 0.0))
+            && self.s.robots.iter().all(|r| !r.arms[0].full() && !r.arms[1].full())
+    }
+
+    /// The frame length when every robot has chosen (semantics §2.6).
+    fn frame_length(&self) -> f64 {
+        if self.cfg.dt > 0.0 {
+            return self.cfg.dt;
+        }
+        let left = self.cfg.horizon - self.s.time;
+        let mut m = f64::INFINITY;
+        for r in &self.s.robots {
+            if r.remaining > 0.0 {
+                m = m.min(r.remaining);
+            }
+        }
+        for ms in &self.s.modules {
+            if ms.remaining > 0.0 {
+                m = m.min(ms.remaining);
+            }
+        }
+        let mut x = if m.is_finite() { m.min(left) } else { left };
+        x = (x * 1000.0).ceil() / 1000.0;
+        if x <= 0.0 {
+            x = 0.1;
+        }
+        ctool_compiler::lower::py_round(x, 5)
+    }
+
+    fn set_action(&mut self, a: usize) -> MoveNote {
+        let act = &self.p.actions[a];
+        let r = act.robot as usize;
+        if self.record {
+            self.events.push(Event::Issued { robot: r as u32, action: a as u32 });
+        }
+        let mut note = MoveNote::Ok;
+        match act.command {
+            Command::NoOp => {}
+            Command::Move => {
+                let t = act.target.expect("moves have targets");
+                let rs = &mut self.s.robots[r];
+                if rs.idle_flag && rs.last_move != t {
+                    note = MoveNote::IdleMove;
+                }
+                rs.idle_flag = true;
+                rs.last_move = t;
+                let q = self.info[t as usize].pos;
+                rs.action = Some(Running { command: Command::Move, arm: 0, target: t });
+                rs.remaining = dist(rs.pos, q) / self.p.robots[r].speed;
+                self.progress(r, 0.0);
+            }
+            Command::Pick | Command::Place => {
+                let t = act.target.expect("picks and places have targets");
+                let q = self.info[t as usize].pos;
+                let rs = &mut self.s.robots[r];
+                if rs.idle_flag {
+                    if rs.pos == q {
+                        note = MoveNote::HitTheMove;
+                    } else if rs.last_move != t {
+                        note = MoveNote::IdleMove;
+                    }
+                }
+                rs.idle_flag = false;
+                rs.action = Some(Running { command: act.command, arm: act.arm, target: t });
+                rs.remaining = dist(rs.pos, q) / self.p.robots[r].speed + self.p.handling;
+                if self.cfg.reservations {
+                    self.s.modules[t as usize].reserved_by = r as u32;
+                }
+                self.progress(r, 0.0);
+            }
+        }
+        self.s.robots[r].selected = true;
+        note
+    }
+
+    /// Advances modules, then robots, by a frame of length `dt` (semantics §2.4, §2.5).
+    fn advance(&mut self, dt: f64) {
+        let lp = self.lp;
+        for (m, ms) in self.s.modules.iter_mut().enumerate() {
+            let ready = if m == lp {
+                self.s.before > 0
+            } else {
+                ms.remaining = (ms.remaining - dt).max(0.0);
+                ms.slot.full() && ms.remaining == 0.0
+            };
+            if ready {
+                ms.pending += dt;
+            } else {
+                ms.pending = 0.0;
+            }
+        }
+        for r in 0..self.s.robots.len() {
+            self.progress(r, dt);
+        }
+    }
+
+    fn progress(&mut self, r: usize, dt: f64) {
+        let speed = self.p.robots[r].speed;
+        let rs = &mut self.s.robots[r];
+        if dt > 0.0 {
+            rs.selected = false;
+        }
+        rs.remaining = (rs.remaining - dt).max(0.0);
+        let old = rs.pos;
+        let Some(run) = rs.action else { return };
+        let q = self.info[run.target as usize].pos;
+        if rs.remaining == 0.0 {
+            rs.pos = q;
+            rs.action = None;
+            self.complete(r, run);
+        } else {
+            let p = rs.pos;
+            let rho = dist(p, q);
+            let s = speed * dt;
+            if s >= rho {
+                rs.pos = q;
+            } else {
+                for i in 0..3 {
+                    rs.pos[i] = (p[i] + (q[i] - p[i]) / rho * s).trunc();
+                }
+            }
+        }
+        let new = self.s.robots[r].pos;
+        self.s.moving_dist += dist(old, new) as u64;
+    }
+
+    /// A pick or place completes: the wafer changes hands.
+    fn complete(&mut self, r: usize, run: Running) {
+        let t = run.target as usize;
+        let mut wafer = 0;
+        match run.command {
+            Command::Pick => {
+                let slot = if t == self.lp {
+                    let id = self.p.wafers - self.s.before + 1;
+                    self.s.before -= 1;
+                    Slot { wafer: id, step: 1 }
+                } else {
+                    let slot = std::mem::take(&mut self.s.modules[t].slot);
+                    if self.info[t].kind == ModuleKind::Airlock {
+                        let d = self.info[t].process * self.draw_factor();
+                        self.s.modules[t].remaining = d;
+                        if self.record {
+                            self.events.push(Event::ProcessStart { module: t as u32, wafer: 0, duration: d });
+                        }
+                    }
+                    slot
+                };
+                wafer = slot.wafer;
+                self.s.robots[r].arms[(run.arm - 1) as usize] = slot;
+            }
+            Command::Place => {
+                let slot = std::mem::take(&mut self.s.robots[r].arms[(run.arm - 1) as usize]);
+                wafer = slot.wafer;
+                if t == self.lp {
+                    self.s.after += 1;
+                    if self.record {
+                        self.events.push(Event::WaferDone { wafer });
+                    }
+                } else {
+                    self.s.modules[t].slot = Slot { wafer: slot.wafer, step: slot.step + 1 };
+                    let d = self.info[t].process * self.draw_factor();
+                    self.s.modules[t].remaining = d;
+                    if self.record {
+                        self.events.push(Event::ProcessStart { module: t as u32, wafer, duration: d });
+                    }
+                }
+            }
+            _ => {}
+        }
+        if run.command != Command::Move {
+            self.s.robots[r].last_pick_place = Some(run.command);
+            if self.s.modules[t].reserved_by == r as u32 {
+                self.s.modules[t].reserved_by = NONE;
+            }
+        }
+        if self.record {
+            self.events.push(Event::Completed { robot: r as u32, command: run.command, arm: run.arm, target: t as u32, wafer });
+        }
+    }
+
+    fn update_mask(&mut self) {
+        let (a, b) = self.mask_range;
+        for m in &mut self.mask[a..b] {
+            *m = false;
+        }
+        if self.p.options.sequential {
+            let r = self.s.current;
+            let range = self.p.robot_actions(r);
+            if !self.s.robots[r].selected {
+                for i in range.clone() {
+                    self.mask[i] = vm::eval(self, i).is_ok();
+                }
+            }
+            self.mask_range = (range.start, range.end);
+        } else {
+            for r in 0..self.s.robots.len() {
+                if self.s.robots[r].selected {
+                    continue;
+                }
+                for i in self.p.robot_actions(r) {
+                    self.mask[i] = vm::eval(self, i).is_ok();
+                }
+            }
+            self.mask_range = (0, self.mask.len());
+        }
+    }
+}
