@@ -133,6 +133,8 @@ pub struct ModuleState {
     pub pending: f64,
     /// Robot whose pick or place in flight targets it ([`u32::MAX`]: none).
     pub reserved_by: u32,
+    /// Seconds spent processing or pumping since reset.
+    pub busy_time: f64,
 }
 
 /// The robot's running action.
@@ -165,6 +167,8 @@ pub struct RobotState {
     pub last_move: u32,
     /// Command of the last completed pick or place.
     pub last_pick_place: Option<Command>,
+    /// Seconds spent busy (travelling or handling) since reset.
+    pub busy_time: f64,
 }
 
 /// The full simulator state (read-only outside the crate).
@@ -194,7 +198,6 @@ pub(crate) struct ModInfo {
     pub kind: ModuleKind,
     pub pos: [f64; 3],
     pub process: f64,
-    pub step_bits: u64,
 }
 
 /// Events a sub-step produced, for logs; filled only when recording.
@@ -270,12 +273,23 @@ impl Env {
     /// A new environment (call [`Env::reset`] before stepping).
     pub fn new(program: Arc<Program>, cfg: EnvConfig) -> Result<Env, EnvError> {
         let p = &program;
-        if p.options.random_init_states > 0 {
-            return Err(EnvError::Unsupported(
-                "random initial states (`options { random_init_states N }`): the reference draws them from an \
-                 unseeded generator, so they cannot be reproduced"
-                    .into(),
-            ));
+        if p.options.random_init_states > 0 && p.start == StartState::Empty {
+            if cfg.rng == RngMode::Reference {
+                return Err(EnvError::Unsupported(
+                    "random initial states (`options { random_init_states N }`) with the reference generator: the \
+                     reference draws its samples from an unseeded generator, so they cannot be reproduced"
+                        .into(),
+                ));
+            }
+            for (k, step) in p.recipe.iter().enumerate().skip(1).step_by(2) {
+                let n = step.iter().filter(|&&m| m != p.loadport).count();
+                if n < 2 && k + 1 < p.recipe.len() {
+                    return Err(EnvError::Config(format!(
+                        "random initial states fill two modules of every even recipe step, but step {} has {n}",
+                        k + 1
+                    )));
+                }
+            }
         }
         if !(cfg.dt >= 0.0 && cfg.dt.is_finite()) {
             return Err(EnvError::Config(format!("the time step must be >= 0 s, not {}", cfg.dt)));
@@ -289,7 +303,7 @@ impl Env {
         let info = p
             .modules
             .iter()
-            .map(|m| ModInfo { kind: m.kind, pos: m.position, process: m.process_time, step_bits: m.step_bits })
+            .map(|m| ModInfo { kind: m.kind, pos: m.position, process: m.process_time })
             .collect();
         let k_max = p.recipe.len();
         let pr = &p.progress;
@@ -322,6 +336,7 @@ impl Env {
                         idle_flag: false,
                         last_move: NONE,
                         last_pick_place: None,
+                        busy_time: 0.0,
                     })
                     .collect(),
                 moving_dist: 0,
@@ -423,6 +438,7 @@ impl Env {
             r.action = None;
             r.arms = [Slot::default(); 2];
             r.selected = false;
+            r.busy_time = 0.0;
             if !self.cfg.reference_quirks {
                 r.idle_flag = false;
                 r.last_move = NONE;
@@ -431,6 +447,8 @@ impl Env {
         }
         if self.p.start == StartState::Full {
             self.fill();
+        } else if self.p.options.random_init_states > 0 {
+            self.random_fill();
         }
         self.done_prev = 0;
         self.phi_prev = if self.cfg.reference_quirks { 0.0 } else { self.potential() };
@@ -460,6 +478,42 @@ impl Env {
                 let _ = self.draw_factor(); // drawn, then the fill forces the time to 0
                 self.s.modules[m].remaining = 0.0;
             }
+        }
+    }
+
+    /// Random initial states (semantics §11.3, seeded generator only): two
+    /// distinct modules of every even step (the last step excluded) get a
+    /// finished wafer, steps in descending order.
+    fn random_fill(&mut self) {
+        let k_max = self.p.recipe.len();
+        let lp = self.lp as u32;
+        let mut k = if k_max % 2 == 0 { k_max - 2 } else { k_max - 1 };
+        while k >= 2 {
+            let group: Vec<u32> = self.p.recipe[k - 1].iter().copied().filter(|&m| m != lp).collect();
+            let n = group.len() as u64;
+            let first = (self.noise_u64() % n) as usize;
+            let mut second = (self.noise_u64() % (n - 1)) as usize;
+            if second >= first {
+                second += 1;
+            }
+            let mut chosen = [group[first] as usize, group[second] as usize];
+            chosen.sort_unstable();
+            for m in chosen {
+                if self.s.before == 0 {
+                    break;
+                }
+                let wafer = self.p.wafers - self.s.before + 1;
+                self.s.before -= 1;
+                self.s.modules[m].slot = Slot { wafer, step: k as u32 };
+            }
+            k -= 2;
+        }
+    }
+
+    fn noise_u64(&mut self) -> u64 {
+        match &mut self.noise {
+            Noise::Xo(x) => x.next_u64(),
+            Noise::Py(p) => p.next_u32() as u64,
         }
     }
 
@@ -642,6 +696,7 @@ impl Env {
             let ready = if m == lp {
                 self.s.before > 0
             } else {
+                ms.busy_time += ms.remaining.min(dt);
                 ms.remaining = (ms.remaining - dt).max(0.0);
                 ms.slot.full() && ms.remaining == 0.0
             };
@@ -661,6 +716,7 @@ impl Env {
         let rs = &mut self.s.robots[r];
         if dt > 0.0 {
             rs.selected = false;
+            rs.busy_time += rs.remaining.min(dt);
         }
         rs.remaining = (rs.remaining - dt).max(0.0);
         let old = rs.pos;

@@ -27,11 +27,16 @@
 #![forbid(unsafe_code)]
 
 pub mod env;
+pub mod eval;
 pub mod obs;
+pub mod policy;
 pub mod rng;
 pub mod trace;
+pub mod vec_env;
 pub mod vm;
 
 pub use env::{Env, EnvConfig, EnvError, Event, State, StepResult};
 pub use obs::ObsKind;
+pub use policy::Policy;
 pub use rng::RngMode;
+pub use vec_env::VecEnv;

@@ -1,0 +1,398 @@
+//! Baseline schedulers, usable on any compiled tool.
+//!
+//! * [`RandomPolicy`]: uniform over the valid actions, seeded.
+//! * [`Greedy`]: ctool's rule-based scheduler in the spirit of the paper's
+//!   (§VI.C: current state only, no prediction, nearest module on ties).
+//! * [`PaperTrack`]: the reference's Env B rule set (semantics §9.2),
+//!   written against the roles the program gives each robot.
+
+use crate::env::Env;
+use crate::rng::Xoshiro;
+use ctool_compiler::model::Command;
+use ctool_compiler::Program;
+
+/// A scheduler: picks the current robot's action.
+pub trait Policy: Send {
+    /// The action for the current decision; must be valid under `env.mask()`.
+    fn act(&mut self, env: &Env) -> usize;
+    /// Called at every reset.
+    fn reset(&mut self, _seed: u64) {}
+    /// A short name.
+    fn name(&self) -> &str;
+}
+
+/// The names accepted by [`by_name`].
+pub const BASELINES: &[&str] = &["random", "greedy", "paper-track"];
+
+/// A baseline by name (`random`, `greedy`, `paper-track`).
+pub fn by_name(name: &str, program: &Program, seed: u64) -> Option<Box<dyn Policy>> {
+    match name {
+        "random" => Some(Box::new(RandomPolicy::new(seed))),
+        "greedy" => Some(Box::new(Greedy::new(program))),
+        "paper-track" => Some(Box::new(PaperTrack::new(program))),
+        _ => None,
+    }
+}
+
+/// Uniform over the valid actions of the current robot.
+#[derive(Clone, Debug)]
+pub struct RandomPolicy {
+    rng: Xoshiro,
+    seed: u64,
+}
+
+impl RandomPolicy {
+    /// Seeded.
+    pub fn new(seed: u64) -> Self {
+        RandomPolicy { rng: Xoshiro::new(seed, 0x5eed), seed }
+    }
+}
+
+impl Policy for RandomPolicy {
+    fn act(&mut self, env: &Env) -> usize {
+        let range = env.program().robot_actions(env.current_robot());
+        let mask = env.mask();
+        let n = range.clone().filter(|&a| mask[a]).count();
+        if n == 0 {
+            return range.start;
+        }
+        let k = (self.rng.next_u64() % n as u64) as usize;
+        range.filter(|&a| mask[a]).nth(k).expect("k < n")
+    }
+    fn reset(&mut self, seed: u64) {
+        self.rng = Xoshiro::new(self.seed ^ seed, 0x5eed);
+    }
+    fn name(&self) -> &str {
+        "random"
+    }
+}
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+fn ready_to_place(env: &Env, m: usize) -> bool {
+    let s = env.state();
+    if m == env.program().loadport as usize {
+        return s.before + s.after < env.program().wafers;
+    }
+    let ms = &s.modules[m];
+    !ms.slot.full() && ms.remaining == 0.0
+}
+
+fn ready_to_pick(env: &Env, m: usize) -> bool {
+    let s = env.state();
+    if m == env.program().loadport as usize {
+        return s.before > 0;
+    }
+    let ms = &s.modules[m];
+    ms.slot.full() && ms.remaining == 0.0
+}
+
+fn free_for(env: &Env, m: usize, r: usize) -> bool {
+    let by = env.state().modules[m].reserved_by;
+    ready_to_place(env, m) && (by == u32::MAX || by == r as u32)
+}
+
+/// True when some wafer in a module or on an arm is at `step`.
+fn wafer_at_step(env: &Env, step: u32) -> bool {
+    let s = env.state();
+    let lp = env.program().loadport as usize;
+    s.modules.iter().enumerate().any(|(m, ms)| m != lp && ms.slot.full() && ms.slot.step == step)
+        || s.robots.iter().any(|r| r.arms.iter().any(|a| a.full() && a.step == step))
+}
+
+/// Wafers in modules and on arms.
+fn in_tool(env: &Env) -> u32 {
+    let s = env.state();
+    s.modules.iter().filter(|m| m.slot.full()).count() as u32
+        + s.robots.iter().map(|r| r.arms.iter().filter(|a| a.full()).count() as u32).sum::<u32>()
+}
+
+/// The step of the wafer a pick from `m` would take.
+fn pick_step(env: &Env, m: usize) -> u32 {
+    if m == env.program().loadport as usize {
+        1
+    } else {
+        env.state().modules[m].slot.step
+    }
+}
+
+/// ctool's rule-based scheduler. For the current robot, if it is idle:
+///
+/// 1. place a held wafer if it can (the most downstream step first);
+/// 2. otherwise pick, the most downstream wafer first, but only a wafer the
+///    robot can get rid of: it either keeps a free arm after the pick, or the
+///    wafer's next step has a module this robot can place into that is free
+///    now (a robot never fills its last arm with a wafer it cannot deliver);
+/// 3. ties go to the nearest module; no moves, no prediction;
+/// 4. otherwise no-op.
+#[derive(Clone, Debug)]
+pub struct Greedy {
+    /// Per robot: modules it can place into, per step.
+    places: Vec<Vec<Vec<usize>>>,
+    /// Most wafers in the tool (modules and arms) before a new one may
+    /// leave the load port.
+    wip_cap: u32,
+}
+
+impl Greedy {
+    /// Prepares the rules for a program.
+    pub fn new(p: &Program) -> Self {
+        let k = p.recipe.len() + 2;
+        let mut places = vec![vec![Vec::new(); k]; p.robots.len()];
+        for a in &p.actions {
+            if let (Command::Place, Some(t)) = (a.command, a.target) {
+                for &st in &p.modules[t as usize].steps {
+                    let v = &mut places[a.robot as usize][st as usize];
+                    if !v.contains(&(t as usize)) {
+                        v.push(t as usize);
+                    }
+                }
+            }
+        }
+        // A module that serves several steps (a re-entrant flow) can be
+        // taken by an incoming wafer while an outgoing one waits for it; keep
+        // one wafer of slack per such module so the flow cannot lock up.
+        let lp = p.loadport as usize;
+        let stations = p.modules.iter().enumerate().filter(|(m, _)| *m != lp && !p.modules[*m].steps.is_empty()).count();
+        let shared = p.modules.iter().enumerate().filter(|(m, md)| *m != lp && md.steps.len() > 1).count();
+        let wip_cap = if shared == 0 { u32::MAX } else { (stations - shared).max(1) as u32 };
+        Greedy { places, wip_cap }
+    }
+}
+
+impl Policy for Greedy {
+    fn act(&mut self, env: &Env) -> usize {
+        let p = env.program();
+        let r = env.current_robot();
+        let range = p.robot_actions(r);
+        let noop = range.clone().find(|&a| p.actions[a].command == Command::NoOp).unwrap_or(range.start);
+        let rs = &env.state().robots[r];
+        if rs.remaining > 0.0 {
+            return noop;
+        }
+        let mask = env.mask();
+        let arms = p.robots[r].arms as usize;
+        let held = rs.arms[..arms].iter().filter(|s| s.full()).count();
+        let mut best: Option<(i64, f64, usize)> = None; // (priority, distance, action)
+        for a in range.clone() {
+            if !mask[a] {
+                continue;
+            }
+            let act = &p.actions[a];
+            let Some(t) = act.target else { continue };
+            let t = t as usize;
+            let d = dist(rs.pos, p.modules[t].position);
+            let prio = match act.command {
+                Command::Place => {
+                    let w = rs.arms[(act.arm - 1) as usize].step;
+                    // A re-entrant module is kept for the wafers that come
+                    // back to it: no upstream wafer goes in while a wafer
+                    // that needs its later step is waiting anywhere.
+                    let later = p.modules[t].steps.iter().any(|&j| j > w + 1 && wafer_at_step(env, j - 1));
+                    if later {
+                        continue;
+                    }
+                    1000 + w as i64
+                }
+                Command::Pick => {
+                    if t == p.loadport as usize && in_tool(env) >= self.wip_cap {
+                        continue;
+                    }
+                    let w = pick_step(env, t);
+                    let keeps_free_arm = held + 1 < arms;
+                    let deliverable = self.places[r]
+                        .get(w as usize + 1)
+                        .is_some_and(|ms| ms.iter().any(|&n| n != t && free_for(env, n, r)));
+                    if !keeps_free_arm && !deliverable {
+                        continue;
+                    }
+                    w as i64
+                }
+                _ => continue,
+            };
+            let better = match best {
+                None => true,
+                Some((bp, bd, _)) => prio > bp || (prio == bp && d < bd),
+            };
+            if better {
+                best = Some((prio, d, a));
+            }
+        }
+        best.map_or(noop, |b| b.2)
+    }
+    fn name(&self) -> &str {
+        "greedy"
+    }
+}
+
+/// One move `k -> k + 1` a robot makes: the modules it picks from at step k
+/// and places into at step k + 1.
+#[derive(Clone, Debug)]
+struct Transfer {
+    from_step: u32,
+    from: Vec<usize>,
+    to: Vec<usize>,
+    from_loadport: bool,
+    to_loadport: bool,
+}
+
+/// The reference's Env B heuristic (semantics §9.2), generalised through
+/// robot roles: every robot moves wafers in pairs (pick arm 1, pick arm 2,
+/// place arm 1, place arm 2), FIFO (smallest wafer ID) from its sources,
+/// into the first free destination in declaration order, never moving.
+/// A robot with one transfer starts a pair whenever one source wafer is
+/// ready; a robot with several starts one only when two source wafers are
+/// ready (the load port: one) and two destinations are free (the load port
+/// always is), trying its transfers upstream first when it serves the load
+/// port (the indexer: loading before unloading) and downstream first
+/// otherwise (floor robots: empty the last stage first).
+#[derive(Clone, Debug)]
+pub struct PaperTrack {
+    transfers: Vec<Vec<Transfer>>,
+    /// Action lookup: (robot, command, arm, target) -> action.
+    lookup: std::collections::BTreeMap<(usize, u8, u32, usize), usize>,
+    masked: u64,
+}
+
+impl PaperTrack {
+    /// Derives the roles from a program.
+    pub fn new(p: &Program) -> Self {
+        let lp = p.loadport as usize;
+        let k_max = p.recipe.len() as u32;
+        let mut transfers = Vec::new();
+        let mut lookup = std::collections::BTreeMap::new();
+        for (r, _) in p.robots.iter().enumerate() {
+            let mut picks: Vec<usize> = Vec::new();
+            let mut places: Vec<usize> = Vec::new();
+            for a in p.robot_actions(r) {
+                let act = &p.actions[a];
+                let code = match act.command {
+                    Command::Pick => 1,
+                    Command::Place => 2,
+                    _ => continue,
+                };
+                let t = act.target.expect("target") as usize;
+                lookup.entry((r, code, act.arm, t)).or_insert(a);
+                let v = if code == 1 { &mut picks } else { &mut places };
+                if !v.contains(&t) {
+                    v.push(t);
+                }
+            }
+            let mut list = Vec::new();
+            for k in 1..k_max {
+                let from: Vec<usize> = picks
+                    .iter()
+                    .copied()
+                    .filter(|&m| if m == lp { k == 1 } else { p.modules[m].steps.contains(&k) })
+                    .collect();
+                let to: Vec<usize> = places.iter().copied().filter(|&m| p.modules[m].steps.contains(&(k + 1))).collect();
+                if !from.is_empty() && !to.is_empty() {
+                    list.push(Transfer {
+                        from_step: k,
+                        from_loadport: from.contains(&lp),
+                        to_loadport: to.contains(&lp),
+                        from,
+                        to,
+                    });
+                }
+            }
+            transfers.push(list);
+        }
+        PaperTrack { transfers, lookup, masked: 0 }
+    }
+
+    /// How many chosen actions were masked and replaced by a no-op.
+    pub fn masked(&self) -> u64 {
+        self.masked
+    }
+
+    fn oldest_ready(env: &Env, group: &[usize]) -> Option<usize> {
+        let s = env.state();
+        let lp = env.program().loadport as usize;
+        let mut best: Option<(u32, usize)> = None;
+        for &m in group {
+            if !ready_to_pick(env, m) {
+                continue;
+            }
+            let id = if m == lp { env.program().wafers - s.before + 1 } else { s.modules[m].slot.wafer };
+            if best.is_none_or(|(b, _)| id < b) {
+                best = Some((id, m));
+            }
+        }
+        best.map(|b| b.1)
+    }
+
+    fn first_free(env: &Env, group: &[usize]) -> Option<usize> {
+        group.iter().copied().find(|&m| ready_to_place(env, m))
+    }
+}
+
+impl Policy for PaperTrack {
+    fn act(&mut self, env: &Env) -> usize {
+        let p = env.program();
+        let r = env.current_robot();
+        let range = p.robot_actions(r);
+        let noop = range.clone().find(|&a| p.actions[a].command == Command::NoOp).unwrap_or(range.start);
+        let rs = &env.state().robots[r];
+        if rs.remaining > 0.0 {
+            return noop;
+        }
+        let ts = &self.transfers[r];
+        let held: Vec<usize> = (0..2).filter(|&i| rs.arms[i].full()).collect();
+        let pick = |arm: u32, m: usize| self.lookup.get(&(r, 1, arm, m)).copied();
+        let place = |arm: u32, m: usize| self.lookup.get(&(r, 2, arm, m)).copied();
+        let choice: Option<usize> = match held.len() {
+            0 => {
+                if ts.len() == 1 {
+                    Self::oldest_ready(env, &ts[0].from).and_then(|m| pick(1, m))
+                } else {
+                    let indexer = ts.iter().any(|t| t.from_loadport || t.to_loadport);
+                    let order: Vec<&Transfer> = if indexer { ts.iter().collect() } else { ts.iter().rev().collect() };
+                    let mut c = None;
+                    for t in order {
+                        let ready = t.from.iter().filter(|&&m| ready_to_pick(env, m)).count();
+                        let free = t.to.iter().filter(|&&m| ready_to_place(env, m)).count();
+                        let src_ok = if t.from_loadport { ready >= 1 } else { ready >= 2 };
+                        let dst_ok = t.to_loadport || free >= 2;
+                        if src_ok && dst_ok {
+                            c = Self::oldest_ready(env, &t.from).and_then(|m| pick(1, m));
+                            break;
+                        }
+                    }
+                    c
+                }
+            }
+            1 => {
+                let w = rs.arms[held[0]].step;
+                match ts.iter().find(|t| t.from_step == w) {
+                    None => None,
+                    Some(t) => match rs.last_pick_place {
+                        Some(Command::Pick) => Self::oldest_ready(env, &t.from).and_then(|m| pick(2, m)),
+                        Some(Command::Place) => Self::first_free(env, &t.to).and_then(|m| place(2, m)),
+                        _ => None,
+                    },
+                }
+            }
+            _ => {
+                let w = rs.arms[0].step;
+                ts.iter()
+                    .find(|t| t.from_step == w)
+                    .and_then(|t| Self::first_free(env, &t.to))
+                    .and_then(|m| place(1, m))
+            }
+        };
+        match choice {
+            Some(a) if env.mask()[a] => a,
+            Some(_) => {
+                self.masked += 1;
+                noop
+            }
+            None => noop,
+        }
+    }
+    fn name(&self) -> &str {
+        "paper-track"
+    }
+}
