@@ -43,26 +43,40 @@ pub fn ceiling_text(c: &Ceiling) -> String {
         c.bottleneck.iter().map(|b| format!("`{b}`")).collect::<Vec<_>>().join(", ")
     );
     let w = c.groups.iter().map(|g| g.written.len()).max().unwrap_or(5).max(5);
-    let _ = writeln!(o, "    {:<w$}  modules   cycle >=   wafers/h", "group");
-    for g in &c.groups {
-        let cycle = if (g.max_cycle - g.min_cycle).abs() < 1e-9 {
-            format!("{:.1} s", g.min_cycle)
-        } else {
-            format!("{:.1}-{:.1} s", g.min_cycle, g.max_cycle)
-        };
-        let _ = writeln!(o, "    {:<w$}  {:>7}  {:>9}  {:>9.1}", g.written, g.modules, cycle, g.capacity);
+    let cycles: Vec<String> = c
+        .groups
+        .iter()
+        .map(|g| {
+            if (g.max_cycle - g.min_cycle).abs() < 1e-9 {
+                format!("{:.1} s", g.min_cycle)
+            } else {
+                format!("{:.1}-{:.1} s", g.min_cycle, g.max_cycle)
+            }
+        })
+        .collect();
+    let cw = cycles.iter().map(String::len).max().unwrap_or(0).max(9);
+    let _ = writeln!(o, "    {:<w$}  modules  {:>cw$}   wafers/h", "group", "cycle >=");
+    for (g, cycle) in c.groups.iter().zip(&cycles) {
+        let _ = writeln!(o, "    {:<w$}  {:>7}  {:>cw$}  {:>9.1}", g.written, g.modules, cycle, g.capacity);
     }
     let w = c.robots.iter().map(|r| r.robot.len()).max().unwrap_or(5).max(5);
-    let _ = writeln!(o, "    {:<w$}  {:<16}  busy >= s/wafer   wafers/h", "robot", "own moves");
-    for r in &c.robots {
-        let moves = if r.moves.is_empty() {
-            "-".to_string()
-        } else {
-            r.moves.iter().map(|k| format!("{k}->{}", k + 1)).collect::<Vec<_>>().join(" ")
-        };
+    let moves: Vec<String> = c
+        .robots
+        .iter()
+        .map(|r| {
+            if r.moves.is_empty() {
+                "-".to_string()
+            } else {
+                r.moves.iter().map(|k| format!("{k}->{}", k + 1)).collect::<Vec<_>>().join(" ")
+            }
+        })
+        .collect();
+    let mw = moves.iter().map(String::len).max().unwrap_or(0).max(16);
+    let _ = writeln!(o, "    {:<w$}  {:<mw$}  busy >= s/wafer   wafers/h", "robot", "own moves");
+    for (r, moves) in c.robots.iter().zip(&moves) {
         let cap = r.capacity.map_or("unbounded".to_string(), |x| format!("{x:.1}"));
         let _ =
-            writeln!(o, "    {:<w$}  {:<16}  {:>15.2}  {:>9}", r.robot, moves, r.handling_time + r.travel_time, cap);
+            writeln!(o, "    {:<w$}  {:<mw$}  {:>15.2}  {:>9}", r.robot, moves, r.handling_time + r.travel_time, cap);
     }
     o
 }
@@ -157,13 +171,13 @@ pub fn summary_text(s: &Summary, file_name: &str) -> String {
     let mut o = String::new();
     let _ = writeln!(
         o,
-        "{file_name}: tool `{}` is valid: {} modules, {} robots, {} actions",
+        "{file_name}: tool `{}` is valid: {}, {}, {}",
         s.tool,
-        s.modules,
-        s.robots.len(),
-        s.actions
+        count(s.modules, "module"),
+        count(s.robots.len(), "robot"),
+        count(s.actions, "action")
     );
-    let _ = writeln!(o, "  recipe ({} steps)", s.recipe.len());
+    let _ = writeln!(o, "  recipe ({})", count(s.recipe.len(), "step"));
     let w = s.recipe.iter().map(|st| st.written.len()).max().unwrap_or(0);
     for st in &s.recipe {
         let n = st.modules.len();
@@ -179,19 +193,28 @@ pub fn summary_text(s: &Summary, file_name: &str) -> String {
     let w = s.robots.iter().map(|r| r.name.len()).max().unwrap_or(0);
     for r in &s.robots {
         let [n, pk, pl, mv] = r.by_command;
+        let ids = if r.actions == 1 {
+            format!("id {}", r.first_action)
+        } else {
+            format!("ids {}-{}", r.first_action, r.last_action)
+        };
         let _ = writeln!(
             o,
-            "    {:<w$}  {} arm{}  {:>3} actions (ids {}-{}): {n} no-op, {pk} pick, {pl} place, {mv} move",
+            "    {:<w$}  {} arm{}  {:>3} action{} ({ids}): {n} no-op, {pk} pick, {pl} place, {mv} move",
             r.name,
             r.arms,
             if r.arms == 1 { " " } else { "s" },
             r.actions,
-            r.first_action,
-            r.last_action
+            if r.actions == 1 { " " } else { "s" },
         );
     }
     let _ = writeln!(o, "  actions: {} in total", s.actions);
     o
+}
+
+/// `1 robot`, `2 robots`.
+fn count(n: usize, noun: &str) -> String {
+    format!("{n} {noun}{}", if n == 1 { "" } else { "s" })
 }
 
 /// The JSON report of one file for `--format json`.

@@ -10,6 +10,7 @@
 pub mod check;
 pub mod dump;
 pub mod render;
+pub mod sim;
 
 /// Process exit codes.
 pub mod exit {

@@ -31,6 +31,12 @@ enum Format {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+enum RngArg {
+    Seeded,
+    Reference,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 enum Emit {
     Actions,
     Bytecode,
@@ -78,6 +84,65 @@ enum Cmd {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// Simulate a tool under a baseline scheduler and report its UPEH.
+    ///
+    /// The defaults are the paper's evaluation protocol: dt 0.1 s, one hour,
+    /// deterministic policy. UPEH = wafers returned to the load port in the
+    /// horizon, scaled to one hour; mean and 95% CI over the seeds.
+    Simulate {
+        /// The spec (`.ctool`, or a reference `.json` imported on the fly).
+        spec: PathBuf,
+        /// Scheduler: random, greedy or paper-track.
+        #[arg(long, default_value = "greedy")]
+        policy: String,
+        /// Time step, s (0 = event-driven).
+        #[arg(long, default_value_t = 0.1)]
+        dt: f64,
+        /// Episode length, s.
+        #[arg(long, default_value_t = 3600.0)]
+        horizon: f64,
+        /// Number of episodes (seeds seed, seed + 1, ...).
+        #[arg(long, default_value_t = 1)]
+        seeds: u64,
+        /// First seed.
+        #[arg(long, default_value_t = 0)]
+        seed: u64,
+        /// Variation generator: seeded (default) or reference (CPython's
+        /// random seeded with 42 at every reset, as the reference).
+        #[arg(long, value_enum, default_value_t = RngArg::Seeded)]
+        rng: RngArg,
+        /// Write the event log of the first episode (JSON lines, docs/logs.md).
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
+    /// Replay a reference trace and compare every sub-step.
+    ///
+    /// Prints `identical` (exit 0) or the first sub-step where the mask,
+    /// done count, distance, observation or reward differ (exit 1).
+    Replay {
+        /// The spec (`.ctool`, or the reference `.json`).
+        spec: PathBuf,
+        /// The trace (ctool-reference-trace/1 JSON lines).
+        trace: PathBuf,
+    },
+    /// Measure simulator speed: sub-steps/s with the random policy (one
+    /// thread, observation and mask every sub-step) and ns per mask.
+    Bench {
+        /// The spec.
+        spec: PathBuf,
+        /// Sub-steps to time.
+        #[arg(long, default_value_t = 2_000_000)]
+        steps: u64,
+        /// Time step, s.
+        #[arg(long, default_value_t = 0.1)]
+        dt: f64,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
     /// Format specs in the canonical style (comments are kept).
     ///
     /// Prints the formatted text, or rewrites the files with --write, or
@@ -109,6 +174,27 @@ fn main() -> ExitCode {
         Cmd::Fmt { files, write, check } => cmd_fmt(&files, write, check, style),
         Cmd::Compile { file, emit, output } => cmd_compile(&file, emit, output.as_ref(), style),
         Cmd::Import { file, output } => cmd_import(&file, output.as_ref(), style),
+        Cmd::Simulate { spec, policy, dt, horizon, seeds, seed, rng, log, format } => {
+            match ctoolc::sim::load(&spec, style) {
+                Err(code) => code,
+                Ok(c) => {
+                    let rng = match rng {
+                        RngArg::Seeded => ctool_runtime::RngMode::Seeded,
+                        RngArg::Reference => ctool_runtime::RngMode::Reference,
+                    };
+                    let o = ctoolc::sim::SimOptions { policy, dt, horizon, seeds, seed, rng, log, json: format == Format::Json };
+                    ctoolc::sim::simulate(&c, &spec.display().to_string(), &o)
+                }
+            }
+        }
+        Cmd::Replay { spec, trace } => match ctoolc::sim::load(&spec, style) {
+            Err(code) => code,
+            Ok(c) => ctoolc::sim::replay_cmd(&c, &trace),
+        },
+        Cmd::Bench { spec, steps, dt, format } => match ctoolc::sim::load(&spec, style) {
+            Err(code) => code,
+            Ok(c) => ctoolc::sim::bench(&c, steps, dt, format == Format::Json),
+        },
     };
     ExitCode::from(code as u8)
 }

@@ -209,6 +209,8 @@ pub enum Event {
         robot: u32,
         /// Action ID.
         action: u32,
+        /// Busy time the action starts with, s (travel + handling).
+        duration: f64,
     },
     /// A pick or place (or move) completed.
     Completed {
@@ -646,9 +648,6 @@ impl Env {
     fn set_action(&mut self, a: usize) -> MoveNote {
         let act = &self.p.actions[a];
         let r = act.robot as usize;
-        if self.record {
-            self.events.push(Event::Issued { robot: r as u32, action: a as u32 });
-        }
         let mut note = MoveNote::Ok;
         match act.command {
             Command::NoOp => {}
@@ -663,6 +662,10 @@ impl Env {
                 let q = self.info[t as usize].pos;
                 rs.action = Some(Running { command: Command::Move, arm: 0, target: t });
                 rs.remaining = dist(rs.pos, q) / self.p.robots[r].speed;
+                let duration = rs.remaining;
+                if self.record {
+                    self.events.push(Event::Issued { robot: r as u32, action: a as u32, duration });
+                }
                 self.progress(r, 0.0);
             }
             Command::Pick | Command::Place => {
@@ -679,6 +682,10 @@ impl Env {
                 rs.idle_flag = false;
                 rs.action = Some(Running { command: act.command, arm: act.arm, target: t });
                 rs.remaining = dist(rs.pos, q) / self.p.robots[r].speed + self.p.handling;
+                let duration = rs.remaining;
+                if self.record {
+                    self.events.push(Event::Issued { robot: r as u32, action: a as u32, duration });
+                }
                 if self.cfg.reservations {
                     self.s.modules[t as usize].reserved_by = r as u32;
                 }
@@ -794,6 +801,14 @@ impl Env {
         if self.record {
             self.events.push(Event::Completed { robot: r as u32, command: run.command, arm: run.arm, target: t as u32, wafer });
         }
+    }
+
+    /// Recomputes the mask of the current decision (benchmarks); returns the
+    /// number of action programs run.
+    pub fn recompute_mask(&mut self) -> usize {
+        self.update_mask();
+        let (a, b) = self.mask_range;
+        b - a
     }
 
     fn update_mask(&mut self) {

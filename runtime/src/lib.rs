@@ -28,6 +28,7 @@
 
 pub mod env;
 pub mod eval;
+pub mod log;
 pub mod obs;
 pub mod policy;
 pub mod rng;
