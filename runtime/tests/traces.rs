@@ -8,8 +8,11 @@ fn root(rel: &str) -> String {
     format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"))
 }
 
-fn program(example: &str) -> Arc<ctool_compiler::Program> {
-    let src = std::fs::read_to_string(root(example)).unwrap();
+/// The reference config, imported: the traces were recorded with its
+/// deadlock patterns (examples/*.ctool may carry more).
+fn program(json: &str) -> Arc<ctool_compiler::Program> {
+    let text = std::fs::read_to_string(root(&format!("tests/data/reference/{json}"))).unwrap();
+    let src = ctool_compiler::import::import_json(&text, json.trim_end_matches(".json")).unwrap().text;
     Arc::new(ctool_compiler::compile_source(&src).unwrap().program)
 }
 
@@ -24,25 +27,25 @@ fn check(trace: &str, example: &str) {
 
 #[test]
 fn radial_none_dt1() {
-    check("radial_none_dt1.jsonl", "examples/radial.ctool");
+    check("radial_none_dt1.jsonl", "radial.json");
 }
 #[test]
 fn radial_ref_dt1() {
-    check("radial_ref_dt1.jsonl", "examples/radial.ctool");
+    check("radial_ref_dt1.jsonl", "radial.json");
 }
 #[test]
 fn radial_ref_dt01() {
-    check("radial_ref_dt0.1.jsonl", "examples/radial.ctool");
+    check("radial_ref_dt0.1.jsonl", "radial.json");
 }
 #[test]
 fn track_none_dt1() {
-    check("track_none_dt1.jsonl", "examples/track.ctool");
+    check("track_none_dt1.jsonl", "track.json");
 }
 #[test]
 fn track_ref_dt1() {
-    check("track_ref_dt1.jsonl", "examples/track.ctool");
+    check("track_ref_dt1.jsonl", "track.json");
 }
 #[test]
 fn track_ref_dt01() {
-    check("track_ref_dt0.1.jsonl", "examples/track.ctool");
+    check("track_ref_dt0.1.jsonl", "track.json");
 }
