@@ -37,6 +37,7 @@ impl<W: Write> EventLog<W> {
             "horizon": c.horizon,
             "rng": c.rng,
             "variation": c.variation,
+            "handling": p.handling,
             "modules": p.modules.iter().map(|m| json!({
                 "name": m.name, "kind": m.kind.keyword(), "steps": m.steps, "process_time": m.process_time
             })).collect::<Vec<_>>(),
