@@ -9,8 +9,13 @@
 
 pub mod check;
 pub mod dump;
+pub mod gantt;
+pub mod plot;
 pub mod render;
+pub mod report;
 pub mod sim;
+pub mod svg;
+pub mod train;
 
 /// Process exit codes.
 pub mod exit {

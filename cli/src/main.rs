@@ -37,6 +37,12 @@ enum RngArg {
 }
 
 #[derive(Clone, Copy, ValueEnum)]
+enum BandArg {
+    MinMax,
+    Sd,
+}
+
+#[derive(Clone, Copy, ValueEnum)]
 enum Emit {
     Actions,
     Bytecode,
@@ -143,6 +149,139 @@ enum Cmd {
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
     },
+    /// Train a policy with autoregressive maskable PPO.
+    ///
+    /// Writes the run folder: spec, config, metrics (CSV, JSON lines),
+    /// checkpoints, and the best policy by periodic evaluation. Ctrl-C
+    /// writes a final checkpoint; --resume continues exactly.
+    Train {
+        /// The spec to train on.
+        spec: PathBuf,
+        /// The run folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// A TOML file with configuration keys (see docs/training.md).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// Continue the run in --out from its last good checkpoint.
+        #[arg(long)]
+        resume: bool,
+        /// Seed.
+        #[arg(long)]
+        seed: Option<u64>,
+        /// Total transitions (robot decisions) to train for.
+        #[arg(long)]
+        steps: Option<u64>,
+        /// Parallel environments.
+        #[arg(long)]
+        envs: Option<usize>,
+        /// Learning rate.
+        #[arg(long)]
+        lr: Option<f64>,
+        /// Observation layout: reference or time-left.
+        #[arg(long)]
+        obs: Option<String>,
+        /// Evaluate (and keep the best policy) every N updates; 0 = never.
+        #[arg(long)]
+        eval_every: Option<usize>,
+        /// Skip decisions whose only legal action is the no-op.
+        #[arg(long)]
+        skip_forced: Option<bool>,
+        /// Discount per `substep` or per simulated second (`time`).
+        #[arg(long)]
+        discount: Option<String>,
+        /// Entropy bonus coefficient.
+        #[arg(long)]
+        ent_coef: Option<f64>,
+    },
+    /// Evaluate a trained policy (a run folder or a shipped policy folder)
+    /// beside the baselines and the ceiling.
+    Eval {
+        /// The run folder (e.g. runs/radial or examples/policies/radial).
+        run: PathBuf,
+        /// Time step, s.
+        #[arg(long, default_value_t = 0.1)]
+        dt: f64,
+        /// Episode length, s.
+        #[arg(long, default_value_t = 3600.0)]
+        horizon: f64,
+        /// Episodes (seeds 0, 1, ...).
+        #[arg(long, default_value_t = 5)]
+        episodes: u64,
+        /// Write the event log of the first episode.
+        #[arg(long)]
+        log: Option<PathBuf>,
+        /// Output format.
+        #[arg(long, value_enum, default_value_t = Format::Text)]
+        format: Format,
+    },
+    /// Draw the Gantt chart of an event log (`simulate --log`) as SVG or HTML.
+    ///
+    /// One row per module (grouped by recipe step) and per robot arm; bars
+    /// for processing, finished-and-waiting (blocking), travel, pick/place.
+    /// Under the chart: UPEH, utilisation and blocking time of the whole run.
+    Gantt {
+        /// The event log (ctool-log/1 JSON lines).
+        log: PathBuf,
+        /// Output: `.svg` or `.html` (self-contained); stdout (SVG) without.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Window start, s.
+        #[arg(long, default_value_t = 0.0)]
+        from: f64,
+        /// Window end, s (default: --from + 600 s).
+        #[arg(long)]
+        to: Option<f64>,
+        /// Width in pixels.
+        #[arg(long, default_value_t = 1400.0)]
+        width: f64,
+    },
+    /// Plot training curves of runs (runs/NAME/metrics.csv, eval.csv).
+    ///
+    /// Several run folders are seeds of one experiment: their mean is drawn
+    /// with the spread as a band. A folder of run folders is one experiment;
+    /// several such folders are compared.
+    Plot {
+        /// Run folders.
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
+        /// Output: `.svg` or `.html`; stdout (SVG) without.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Spread over seeds: min-max or sd (mean ± one standard deviation).
+        #[arg(long, value_enum, default_value_t = BandArg::MinMax)]
+        band: BandArg,
+        /// Rolling mean over this many updates.
+        #[arg(long, default_value_t = 1)]
+        smooth: usize,
+    },
+    /// Write a self-contained HTML report of a run folder: spec, ceiling,
+    /// evaluation against the baselines, training curves, Gantt charts.
+    Report {
+        /// The run folder (holds spec.ctool; metrics.csv, eval.csv optional).
+        run: PathBuf,
+        /// Output HTML file; stdout without.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// Episodes per policy.
+        #[arg(long, default_value_t = 5)]
+        seeds: u64,
+        /// Time step, s.
+        #[arg(long, default_value_t = 0.1)]
+        dt: f64,
+        /// Episode length, s.
+        #[arg(long, default_value_t = 3600.0)]
+        horizon: f64,
+        /// Variation generator.
+        #[arg(long, value_enum, default_value_t = RngArg::Seeded)]
+        rng: RngArg,
+        /// Gantt window start, s.
+        #[arg(long, default_value_t = 0.0)]
+        from: f64,
+        /// Gantt window end, s (default: --from + 600 s).
+        #[arg(long)]
+        to: Option<f64>,
+    },
     /// Format specs in the canonical style (comments are kept).
     ///
     /// Prints the formatted text, or rewrites the files with --write, or
@@ -191,6 +330,33 @@ fn main() -> ExitCode {
             Err(code) => code,
             Ok(c) => ctoolc::sim::replay_cmd(&c, &trace),
         },
+        Cmd::Train { spec, out, config, resume, seed, steps, envs, lr, obs, eval_every, skip_forced, discount, ent_coef } => {
+            let ov = ctoolc::train::Overrides { seed, steps, envs, lr, obs, eval_every, skip_forced, discount, ent_coef };
+            ctoolc::train::train(&spec, &out, config.as_deref(), &ov, resume, style)
+        }
+        Cmd::Eval { run, dt, horizon, episodes, log, format } => {
+            ctoolc::train::eval(&run, dt, horizon, episodes, log.as_deref(), format == Format::Json, style)
+        }
+        Cmd::Gantt { log, output, from, to, width } => {
+            let o = ctoolc::gantt::RenderOptions { from, to, width, ..Default::default() };
+            ctoolc::gantt::gantt_cmd(&log, output.as_deref(), &o)
+        }
+        Cmd::Plot { runs, output, band, smooth } => {
+            let band = match band {
+                BandArg::MinMax => ctoolc::plot::Band::MinMax,
+                BandArg::Sd => ctoolc::plot::Band::Sd,
+            };
+            let o = ctoolc::plot::PlotOptions { band, smooth, ..Default::default() };
+            ctoolc::plot::plot_cmd(&runs, output.as_deref(), &o)
+        }
+        Cmd::Report { run, output, seeds, dt, horizon, rng, from, to } => {
+            let rng = match rng {
+                RngArg::Seeded => ctool_runtime::RngMode::Seeded,
+                RngArg::Reference => ctool_runtime::RngMode::Reference,
+            };
+            let o = ctoolc::report::ReportOptions { seeds, dt, horizon, rng, from, to, ..Default::default() };
+            ctoolc::report::report_cmd(&run, output.as_deref(), &o, style)
+        }
         Cmd::Bench { spec, steps, dt, format } => match ctoolc::sim::load(&spec, style) {
             Err(code) => code,
             Ok(c) => ctoolc::sim::bench(&c, steps, dt, format == Format::Json),

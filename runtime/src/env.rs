@@ -107,7 +107,7 @@ pub(crate) enum MoveNote {
 }
 
 /// A wafer on an arm or in a module: its ID (0 = none) and recipe step.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Slot {
     /// Wafer ID (1-based); 0 when empty.
     pub wafer: u32,
@@ -123,7 +123,7 @@ impl Slot {
 }
 
 /// State of one module.
-#[derive(Clone, Debug, Default, PartialEq)]
+#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ModuleState {
     /// The wafer it holds.
     pub slot: Slot,
@@ -138,7 +138,7 @@ pub struct ModuleState {
 }
 
 /// The robot's running action.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Running {
     /// Command (never no-op).
     pub command: Command,
@@ -149,7 +149,7 @@ pub struct Running {
 }
 
 /// State of one robot.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RobotState {
     /// Remaining busy time, s.
     pub remaining: f64,
@@ -172,7 +172,7 @@ pub struct RobotState {
 }
 
 /// The full simulator state (read-only outside the crate).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct State {
     /// Simulated time, s (accumulated by repeated addition, as the reference).
     pub time: f64,
@@ -239,6 +239,24 @@ pub enum Event {
         /// Wafer.
         wafer: u32,
     },
+}
+
+/// Everything that changes while an environment runs: restoring it
+/// continues the episode exactly (used by resumable training).
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct EnvSnapshot {
+    /// The state.
+    pub state: State,
+    /// The variation generator.
+    pub noise: Noise,
+    /// Potential at the previous sub-step.
+    pub phi_prev: f64,
+    /// Done count at the previous sub-step.
+    pub done_prev: u32,
+    /// Seed of the last reset.
+    pub seed: u64,
+    /// The episode has ended.
+    pub ended: bool,
 }
 
 /// One simulated cluster tool.
@@ -362,6 +380,46 @@ impl Env {
         };
         env.reset(0);
         Ok(env)
+    }
+
+    /// A snapshot of everything that changes while the environment runs.
+    pub fn snapshot(&self) -> EnvSnapshot {
+        EnvSnapshot {
+            state: self.s.clone(),
+            noise: self.noise.clone(),
+            phi_prev: self.phi_prev,
+            done_prev: self.done_prev,
+            seed: self.seed,
+            ended: self.ended,
+        }
+    }
+
+    /// Restores a snapshot taken from an environment of the same program.
+    pub fn restore(&mut self, snap: &EnvSnapshot) -> Result<(), EnvError> {
+        if snap.state.modules.len() != self.s.modules.len() || snap.state.robots.len() != self.s.robots.len() {
+            return Err(EnvError::Config("the snapshot is of another tool".into()));
+        }
+        self.s = snap.state.clone();
+        self.noise = snap.noise.clone();
+        self.phi_prev = snap.phi_prev;
+        self.done_prev = snap.done_prev;
+        self.seed = snap.seed;
+        self.ended = snap.ended;
+        self.events.clear();
+        obs::write(self);
+        self.update_mask();
+        Ok(())
+    }
+
+    /// True when the current robot's only valid action is its no-op (a
+    /// forced decision that a learner need not see).
+    pub fn forced(&self) -> bool {
+        let (a, b) = self.mask_range;
+        let mut valid = self.mask[a..b].iter().filter(|&&m| m);
+        valid.next().is_some() && valid.next().is_none() && {
+            let first = (a..b).find(|&i| self.mask[i]).unwrap_or(a);
+            self.p.actions[first].command == Command::NoOp
+        }
     }
 
     /// The program.

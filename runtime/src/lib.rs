@@ -36,7 +36,7 @@ pub mod trace;
 pub mod vec_env;
 pub mod vm;
 
-pub use env::{Env, EnvConfig, EnvError, Event, State, StepResult};
+pub use env::{Env, EnvConfig, EnvError, EnvSnapshot, Event, State, StepResult};
 pub use obs::ObsKind;
 pub use policy::Policy;
 pub use rng::RngMode;

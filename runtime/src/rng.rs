@@ -6,9 +6,9 @@
 //! seeded generator with independent streams for vectorised environments.
 
 /// CPython's Mersenne Twister as used by `random.seed(int)` and `random.random()`.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PyRandom {
-    mt: [u32; 624],
+    mt: Vec<u32>,
     index: usize,
 }
 
@@ -16,7 +16,7 @@ impl PyRandom {
     /// `random.seed(seed)` for a non-negative integer that fits in 32 bits
     /// (CPython feeds the absolute value's 32-bit words to `init_by_array`).
     pub fn new(seed: u32) -> Self {
-        let mut r = PyRandom { mt: [0; 624], index: 624 };
+        let mut r = PyRandom { mt: vec![0; 624], index: 624 };
         r.init_by_array(&[seed]);
         r
     }
@@ -103,7 +103,7 @@ impl PyRandom {
 
 /// xoshiro256++ seeded through SplitMix64; `stream` selects an independent
 /// sequence for the same seed (one per vectorised environment).
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Xoshiro {
     s: [u64; 4],
 }
@@ -161,7 +161,7 @@ pub enum RngMode {
 }
 
 /// The variation generator of one environment.
-#[derive(Clone, Debug)]
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Noise {
     /// CPython-compatible.
     Py(PyRandom),

@@ -1,8 +1,33 @@
-//! # ctool-trainer (skeleton)
+//! # ctool-trainer
 //!
-//! This crate will hold the autoregressive, action-masked PPO trainer written
-//! with candle (see the trainer issue). **Nothing is implemented yet**: it
-//! exports no API.
+//! Autoregressive, action-masked PPO written with candle: one transition per
+//! robot decision, one network over the whole action table whose current
+//! robot's block the mask selects, separate actor and critic MLPs by default.
+//!
+//! ```no_run
+//! use std::sync::{Arc, atomic::AtomicBool};
+//! use ctool_trainer::{config::TrainConfig, ppo::Trainer};
+//!
+//! let src = std::fs::read_to_string("examples/radial.ctool").unwrap();
+//! let program = Arc::new(ctool_compiler::compile_source(&src).unwrap().program);
+//! let cfg = TrainConfig { n_envs: 4, n_steps: 64, total_steps: 10_000, ..TrainConfig::default() };
+//! let mut trainer = Trainer::new(program, cfg).unwrap();
+//! let stop = AtomicBool::new(false);
+//! while trainer.steps < trainer.cfg.total_steps {
+//!     let stats = trainer.update(&stop).unwrap().unwrap();
+//!     println!("{} transitions, entropy {:.3}", stats.step, stats.entropy);
+//! }
+//! ```
 
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
+
+pub mod adam;
+pub mod buffer;
+pub mod checkpoint;
+pub mod config;
+pub mod fastmath;
+pub mod net;
+pub mod ppo;
+pub mod rng;
+pub mod run;

@@ -1,0 +1,424 @@
+//! `ctoolc report runs/NAME -o report.html`: one self-contained page with the
+//! spec summary, the throughput ceiling, the evaluation table against the
+//! baselines, the training curves and a Gantt chart of the evaluated policy
+//! next to one of the `greedy` baseline.
+//!
+//! Inputs, all in the run directory: `spec.ctool` (required), `metrics.csv`
+//! and `eval.csv` (optional; written by the trainer). The baselines are
+//! simulated here, through the same runtime as `ctoolc simulate`, and their
+//! event logs are drawn with [`crate::gantt`].
+//!
+//! The trained policy enters through [`trained_policy`] (the hook the trainer
+//! fills in) and is evaluated by [`evaluate`] exactly like the baselines.
+
+use crate::gantt::{self, RenderOptions};
+use crate::plot::{self, PlotOptions};
+use crate::render::{render_all, Style};
+use crate::svg::escape;
+use ctool_compiler::{Compiled, Program};
+use ctool_runtime::eval::{mean_ci95, run_episode, EpisodeStats};
+use ctool_runtime::log::EventLog;
+use ctool_runtime::policy::{self, Policy};
+use ctool_runtime::{Env, EnvConfig, RngMode};
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::Arc;
+
+/// How the report evaluates policies.
+#[derive(Clone, Debug)]
+pub struct ReportOptions {
+    /// Episodes per policy (seeds `seed`, `seed + 1`, ...).
+    pub seeds: u64,
+    /// First seed.
+    pub seed: u64,
+    /// Time step, s.
+    pub dt: f64,
+    /// Episode length, s.
+    pub horizon: f64,
+    /// Variation generator.
+    pub rng: RngMode,
+    /// Baselines to evaluate (names of [`policy::by_name`]).
+    pub baselines: Vec<String>,
+    /// Gantt window start, s.
+    pub from: f64,
+    /// Gantt window end, s (default `from` + 600 s).
+    pub to: Option<f64>,
+}
+
+impl Default for ReportOptions {
+    fn default() -> Self {
+        ReportOptions {
+            seeds: 5,
+            seed: 0,
+            dt: 0.1,
+            horizon: 3600.0,
+            rng: RngMode::Seeded,
+            baselines: policy::BASELINES.iter().map(|s| s.to_string()).collect(),
+            from: 0.0,
+            to: None,
+        }
+    }
+}
+
+/// A policy's evaluation: every episode, and the event log of the first.
+#[derive(Clone, Debug)]
+pub struct Evaluation {
+    /// Policy name.
+    pub policy: String,
+    /// Episodes.
+    pub episodes: Vec<EpisodeStats>,
+    /// The first episode's event log (`ctool-log/1` text).
+    pub log: String,
+}
+
+impl Evaluation {
+    /// Mean UPEH and the half-width of its 95% confidence interval.
+    pub fn upeh(&self) -> (f64, f64) {
+        mean_ci95(&self.episodes.iter().map(|e| e.upeh).collect::<Vec<_>>())
+    }
+}
+
+/// A trained policy to evaluate, and the environment settings it was
+/// trained with (its observation layout, say); `None` takes the program's.
+pub struct Trained {
+    /// The policy (deterministic, for evaluation).
+    pub policy: Box<dyn Policy>,
+    /// Its environment configuration; `dt`, `horizon` and `rng` are
+    /// replaced by the report's.
+    pub env: Option<EnvConfig>,
+}
+
+/// HOOK(trainer): the trained policy of a run directory.
+///
+/// Returns `Ok(None)` while no policy loader is plugged in. The trainer fills
+/// this in (e.g. `ctool_trainer::run::load_policy(run_dir, Some(program))`,
+/// wrapped in its deterministic `NetPolicy`, with the env config it trained
+/// under); the report then evaluates it with [`evaluate_with`] under the same
+/// seeds and settings as the baselines, adds it to the evaluation table and
+/// draws its Gantt chart next to `greedy`'s.
+pub fn trained_policy(run_dir: &Path, program: &Arc<Program>) -> Result<Option<Trained>, String> {
+    let _ = (run_dir, program);
+    Ok(None)
+}
+
+/// Evaluates a policy under the program's default environment (see
+/// [`evaluate_with`]).
+pub fn evaluate(program: &Arc<Program>, policy: Box<dyn Policy>, o: &ReportOptions) -> Result<Evaluation, String> {
+    evaluate_with(program, policy, EnvConfig::from_program(program), o)
+}
+
+/// Evaluates a policy: `o.seeds` episodes from seed `o.seed`, the first one
+/// with its event log recorded; `cfg`'s dt, horizon and generator are
+/// replaced by `o`'s.
+pub fn evaluate_with(
+    program: &Arc<Program>,
+    mut policy: Box<dyn Policy>,
+    mut cfg: EnvConfig,
+    o: &ReportOptions,
+) -> Result<Evaluation, String> {
+    cfg.dt = o.dt;
+    cfg.horizon = o.horizon;
+    cfg.rng = o.rng;
+    let mut env = Env::new(program.clone(), cfg).map_err(|e| e.to_string())?;
+    let mut episodes = Vec::new();
+    let mut log_text = String::new();
+    for k in 0..o.seeds.max(1) {
+        let seed = o.seed + k;
+        if k == 0 {
+            env.set_recording(true);
+            env.reset(seed);
+            let mut log = EventLog::new(Vec::new(), &env, policy.name(), seed).map_err(|e| e.to_string())?;
+            let mut t_before = 0.0;
+            let mut err = None;
+            let stats = run_episode(&mut env, policy.as_mut(), seed, |e, _| {
+                if let Err(x) = log.record(e, t_before) {
+                    err.get_or_insert(x);
+                }
+                t_before = e.time();
+            });
+            if let Some(e) = err {
+                return Err(e.to_string());
+            }
+            let bytes = log.finish(&stats).map_err(|e| e.to_string())?;
+            log_text = String::from_utf8(bytes).map_err(|e| e.to_string())?;
+            episodes.push(stats);
+            env.set_recording(false);
+        } else {
+            episodes.push(run_episode(&mut env, policy.as_mut(), seed, |_, _| {}));
+        }
+    }
+    Ok(Evaluation { policy: policy.name().to_string(), episodes, log: log_text })
+}
+
+/// Evaluates a baseline by name.
+pub fn evaluate_baseline(program: &Arc<Program>, name: &str, o: &ReportOptions) -> Result<Evaluation, String> {
+    let p = policy::by_name(name, program, o.seed)
+        .ok_or_else(|| format!("unknown policy `{name}`; baselines: {}", policy::BASELINES.join(", ")))?;
+    evaluate(program, p, o)
+}
+
+fn h(o: &mut String, tag: &str, text: &str) {
+    let _ = writeln!(o, "<{tag}>{}</{tag}>", escape(text));
+}
+
+fn spec_section(o: &mut String, c: &Compiled, src: &str, spec_path: &Path) {
+    let s = crate::check::summary(&c.tool, src);
+    h(o, "h2", "Spec");
+    let _ = writeln!(
+        o,
+        "<p>Tool <b>{}</b> from <code>{}</code>: {} modules, {} robots, {} actions; program hash <code>{}</code>.</p>",
+        escape(&s.tool),
+        escape(&spec_path.display().to_string()),
+        s.modules,
+        s.robots.len(),
+        s.actions,
+        escape(&c.program.hash[..c.program.hash.len().min(16)])
+    );
+    o.push_str("<table><tr><th>step</th><th class=\"t\">written</th><th>modules</th><th>process time, s</th></tr>\n");
+    for st in &s.recipe {
+        let times: Vec<f64> = c
+            .tool
+            .recipe
+            .get(st.step - 1)
+            .map(|r| r.modules.iter().map(|&m| c.program.modules[m].process_time).collect())
+            .unwrap_or_default();
+        let (lo, hi) = times.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| (a.min(t), b.max(t)));
+        let t = if times.is_empty() || hi == 0.0 {
+            "–".to_string()
+        } else if (hi - lo).abs() < 1e-9 {
+            format!("{lo}")
+        } else {
+            format!("{lo}–{hi}")
+        };
+        let _ = writeln!(
+            o,
+            "<tr><td>{}</td><td class=\"t\"><code>{}</code></td><td>{}</td><td>{}</td></tr>",
+            st.step,
+            escape(&st.written),
+            st.modules.len(),
+            t
+        );
+    }
+    o.push_str("</table>\n<p></p><table><tr><th>robot</th><th>arms</th><th>actions</th><th>pick</th><th>place</th><th>move</th></tr>\n");
+    for r in &s.robots {
+        let _ = writeln!(
+            o,
+            "<tr><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td><td>{}</td></tr>",
+            escape(&r.name),
+            r.arms,
+            r.actions,
+            r.by_command[1],
+            r.by_command[2],
+            r.by_command[3]
+        );
+    }
+    o.push_str("</table>\n<details><summary>spec source</summary><pre>");
+    o.push_str(&escape(src));
+    o.push_str("</pre></details>\n");
+}
+
+fn ceiling_section(o: &mut String, c: &Compiled) {
+    let ce = &c.ceiling;
+    h(o, "h2", "Throughput ceiling");
+    let _ = writeln!(
+        o,
+        "<p><b>{:.1} wafers/h</b>, bottleneck {} (no schedule can beat this bound).</p>",
+        ce.wafers_per_hour,
+        ce.bottleneck.iter().map(|b| format!("<code>{}</code>", escape(b))).collect::<Vec<_>>().join(", ")
+    );
+    o.push_str("<table><tr><th>group</th><th>modules</th><th>cycle ≥, s</th><th>wafers/h</th></tr>\n");
+    for g in &ce.groups {
+        let _ = writeln!(
+            o,
+            "<tr><td><code>{}</code></td><td>{}</td><td>{:.1}</td><td>{:.1}</td></tr>",
+            escape(&g.written),
+            g.modules,
+            g.min_cycle,
+            g.capacity
+        );
+    }
+    o.push_str("</table>\n<p></p><table><tr><th>robot</th><th>busy ≥ s/wafer</th><th>wafers/h</th></tr>\n");
+    for r in &ce.robots {
+        let _ = writeln!(
+            o,
+            "<tr><td>{}</td><td>{:.2}</td><td>{}</td></tr>",
+            escape(&r.robot),
+            r.handling_time + r.travel_time,
+            r.capacity.map_or("unbounded".to_string(), |x| format!("{x:.1}"))
+        );
+    }
+    o.push_str("</table>\n");
+}
+
+fn eval_row(o: &mut String, name: &str, source: &str, e: &Evaluation, ceiling: f64) {
+    let (m, ci) = e.upeh();
+    let n = e.episodes.len() as f64;
+    let wafers = e.episodes.iter().map(|x| x.wafers as f64).sum::<f64>() / n;
+    let dist = e.episodes.iter().map(|x| x.moving_dist as f64).sum::<f64>() / n / 1000.0;
+    let _ = writeln!(
+        o,
+        "<tr><td>{}</td><td class=\"t\">{}</td><td>{}</td><td><b>{m:.1}</b> ± {ci:.1}</td><td>{:.0} %</td><td>{wafers:.1}</td><td>{dist:.0}</td></tr>",
+        escape(name),
+        escape(source),
+        e.episodes.len(),
+        100.0 * m / ceiling
+    );
+}
+
+/// Builds the report page of a run directory. `trained` is the trained
+/// policy (see [`trained_policy`]); without it the report shows the
+/// trainer's own `eval.csv` and leaves the chart's place marked.
+pub fn build_report(run_dir: &Path, o: &ReportOptions, trained: Option<Trained>, style: Style) -> Result<String, String> {
+    let name = run_dir.file_name().map_or_else(|| run_dir.display().to_string(), |n| n.to_string_lossy().into_owned());
+    let spec_path = run_dir.join("spec.ctool");
+    let src = std::fs::read_to_string(&spec_path).map_err(|e| format!("cannot read `{}`: {e}", spec_path.display()))?;
+    let c = ctool_compiler::compile_source(&src).map_err(|d| {
+        let file = spec_path.display().to_string();
+        eprint!("{}", render_all(&d, &file, &src, style));
+        format!("`{file}` does not compile")
+    })?;
+    let program = Arc::new(c.program.clone());
+    let ceiling = c.ceiling.wafers_per_hour;
+
+    let mut baselines = Vec::new();
+    for b in &o.baselines {
+        baselines.push(evaluate_baseline(&program, b, o)?);
+    }
+    let trained_eval = match trained {
+        Some(t) => {
+            let cfg = t.env.unwrap_or_else(|| EnvConfig::from_program(&program));
+            Some(evaluate_with(&program, t.policy, cfg, o)?)
+        }
+        None => None,
+    };
+    let eval_csv = run_dir.join("eval.csv");
+    let eval_table = if eval_csv.exists() {
+        Some(plot::Table::parse(&std::fs::read_to_string(&eval_csv).map_err(|e| e.to_string())?).map_err(|e| format!("`{}`: {e}", eval_csv.display()))?)
+    } else {
+        None
+    };
+
+    let mut body = String::new();
+    let title = format!("ctool run report: {name}");
+    h(&mut body, "h1", &title);
+    let _ = writeln!(
+        body,
+        "<p class=\"note\">Evaluations here: {} episode{} per policy (seeds {}–{}), dt {} s, horizon {} s, rng {}; UPEH = wafers returned in the horizon × 3600 / horizon, mean ± 95% CI.</p>",
+        o.seeds.max(1),
+        if o.seeds.max(1) == 1 { "" } else { "s" },
+        o.seed,
+        o.seed + o.seeds.max(1) - 1,
+        o.dt,
+        o.horizon,
+        match o.rng {
+            RngMode::Seeded => "seeded",
+            RngMode::Reference => "reference",
+        }
+    );
+    spec_section(&mut body, &c, &src, &spec_path);
+    ceiling_section(&mut body, &c);
+
+    // Evaluation table.
+    h(&mut body, "h2", "Evaluation");
+    body.push_str("<table><tr><th>policy</th><th class=\"t\">source</th><th>episodes</th><th>UPEH</th><th>of ceiling</th><th>wafers/episode</th><th>travel, m/episode</th></tr>\n");
+    if let Some(e) = &trained_eval {
+        eval_row(&mut body, &format!("trained ({})", e.policy), "evaluated here", e, ceiling);
+    }
+    if let Some(t) = &eval_table {
+        let pts = t.points("step", "upeh");
+        let wafers = t.points("step", "wafers");
+        if let Some(&(step, upeh)) = pts.last() {
+            let best = pts.iter().copied().fold((0.0, f64::NEG_INFINITY), |a, p| if p.1 > a.1 { p } else { a });
+            let w = wafers.last().map_or(String::new(), |w| format!("{:.1}", w.1));
+            let _ = writeln!(
+                body,
+                "<tr><td>trained</td><td class=\"t\">eval.csv, last evaluation (step {}; best {:.1} at step {})</td><td>–</td><td><b>{upeh:.1}</b></td><td>{:.0} %</td><td>{w}</td><td>–</td></tr>",
+                plot::fmt_steps(step),
+                best.1,
+                plot::fmt_steps(best.0),
+                100.0 * upeh / ceiling
+            );
+        }
+    }
+    for e in &baselines {
+        let none = e.episodes.iter().all(|x| x.wafers == 0);
+        let source = if none { "baseline, evaluated here (no wafer finished: a rule set for another tool?)" } else { "baseline, evaluated here" };
+        eval_row(&mut body, &e.policy, source, e, ceiling);
+    }
+    let _ = writeln!(body, "<tr><td>ceiling</td><td class=\"t\">compiler bound</td><td>–</td><td><b>{ceiling:.1}</b></td><td>100 %</td><td>–</td><td>–</td></tr>");
+    body.push_str("</table>\n");
+    if trained_eval.is_none() {
+        body.push_str("<p class=\"note\"><b>Trained policy: not evaluated here.</b> The trainer's policy loader is not plugged in yet (<code>ctoolc::report::trained_policy</code>, marked HOOK(trainer)); the table shows the trainer's own <code>eval.csv</code> when present.</p>\n");
+    }
+
+    // Training curves.
+    h(&mut body, "h2", "Training");
+    match plot::experiments(&[run_dir.to_path_buf()]) {
+        Ok(exps) => {
+            let po = PlotOptions { id: "report-curve".into(), title: Some(format!("Training curves: {name}")), ..Default::default() };
+            body.push_str(&plot::plot_svg(&exps, &po));
+        }
+        Err(e) => {
+            let _ = writeln!(body, "<p class=\"note\">No training curves: {}.</p>", escape(&e));
+        }
+    }
+
+    // Gantt charts.
+    h(&mut body, "h2", "Schedules");
+    let ro = |id: &str, title: String| RenderOptions { from: o.from, to: o.to, width: 1000.0, id: id.into(), title: Some(title), stats: true };
+    body.push_str("<p class=\"note\">First episode of each evaluation, same window; hover a bar for its wafer.</p>\n<div class=\"pair\">\n");
+    body.push_str("<div>\n");
+    match &trained_eval {
+        Some(e) => {
+            let chart = gantt::build(&gantt::parse_log(&e.log).map_err(|x| x.to_string())?);
+            body.push_str(&gantt::svg(&chart, &ro("gantt-trained", format!("trained ({}) · seed {}", e.policy, o.seed))));
+        }
+        None => {
+            // HOOK(trainer): the trained policy's chart goes here.
+            body.push_str("<div style=\"border:2px dashed #999;padding:24px;color:#555\"><b>Trained policy</b>: its Gantt chart goes here once <code>ctoolc::report::trained_policy</code> returns a policy.</div>\n");
+        }
+    }
+    body.push_str("</div>\n<div>\n");
+    if let Some(g) = baselines.iter().find(|e| e.policy == "greedy") {
+        let chart = gantt::build(&gantt::parse_log(&g.log).map_err(|x| x.to_string())?);
+        body.push_str(&gantt::svg(&chart, &ro("gantt-greedy", format!("greedy · seed {}", o.seed))));
+    } else {
+        body.push_str("<p class=\"note\">greedy was not evaluated (see --baselines).</p>\n");
+    }
+    body.push_str("</div>\n</div>\n");
+    Ok(gantt::html_page(&title, &body))
+}
+
+/// Runs `ctoolc report`.
+pub fn report_cmd(run_dir: &Path, output: Option<&Path>, o: &ReportOptions, style: Style) -> i32 {
+    let spec = run_dir.join("spec.ctool");
+    let src = match std::fs::read_to_string(&spec) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("error: cannot read `{}`: {e}", spec.display());
+            return crate::exit::USAGE;
+        }
+    };
+    let program = match ctool_compiler::compile_source(&src) {
+        Ok(c) => Arc::new(c.program),
+        Err(d) => {
+            let file = spec.display().to_string();
+            eprint!("{}", render_all(&d, &file, &src, style));
+            return crate::exit::INVALID;
+        }
+    };
+    let trained = match trained_policy(run_dir, &program) {
+        Ok(p) => p,
+        Err(e) => {
+            eprintln!("error: cannot load the trained policy of `{}`: {e}", run_dir.display());
+            return crate::exit::INVALID;
+        }
+    };
+    match build_report(run_dir, o, trained, style) {
+        Ok(text) => gantt::write_output(output, &text),
+        Err(e) => {
+            eprintln!("error: {e}");
+            crate::exit::INVALID
+        }
+    }
+}

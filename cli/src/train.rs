@@ -1,0 +1,274 @@
+//! `ctoolc train` and `ctoolc eval`: the PPO trainer from the command line.
+
+use crate::exit;
+use crate::render::Style;
+use crate::sim;
+use ctool_runtime::eval::{mean_ci95, run_episode};
+use ctool_runtime::log::EventLog;
+use ctool_runtime::policy;
+use ctool_trainer::config::TrainConfig;
+use ctool_trainer::ppo::{env_config, NetPolicy};
+use ctool_trainer::run::{self, Progress};
+use std::io::IsTerminal;
+use std::path::Path;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+
+/// Flags of `train` that override the configuration.
+#[derive(Clone, Debug, Default)]
+pub struct Overrides {
+    /// Seed.
+    pub seed: Option<u64>,
+    /// Total transitions.
+    pub steps: Option<u64>,
+    /// Parallel envs.
+    pub envs: Option<usize>,
+    /// Learning rate.
+    pub lr: Option<f64>,
+    /// Observation layout.
+    pub obs: Option<String>,
+    /// Evaluate every N updates.
+    pub eval_every: Option<usize>,
+    /// Skip forced decisions.
+    pub skip_forced: Option<bool>,
+    /// Discount per `substep` or `time`.
+    pub discount: Option<String>,
+    /// Entropy coefficient.
+    pub ent_coef: Option<f64>,
+}
+
+static STOP: AtomicBool = AtomicBool::new(false);
+
+/// Runs `train`.
+pub fn train(spec: &Path, out: &Path, config: Option<&Path>, ov: &Overrides, resume: bool, style: Style) -> i32 {
+    let spec_text = match std::fs::read_to_string(spec) {
+        Ok(t) => t,
+        Err(e) => {
+            eprintln!("error: cannot read `{}`: {e}", spec.display());
+            return exit::USAGE;
+        }
+    };
+    let c = match sim::load(spec, style) {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    let mut cfg = match config {
+        None => TrainConfig::default(),
+        Some(p) => match std::fs::read_to_string(p).map_err(|e| e.to_string()).and_then(|t| TrainConfig::from_toml(&t)) {
+            Ok(c) => c,
+            Err(e) => {
+                eprintln!("error: `{}`: {e}", p.display());
+                return exit::USAGE;
+            }
+        },
+    };
+    if resume {
+        // The run's own configuration is used; only the length may grow.
+        if let Ok(text) = std::fs::read_to_string(out.join("config.toml")) {
+            if let Ok(c) = TrainConfig::from_toml(&text) {
+                cfg = c;
+            }
+        }
+    }
+    if let Some(s) = ov.seed {
+        cfg.seed = s;
+    }
+    if let Some(s) = ov.steps {
+        cfg.total_steps = s;
+    }
+    if let Some(n) = ov.envs {
+        cfg.n_envs = n;
+    }
+    if let Some(x) = ov.lr {
+        cfg.lr = x;
+    }
+    if let Some(o) = &ov.obs {
+        cfg.obs = o.clone();
+    }
+    if let Some(e) = ov.eval_every {
+        cfg.eval_every = e;
+    }
+    if let Some(b) = ov.skip_forced {
+        cfg.skip_forced = b;
+    }
+    if let Some(x) = ov.ent_coef {
+        cfg.ent_coef = x;
+    }
+    if let Some(d) = &ov.discount {
+        cfg.discount = match d.as_str() {
+            "substep" => ctool_trainer::config::Discount::Substep,
+            "time" => ctool_trainer::config::Discount::Time,
+            other => {
+                eprintln!("error: --discount takes `substep` or `time`, not `{other}`");
+                return exit::USAGE;
+            }
+        };
+    }
+    if let Err(e) = cfg.validate() {
+        eprintln!("error: {e}");
+        return exit::USAGE;
+    }
+    if let Err(e) = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst)) {
+        eprintln!("warning: cannot catch Ctrl-C: {e}");
+    }
+    let program = Arc::new(c.program.clone());
+    let total = cfg.total_steps;
+    let tty = std::io::stderr().is_terminal();
+    let pb = indicatif::ProgressBar::new(total);
+    if tty {
+        pb.set_style(
+            indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} transitions, {per_sec}, ETA {eta}")
+                .expect("valid template")
+                .progress_chars("=> "),
+        );
+    } else {
+        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    pb.set_message(program.tool.clone());
+    let mut last_line = std::time::Instant::now();
+    let result = run::train(program.clone(), &spec_text, &spec.display().to_string(), out, cfg, resume, &STOP, |p| match p {
+        Progress::Update(s) => {
+            pb.set_position(s.step.min(total));
+            if !tty && last_line.elapsed().as_secs_f64() > 10.0 {
+                last_line = std::time::Instant::now();
+                eprintln!(
+                    "update {} step {} wafers/episode {} return {} entropy {:.3} kl {:.4} {:.0} transitions/s",
+                    s.update,
+                    s.step,
+                    s.wafers_mean.map_or("-".into(), |w| format!("{w:.1}")),
+                    s.return_mean.map_or("-".into(), |w| format!("{w:.2}")),
+                    s.entropy,
+                    s.approx_kl,
+                    s.steps_per_s
+                );
+            }
+        }
+        Progress::Eval { step, upeh, best } => {
+            pb.println(format!("eval at {step} transitions: {upeh:.1} UPEH{}", if best { " (best so far)" } else { "" }));
+        }
+        Progress::Checkpoint(stem) => pb.set_message(format!("{} ({stem})", program.tool)),
+        Progress::Warning(w) => pb.println(format!("note: {w}")),
+    });
+    pb.finish_and_clear();
+    match result {
+        Ok(t) => {
+            let interrupted = STOP.load(Ordering::SeqCst);
+            println!(
+                "{}: {} updates, {} transitions ({} sub-steps) in {:.1} s; best evaluation {}; run in {}",
+                if interrupted { "interrupted, checkpoint written" } else { "done" },
+                t.updates,
+                t.steps,
+                t.substeps,
+                t.state().wall_s,
+                t.best_upeh.map_or("-".into(), |u| format!("{u:.1} UPEH")),
+                out.display()
+            );
+            if interrupted {
+                130
+            } else {
+                exit::OK
+            }
+        }
+        Err(e) => {
+            eprintln!("error: {e}");
+            exit::INVALID
+        }
+    }
+}
+
+/// Runs `eval`: the trained policy beside the baselines and the ceiling.
+pub fn eval(run_dir: &Path, dt: f64, horizon: f64, episodes: u64, log: Option<&Path>, json: bool, style: Style) -> i32 {
+    let spec = run_dir.join("spec.ctool");
+    let c = match sim::load(&spec, style) {
+        Ok(c) => c,
+        Err(code) => return code,
+    };
+    let program = Arc::new(c.program.clone());
+    let loaded = match run::load_policy(run_dir, Some(&program)) {
+        Ok(l) => l,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return exit::INVALID;
+        }
+    };
+    let cfg = loaded.sidecar.config.clone();
+    let ecfg = env_config(&cfg, &program, dt, horizon);
+    let mut env = match ctool_runtime::Env::new(program.clone(), ecfg.clone()) {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return exit::INVALID;
+        }
+    };
+    let start = std::time::Instant::now();
+    let mut pol = NetPolicy::new(loaded.net.clone(), "ppo");
+    let mut rows: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut ppo = Vec::new();
+    for s in 0..episodes {
+        let stats = if s == 0 && log.is_some() {
+            let path = log.expect("checked");
+            env.set_recording(true);
+            env.reset(s);
+            let f = match std::fs::File::create(path) {
+                Ok(f) => f,
+                Err(e) => {
+                    eprintln!("error: cannot write `{}`: {e}", path.display());
+                    return exit::USAGE;
+                }
+            };
+            let mut l = EventLog::new(std::io::BufWriter::new(f), &env, "ppo", s).expect("log header");
+            let mut t_before = 0.0;
+            let st = run_episode(&mut env, &mut pol, s, |e, _| {
+                let _ = l.record(e, t_before);
+                t_before = e.time();
+            });
+            let _ = l.finish(&st);
+            env.set_recording(false);
+            st
+        } else {
+            run_episode(&mut env, &mut pol, s, |_, _| {})
+        };
+        ppo.push(stats.upeh);
+    }
+    let wall = start.elapsed().as_secs_f64();
+    rows.push((format!("ppo ({})", loaded.stem), ppo));
+    for name in ["greedy", "paper-track"] {
+        let Some(mut b) = policy::by_name(name, &program, 0) else { continue };
+        if name == "paper-track" && program.robots.len() < 3 {
+            continue;
+        }
+        let mut benv = ctool_runtime::Env::new(program.clone(), ecfg.clone()).expect("same config");
+        let v: Vec<f64> = (0..episodes).map(|s| run_episode(&mut benv, b.as_mut(), s, |_, _| {}).upeh).collect();
+        rows.push((name.to_string(), v));
+    }
+    if json {
+        let out: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|(n, v)| {
+                let (m, ci) = mean_ci95(v);
+                serde_json::json!({"policy": n, "upeh_mean": m, "upeh_ci95": ci, "episodes": v})
+            })
+            .collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({"tool": program.tool, "dt": dt, "horizon": horizon,
+                "ceiling": c.ceiling.wafers_per_hour, "results": out, "ppo_wall_s": wall}))
+            .expect("serialisable")
+        );
+    } else {
+        println!(
+            "{}: `{}`, dt {dt} s, horizon {horizon} s, {episodes} episode{} (seeds 0..{}), deterministic policy",
+            run_dir.display(),
+            program.tool,
+            if episodes == 1 { "" } else { "s" },
+            episodes.saturating_sub(1)
+        );
+        for (n, v) in &rows {
+            let (m, ci) = mean_ci95(v);
+            println!("  {n:<20} {m:6.1} ± {ci:4.1} UPEH");
+        }
+        println!("  {:<20} {:6.1} wafers/h (bottleneck {})", "ceiling", c.ceiling.wafers_per_hour, c.ceiling.bottleneck.join(", "));
+        println!("  policy evaluated in {wall:.2} s");
+    }
+    exit::OK
+}

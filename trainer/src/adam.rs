@@ -1,0 +1,93 @@
+//! Adam (Kingma & Ba) with global-norm gradient clipping. The moments live
+//! in plain `Vec<f32>` and the update runs as one fused loop per parameter
+//! (candle would allocate a tensor per elementwise operation); checkpoints
+//! store and restore the moments.
+
+use candle_core::backprop::GradStore;
+use candle_core::{Result, Tensor, Var};
+
+/// Adam's state for a list of parameters.
+pub struct Adam {
+    /// Parameters, in a fixed order.
+    pub vars: Vec<(String, Var)>,
+    /// First moments, one flat vector per parameter.
+    pub m: Vec<Vec<f32>>,
+    /// Second moments.
+    pub v: Vec<Vec<f32>>,
+    /// Steps taken.
+    pub t: u64,
+    /// Learning rate.
+    pub lr: f64,
+    /// β1.
+    pub beta1: f64,
+    /// β2.
+    pub beta2: f64,
+    /// ε.
+    pub eps: f64,
+}
+
+impl Adam {
+    /// Fresh moments (zeros).
+    pub fn new(vars: Vec<(String, Var)>, lr: f64, eps: f64) -> Result<Self> {
+        let m: Vec<Vec<f32>> = vars.iter().map(|(_, v)| vec![0.0; v.as_tensor().elem_count()]).collect();
+        let v2 = m.clone();
+        Ok(Adam { vars, m, v: v2, t: 0, lr, beta1: 0.9, beta2: 0.999, eps })
+    }
+
+    /// The moments of parameter `i` as tensors (for checkpoints).
+    pub fn moments(&self, i: usize) -> Result<(Tensor, Tensor)> {
+        let shape = self.vars[i].1.as_tensor().shape().clone();
+        let dev = self.vars[i].1.as_tensor().device().clone();
+        Ok((Tensor::from_slice(&self.m[i], shape.clone(), &dev)?, Tensor::from_slice(&self.v[i], shape, &dev)?))
+    }
+
+    /// Sets the moments of parameter `i` from tensors.
+    pub fn set_moments(&mut self, i: usize, m: &Tensor, v: &Tensor) -> Result<()> {
+        self.m[i] = m.flatten_all()?.to_vec1::<f32>()?;
+        self.v[i] = v.flatten_all()?.to_vec1::<f32>()?;
+        Ok(())
+    }
+
+    /// One step on `grads`, after scaling them so their global L2 norm is at
+    /// most `max_norm` (when given). Returns the norm before clipping.
+    pub fn step(&mut self, grads: &GradStore, max_norm: Option<f64>) -> Result<f64> {
+        let mut gs: Vec<Option<Vec<f32>>> = Vec::with_capacity(self.vars.len());
+        let mut sq = 0.0f64;
+        for (_, v) in &self.vars {
+            match grads.get(v.as_tensor()) {
+                Some(g) => {
+                    let g = g.flatten_all()?.to_vec1::<f32>()?;
+                    sq += g.iter().map(|&x| (x as f64) * (x as f64)).sum::<f64>();
+                    gs.push(Some(g));
+                }
+                None => gs.push(None),
+            }
+        }
+        let norm = sq.sqrt();
+        let scale = match max_norm {
+            Some(mx) if norm > mx => (mx / (norm + 1e-6)) as f32,
+            _ => 1.0,
+        };
+        self.t += 1;
+        let bc1 = (1.0 - self.beta1.powi(self.t as i32)) as f32;
+        let bc2 = (1.0 - self.beta2.powi(self.t as i32)) as f32;
+        let (b1, b2, eps, lr) = (self.beta1 as f32, self.beta2 as f32, self.eps as f32, self.lr as f32);
+        for (i, g) in gs.into_iter().enumerate() {
+            let Some(g) = g else { continue };
+            let var = &self.vars[i].1;
+            let mut w = var.as_tensor().flatten_all()?.to_vec1::<f32>()?;
+            let (m, v) = (&mut self.m[i], &mut self.v[i]);
+            for k in 0..w.len() {
+                let gk = g[k] * scale;
+                m[k] = b1 * m[k] + (1.0 - b1) * gk;
+                v[k] = b2 * v[k] + (1.0 - b2) * gk * gk;
+                let mhat = m[k] / bc1;
+                let vhat = v[k] / bc2;
+                w[k] -= lr * mhat / (vhat.sqrt() + eps);
+            }
+            let t = Tensor::from_vec(w, var.as_tensor().shape().clone(), var.as_tensor().device())?;
+            var.set(&t)?;
+        }
+        Ok(norm)
+    }
+}

@@ -1,0 +1,120 @@
+//! The rollout buffer: one transition per robot decision (the paper's Eq. 2),
+//! each with its own discount (γ per sub-step covered, or per simulated
+//! second), and generalised advantage estimation with time-limit bootstrapping.
+
+/// Transitions of one rollout, env-major within each time index:
+/// transition `t * n_envs + i` is env `i`'s `t`-th decision.
+#[derive(Clone, Debug, Default)]
+pub struct Buffer {
+    /// Observations.
+    pub obs: Vec<f32>,
+    /// Masks used when the action was sampled (reused for the update).
+    pub masks: Vec<bool>,
+    /// Actions.
+    pub actions: Vec<u32>,
+    /// Log-probabilities at sampling time.
+    pub logp: Vec<f32>,
+    /// Values at sampling time.
+    pub values: Vec<f32>,
+    /// Rewards (of the decision and of the forced sub-steps after it, discounted).
+    pub rewards: Vec<f32>,
+    /// Discount to the next decision.
+    pub discounts: Vec<f32>,
+    /// The episode ended by itself after this transition.
+    pub terminated: Vec<bool>,
+    /// The episode hit its time limit after this transition.
+    pub truncated: Vec<bool>,
+    /// Value of the final observation where truncated (filled after the rollout).
+    pub final_values: Vec<f32>,
+}
+
+impl Buffer {
+    /// Empties the buffer, keeping its allocations.
+    pub fn clear(&mut self) {
+        self.obs.clear();
+        self.masks.clear();
+        self.actions.clear();
+        self.logp.clear();
+        self.values.clear();
+        self.rewards.clear();
+        self.discounts.clear();
+        self.terminated.clear();
+        self.truncated.clear();
+        self.final_values.clear();
+    }
+    /// Number of transitions.
+    pub fn len(&self) -> usize {
+        self.actions.len()
+    }
+    /// True when empty.
+    pub fn is_empty(&self) -> bool {
+        self.actions.is_empty()
+    }
+}
+
+/// GAE(λ) over `n_steps` transitions of `n_envs` envs; `last_values[i]` is
+/// V of env `i`'s observation after the rollout. A truncated transition is
+/// bootstrapped with the value of its final observation; a terminated one
+/// is not. Returns `(advantages, returns)`.
+pub fn gae(b: &Buffer, n_envs: usize, last_values: &[f32], lambda: f32) -> (Vec<f32>, Vec<f32>) {
+    let n = b.len();
+    let n_steps = n / n_envs;
+    let mut adv = vec![0.0f32; n];
+    for i in 0..n_envs {
+        let mut next_adv = 0.0f32;
+        let mut next_value = last_values[i];
+        for t in (0..n_steps).rev() {
+            let k = t * n_envs + i;
+            let d = b.discounts[k];
+            let (bootstrap, cont) = if b.terminated[k] {
+                (0.0, 0.0)
+            } else if b.truncated[k] {
+                (b.final_values[k], 0.0)
+            } else {
+                (next_value, 1.0)
+            };
+            let delta = b.rewards[k] + d * bootstrap - b.values[k];
+            next_adv = delta + d * lambda * cont * next_adv;
+            adv[k] = next_adv;
+            next_value = b.values[k];
+        }
+    }
+    let ret = adv.iter().zip(&b.values).map(|(a, v)| a + v).collect();
+    (adv, ret)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A hand-worked example: one env, three transitions, a truncation at
+    /// the second (bootstrapped with its final value), γ = 0.9, λ = 0.5.
+    #[test]
+    fn gae_by_hand() {
+        let b = Buffer {
+            rewards: vec![1.0, 2.0, 3.0],
+            values: vec![0.5, 1.0, 1.5],
+            discounts: vec![0.9, 0.9, 0.9],
+            terminated: vec![false, false, false],
+            truncated: vec![false, true, false],
+            final_values: vec![0.0, 4.0, 0.0],
+            actions: vec![0, 0, 0],
+            ..Default::default()
+        };
+        let (adv, ret) = gae(&b, 1, &[2.0], 0.5);
+        // t = 2: delta = 3 + 0.9 * 2 - 1.5 = 3.3; adv = 3.3
+        // t = 1 (truncated): delta = 2 + 0.9 * 4 - 1 = 4.6; adv = 4.6 (no carry)
+        // t = 0: delta = 1 + 0.9 * 1.0 - 0.5 = 1.4; adv = 1.4 + 0.9 * 0.5 * 4.6 = 3.47
+        let want = [3.47f32, 4.6, 3.3];
+        for (a, w) in adv.iter().zip(want) {
+            assert!((a - w).abs() < 1e-5, "{adv:?}");
+        }
+        assert!((ret[0] - 3.97).abs() < 1e-5);
+        // A termination stops the bootstrap entirely.
+        let mut b2 = b.clone();
+        b2.truncated[1] = false;
+        b2.terminated[1] = true;
+        let (adv2, _) = gae(&b2, 1, &[2.0], 0.5);
+        assert!((adv2[1] - 1.0).abs() < 1e-6); // 2 - 1
+    }
+}

@@ -1,0 +1,250 @@
+//! Run folders and checkpoints: weights and optimiser moments as
+//! safetensors, with a JSON sidecar naming the program, the action table,
+//! the observation layout, the configuration and the trainer's state. A
+//! truncated or corrupted file is detected by the sidecar's SHA-256.
+
+use crate::config::TrainConfig;
+use crate::net::ActorCritic;
+use crate::ppo::{TrainError, Trainer, TrainerState};
+use candle_core::{Device, Tensor};
+use ctool_compiler::Program;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Format name of sidecars.
+pub const FORMAT: &str = "ctool-checkpoint/1";
+
+/// The sidecar of a checkpoint.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Sidecar {
+    /// Always [`FORMAT`].
+    pub format: String,
+    /// Tool name.
+    pub tool: String,
+    /// The program's content hash.
+    pub program_hash: String,
+    /// SHA-256 of the action table (`ROBOT:command:arm:target` lines).
+    pub action_table_hash: String,
+    /// Observation layout name.
+    pub obs: String,
+    /// Observation length.
+    pub obs_len: u32,
+    /// Number of actions.
+    pub n_actions: u32,
+    /// The run's configuration.
+    pub config: TrainConfig,
+    /// SHA-256 of the safetensors file.
+    pub weights_sha256: String,
+    /// Trainer state (absent for policy-only files such as `best`).
+    pub state: Option<TrainerState>,
+    /// Evaluation UPEH of these weights, when known.
+    pub eval_upeh: Option<f64>,
+}
+
+/// SHA-256 of the action table.
+pub fn action_table_hash(p: &Program) -> String {
+    let mut h = Sha256::new();
+    for a in &p.actions {
+        let r = &p.robots[a.robot as usize].name;
+        let t = a.target.map_or("", |m| p.modules[m as usize].name.as_str());
+        h.update(format!("{r}:{}:{}:{t}\n", a.command.reference_name(), a.arm).as_bytes());
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+fn sha256_file(path: &Path) -> Result<String, TrainError> {
+    let bytes = std::fs::read(path).map_err(|e| TrainError::Io(format!("cannot read `{}`: {e}", path.display())))?;
+    Ok(Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
+}
+
+fn io(e: std::io::Error, what: &Path) -> TrainError {
+    TrainError::Io(format!("`{}`: {e}", what.display()))
+}
+
+/// Writes `stem.safetensors` and `stem.json` atomically (temporary file, then rename).
+pub fn save(
+    dir: &Path,
+    stem: &str,
+    net: &ActorCritic,
+    opt: Option<&crate::adam::Adam>,
+    program: &Program,
+    cfg: &TrainConfig,
+    state: Option<TrainerState>,
+    eval_upeh: Option<f64>,
+) -> Result<PathBuf, TrainError> {
+    std::fs::create_dir_all(dir).map_err(|e| io(e, dir))?;
+    let mut tensors: BTreeMap<String, Tensor> = BTreeMap::new();
+    for (name, var) in net.named_vars() {
+        tensors.insert(name, var.as_tensor().clone());
+    }
+    if let Some(opt) = opt {
+        for (i, (name, _)) in opt.vars.iter().enumerate() {
+            let (m, v) = opt.moments(i)?;
+            tensors.insert(format!("adam.m.{name}"), m);
+            tensors.insert(format!("adam.v.{name}"), v);
+        }
+    }
+    let weights = dir.join(format!("{stem}.safetensors"));
+    let tmp = dir.join(format!(".{stem}.safetensors.tmp"));
+    let map: std::collections::HashMap<String, Tensor> = tensors.into_iter().collect();
+    candle_core::safetensors::save(&map, &tmp)?;
+    std::fs::rename(&tmp, &weights).map_err(|e| io(e, &weights))?;
+    let sidecar = Sidecar {
+        format: FORMAT.into(),
+        tool: program.tool.clone(),
+        program_hash: program.hash.clone(),
+        action_table_hash: action_table_hash(program),
+        obs: cfg.obs.clone(),
+        obs_len: program.observation.len,
+        n_actions: program.actions.len() as u32,
+        config: cfg.clone(),
+        weights_sha256: sha256_file(&weights)?,
+        state,
+        eval_upeh,
+    };
+    let json = dir.join(format!("{stem}.json"));
+    let tmp = dir.join(format!(".{stem}.json.tmp"));
+    std::fs::write(&tmp, serde_json::to_string_pretty(&sidecar).expect("serialisable")).map_err(|e| io(e, &tmp))?;
+    std::fs::rename(&tmp, &json).map_err(|e| io(e, &json))?;
+    Ok(weights)
+}
+
+/// Reads and verifies a sidecar and its weights file; checks that it was
+/// made for `program` when given.
+pub fn load_sidecar(dir: &Path, stem: &str, program: Option<&Program>) -> Result<Sidecar, TrainError> {
+    let json = dir.join(format!("{stem}.json"));
+    let text = std::fs::read_to_string(&json).map_err(|e| io(e, &json))?;
+    let s: Sidecar = serde_json::from_str(&text)
+        .map_err(|e| TrainError::Checkpoint(format!("`{}` is corrupted: {e}", json.display())))?;
+    if s.format != FORMAT {
+        return Err(TrainError::Checkpoint(format!("`{}` is not a {FORMAT} sidecar", json.display())));
+    }
+    let weights = dir.join(format!("{stem}.safetensors"));
+    let h = sha256_file(&weights)?;
+    if h != s.weights_sha256 {
+        return Err(TrainError::Checkpoint(format!(
+            "`{}` is truncated or corrupted (its SHA-256 does not match the sidecar)",
+            weights.display()
+        )));
+    }
+    if let Some(p) = program {
+        if s.program_hash != p.hash {
+            let why = if s.action_table_hash != action_table_hash(p) {
+                "a different action table"
+            } else {
+                "the same action table but other physics or settings"
+            };
+            return Err(TrainError::Checkpoint(format!(
+                "`{}` was trained on program {} of tool `{}`, not on this one ({} of `{}`: {why}); \
+                 train a new policy for this spec",
+                json.display(),
+                &s.program_hash[..12.min(s.program_hash.len())],
+                s.tool,
+                &p.hash[..12],
+                p.tool
+            )));
+        }
+    }
+    Ok(s)
+}
+
+/// Loads the weights (and optimiser moments when `opt` is given) of a
+/// verified checkpoint into a network built from its sidecar's configuration.
+pub fn load_net(dir: &Path, stem: &str, sidecar: &Sidecar) -> Result<(ActorCritic, BTreeMap<String, Tensor>), TrainError> {
+    let weights = dir.join(format!("{stem}.safetensors"));
+    let dev = Device::Cpu;
+    let tensors = candle_core::safetensors::load(&weights, &dev)
+        .map_err(|e| TrainError::Checkpoint(format!("`{}` cannot be read: {e}", weights.display())))?;
+    let mut rng = crate::rng::Rng::new(0, 0);
+    let net = ActorCritic::new(
+        sidecar.obs_len as usize,
+        sidecar.n_actions as usize,
+        &sidecar.config.hidden,
+        sidecar.config.shared,
+        &mut rng,
+        &dev,
+    )?;
+    for (name, var) in net.named_vars() {
+        let t = tensors
+            .get(&name)
+            .ok_or_else(|| TrainError::Checkpoint(format!("`{}` has no tensor `{name}`", weights.display())))?;
+        if t.dims() != var.as_tensor().dims() {
+            return Err(TrainError::Checkpoint(format!("`{}`: tensor `{name}` has the wrong shape", weights.display())));
+        }
+        var.set(t)?;
+    }
+    Ok((net, tensors.into_iter().collect()))
+}
+
+/// Periodic checkpoints of a run, newest first.
+pub fn list(dir: &Path) -> Vec<String> {
+    let mut stems: Vec<String> = std::fs::read_dir(dir)
+        .into_iter()
+        .flatten()
+        .flatten()
+        .filter_map(|e| e.file_name().into_string().ok())
+        .filter_map(|n| n.strip_suffix(".json").map(str::to_string))
+        .filter(|n| n.starts_with("ckpt-"))
+        .collect();
+    stems.sort();
+    stems.reverse();
+    stems
+}
+
+/// Saves the trainer as periodic checkpoint `ckpt-UPDATES`, keeping the
+/// newest `keep`.
+pub fn save_trainer(dir: &Path, t: &Trainer, state: TrainerState) -> Result<String, TrainError> {
+    let stem = format!("ckpt-{:07}", state.updates);
+    save(dir, &stem, &t.net, Some(&t.opt), &t.program, &t.cfg, Some(state), None)?;
+    for old in list(dir).into_iter().skip(t.cfg.keep_checkpoints.max(1)) {
+        let _ = std::fs::remove_file(dir.join(format!("{old}.json")));
+        let _ = std::fs::remove_file(dir.join(format!("{old}.safetensors")));
+    }
+    Ok(stem)
+}
+
+/// Restores a trainer from the newest good checkpoint of `dir`; returns the
+/// trainer, the checkpoint used, and a warning per bad checkpoint skipped.
+pub fn resume(dir: &Path, program: std::sync::Arc<Program>) -> Result<(Trainer, String, Vec<String>), TrainError> {
+    let mut warnings = Vec::new();
+    for stem in list(dir) {
+        let side = match load_sidecar(dir, &stem, Some(&program)) {
+            Ok(s) => s,
+            Err(e @ TrainError::Checkpoint(_)) if !e.to_string().contains("was trained on program") => {
+                warnings.push(format!("skipping checkpoint {stem}: {e}"));
+                continue;
+            }
+            Err(e) => return Err(e),
+        };
+        let Some(state) = side.state.clone() else {
+            warnings.push(format!("skipping {stem}: it holds no trainer state"));
+            continue;
+        };
+        let (net, tensors) = match load_net(dir, &stem, &side) {
+            Ok(x) => x,
+            Err(e) => {
+                warnings.push(format!("skipping checkpoint {stem}: {e}"));
+                continue;
+            }
+        };
+        let mut t = Trainer::new(program.clone(), side.config.clone())?;
+        for ((_, dst), (_, src)) in t.net.named_vars().iter().zip(net.named_vars().iter()) {
+            dst.set(src.as_tensor())?;
+        }
+        for (i, (name, _)) in t.opt.vars.clone().iter().enumerate() {
+            match (tensors.get(&format!("adam.m.{name}")), tensors.get(&format!("adam.v.{name}"))) {
+                (Some(m), Some(v)) => t.opt.set_moments(i, m, v)?,
+                _ => return Err(TrainError::Checkpoint(format!("{stem} has no optimiser state for `{name}`"))),
+            }
+        }
+        t.restore(&state)?;
+        return Ok((t, stem, warnings));
+    }
+    Err(TrainError::Checkpoint(format!(
+        "no usable checkpoint in `{}`{}",
+        dir.display(),
+        if warnings.is_empty() { String::new() } else { format!(" ({})", warnings.join("; ")) }
+    )))
+}

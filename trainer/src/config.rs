@@ -1,0 +1,169 @@
+//! Training configuration: the paper's Table VIII by default, overridable
+//! from a TOML file and from command-line flags.
+
+use serde::{Deserialize, Serialize};
+
+/// How rewards are discounted between two decisions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Discount {
+    /// γ per sub-step (the reference's: uneven per simulated second).
+    Substep,
+    /// γ per simulated second (`gamma` is then the per-second factor).
+    Time,
+}
+
+/// Everything a run needs besides the spec.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct TrainConfig {
+    /// Parallel environments.
+    pub n_envs: usize,
+    /// Decisions per env per rollout.
+    pub n_steps: usize,
+    /// Minibatch size.
+    pub batch_size: usize,
+    /// Epochs per update.
+    pub n_epochs: usize,
+    /// Adam learning rate.
+    pub lr: f64,
+    /// Adam ε.
+    pub adam_eps: f64,
+    /// Discount factor.
+    pub gamma: f64,
+    /// How `gamma` applies.
+    pub discount: Discount,
+    /// GAE λ.
+    pub gae_lambda: f64,
+    /// PPO clip range.
+    pub clip: f64,
+    /// Entropy bonus coefficient.
+    pub ent_coef: f64,
+    /// Value loss coefficient.
+    pub vf_coef: f64,
+    /// Global gradient-norm clip.
+    pub max_grad_norm: f64,
+    /// Normalise advantages per minibatch.
+    pub norm_adv: bool,
+    /// Total stored transitions (robot decisions) to train for.
+    pub total_steps: u64,
+    /// Hidden layer sizes.
+    pub hidden: Vec<usize>,
+    /// One shared trunk for actor and critic (default: separate networks).
+    pub shared: bool,
+    /// Take decisions whose only legal action is the no-op without the
+    /// network, and do not store them.
+    pub skip_forced: bool,
+    /// Training time step, s.
+    pub dt: f64,
+    /// Training episode length, s.
+    pub horizon: f64,
+    /// Observation layout: `reference` or `time-left`.
+    pub obs: String,
+    /// Reward weights (`None` = the program's).
+    pub reward: Option<RewardOverride>,
+    /// Evaluate every this many updates (0 = never).
+    pub eval_every: usize,
+    /// Evaluation time step, s.
+    pub eval_dt: f64,
+    /// Evaluation length, s.
+    pub eval_horizon: f64,
+    /// Evaluation episodes (seeds 0, 1, ...).
+    pub eval_episodes: usize,
+    /// Write a checkpoint every this many updates.
+    pub checkpoint_every: usize,
+    /// Keep this many periodic checkpoints (the best one is kept apart).
+    pub keep_checkpoints: usize,
+    /// Seed of everything (initialisation, sampling, environments).
+    pub seed: u64,
+}
+
+/// Reward weights for a run (semantics §7).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct RewardOverride {
+    /// Per finished wafer.
+    pub completion: f64,
+    /// Progress potential.
+    pub progress: f64,
+    /// Idle-move penalty.
+    pub idle_move: f64,
+    /// Prediction-move bonus.
+    pub prediction_move: f64,
+    /// Busy-module bonus.
+    pub parallel_processing: f64,
+    /// Pending-time penalty.
+    pub pending_time: f64,
+}
+
+impl Default for RewardOverride {
+    fn default() -> Self {
+        RewardOverride { completion: 1.0, progress: 0.01, idle_move: 0.0, prediction_move: 0.0, parallel_processing: 0.0, pending_time: 0.0 }
+    }
+}
+
+impl Default for TrainConfig {
+    fn default() -> Self {
+        TrainConfig {
+            n_envs: 20,
+            n_steps: 256,
+            batch_size: 256,
+            n_epochs: 10,
+            lr: 5e-5,
+            adam_eps: 1e-5,
+            gamma: 0.995,
+            discount: Discount::Substep,
+            gae_lambda: 0.95,
+            clip: 0.2,
+            ent_coef: 0.0,
+            vf_coef: 0.5,
+            max_grad_norm: 0.5,
+            norm_adv: true,
+            total_steps: 3_000_000,
+            hidden: vec![256, 256],
+            shared: false,
+            skip_forced: true,
+            dt: 1.0,
+            horizon: 1000.0,
+            obs: "reference".into(),
+            reward: None,
+            eval_every: 10,
+            eval_dt: 0.1,
+            eval_horizon: 3600.0,
+            eval_episodes: 1,
+            checkpoint_every: 10,
+            keep_checkpoints: 3,
+            seed: 0,
+        }
+    }
+}
+
+impl TrainConfig {
+    /// Reads a TOML file's text (every key optional).
+    pub fn from_toml(text: &str) -> Result<Self, String> {
+        toml::from_str(text).map_err(|e| e.to_string())
+    }
+
+    /// Checks the values.
+    pub fn validate(&self) -> Result<(), String> {
+        let pos = |x: f64, what: &str| if x > 0.0 && x.is_finite() { Ok(()) } else { Err(format!("{what} must be > 0")) };
+        if self.n_envs == 0 || self.n_steps == 0 || self.batch_size == 0 || self.n_epochs == 0 {
+            return Err("n_envs, n_steps, batch_size and n_epochs must be >= 1".into());
+        }
+        pos(self.lr, "lr")?;
+        pos(self.horizon, "horizon")?;
+        if !(0.0..=1.0).contains(&self.gamma) || !(0.0..=1.0).contains(&self.gae_lambda) {
+            return Err("gamma and gae_lambda must be in [0, 1]".into());
+        }
+        if self.dt < 0.0 || self.eval_dt < 0.0 {
+            return Err("dt must be >= 0".into());
+        }
+        if ctool_runtime::ObsKind::parse(&self.obs).is_none() {
+            return Err(format!("obs must be `reference` or `time-left`, not `{}`", self.obs));
+        }
+        if self.hidden.is_empty() {
+            return Err("hidden needs at least one layer".into());
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,80 @@
+//! A fast tanh for the networks' hidden layers, as a candle custom op with
+//! its own backward pass (1 - y²). libm's `tanhf` costs about 17 ns per
+//! element here and dominated the forward pass; this branch-free version
+//! vectorises and stays within 2e-7 of the exact value.
+
+use candle_core::{bail, CpuStorage, CustomOp1, Layout, Result, Shape, Tensor};
+
+/// e^x for x in [-87, 88], by range reduction to 2^n · e^r with
+/// |r| <= ln 2 / 2 and a degree-7 Taylor polynomial for e^r.
+#[inline(always)]
+fn exp_approx(x: f32) -> f32 {
+    let x = x.clamp(-87.0, 88.0);
+    let n = (x * std::f32::consts::LOG2_E).round();
+    // ln 2 split in two parts so that n * ln2_hi is exact.
+    let r = (x - n * 0.693_145_75) - n * 1.428_606_8e-6;
+    let p = 1.0
+        + r * (1.0
+            + r * (0.5 + r * (1.0 / 6.0 + r * (1.0 / 24.0 + r * (1.0 / 120.0 + r * (1.0 / 720.0 + r * (1.0 / 5040.0)))))));
+    let scale = f32::from_bits(((n as i32 + 127) as u32) << 23);
+    p * scale
+}
+
+/// tanh(x) = sign(x) · (1 - 2 / (e^{2|x|} + 1)); small |x| use the odd
+/// series x - x³/3 + 2x⁵/15 - 17x⁷/315, where the subtraction would lose
+/// relative precision.
+#[inline(always)]
+pub fn tanh(x: f32) -> f32 {
+    let a = x.abs();
+    let e = exp_approx(2.0 * a);
+    let big = 1.0 - 2.0 / (e + 1.0);
+    let x2 = x * x;
+    let small = a * (1.0 + x2 * (-1.0 / 3.0 + x2 * (2.0 / 15.0 + x2 * (-17.0 / 315.0))));
+    let y = if a < 0.125 { small } else { big };
+    y.copysign(x)
+}
+
+struct FastTanh;
+
+impl CustomOp1 for FastTanh {
+    fn name(&self) -> &'static str {
+        "fast-tanh"
+    }
+
+    fn cpu_fwd(&self, storage: &CpuStorage, layout: &Layout) -> Result<(CpuStorage, Shape)> {
+        let CpuStorage::F32(v) = storage else { bail!("fast-tanh is only implemented for f32") };
+        let out: Vec<f32> = match layout.contiguous_offsets() {
+            Some((a, b)) => v[a..b].iter().map(|&x| tanh(x)).collect(),
+            None => bail!("fast-tanh needs a contiguous tensor"),
+        };
+        Ok((CpuStorage::F32(out), layout.shape().clone()))
+    }
+
+    fn bwd(&self, _arg: &Tensor, res: &Tensor, grad_res: &Tensor) -> Result<Option<Tensor>> {
+        let d = res.sqr()?.affine(-1.0, 1.0)?;
+        Ok(Some(grad_res.mul(&d)?))
+    }
+}
+
+/// Fast tanh of a tensor (f32, CPU), differentiable.
+pub fn tanh_tensor(x: &Tensor) -> Result<Tensor> {
+    x.apply_op1(FastTanh)
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn close_to_exact() {
+        let mut worst = 0.0f64;
+        let mut x = -12.0f32;
+        while x < 12.0 {
+            let err = (super::tanh(x) as f64 - (x as f64).tanh()).abs();
+            worst = worst.max(err);
+            x += 0.0007;
+        }
+        assert!(worst < 2e-7, "max error {worst}");
+        assert_eq!(super::tanh(0.0), 0.0);
+        assert_eq!(super::tanh(100.0), 1.0);
+        assert_eq!(super::tanh(-100.0), -1.0);
+    }
+}

@@ -1,0 +1,544 @@
+//! Autoregressive maskable PPO: one transition per robot decision, the
+//! current robot's mask selecting its block of the shared action table.
+
+use crate::adam::Adam;
+use crate::buffer::{gae, Buffer};
+use crate::config::{Discount, TrainConfig};
+use crate::net::{self, ActorCritic};
+use crate::rng::Rng;
+use candle_core::{DType, Device, Tensor};
+use ctool_compiler::model::{Command, RewardWeights};
+use ctool_compiler::Program;
+use ctool_runtime::{Env, EnvConfig, EnvSnapshot, ObsKind, RngMode};
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+/// A trainer error.
+#[derive(Debug)]
+pub enum TrainError {
+    /// A tensor operation failed.
+    Candle(candle_core::Error),
+    /// Bad configuration or environment.
+    Config(String),
+    /// Reading or writing run files failed.
+    Io(String),
+    /// A checkpoint is unusable.
+    Checkpoint(String),
+}
+
+impl std::fmt::Display for TrainError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            TrainError::Candle(e) => write!(f, "tensor error: {e}"),
+            TrainError::Config(e) => write!(f, "{e}"),
+            TrainError::Io(e) => write!(f, "{e}"),
+            TrainError::Checkpoint(e) => write!(f, "{e}"),
+        }
+    }
+}
+
+impl std::error::Error for TrainError {}
+
+impl From<candle_core::Error> for TrainError {
+    fn from(e: candle_core::Error) -> Self {
+        TrainError::Candle(e)
+    }
+}
+
+/// Statistics of one PPO update.
+#[derive(Clone, Debug, Default, Serialize, Deserialize, PartialEq)]
+pub struct UpdateStats {
+    /// Updates done (1-based).
+    pub update: u64,
+    /// Stored transitions so far.
+    pub step: u64,
+    /// Simulator sub-steps so far (forced ones included).
+    pub substeps: u64,
+    /// Episodes finished in this update's rollout.
+    pub episodes: u64,
+    /// Mean return of those episodes.
+    pub return_mean: Option<f64>,
+    /// Mean wafers of those episodes.
+    pub wafers_mean: Option<f64>,
+    /// Mean clipped-surrogate loss.
+    pub policy_loss: f64,
+    /// Mean value loss.
+    pub value_loss: f64,
+    /// Mean entropy of the masked policy.
+    pub entropy: f64,
+    /// Mean approximate KL (old || new).
+    pub approx_kl: f64,
+    /// Fraction of clipped ratios.
+    pub clip_frac: f64,
+    /// Transitions per second of wall time (rollout and update).
+    pub steps_per_s: f64,
+    /// Wall time of the run so far, s.
+    pub wall_s: f64,
+}
+
+/// What the trainer saves to resume exactly.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct TrainerState {
+    /// Updates done.
+    pub updates: u64,
+    /// Stored transitions.
+    pub steps: u64,
+    /// Sub-steps simulated.
+    pub substeps: u64,
+    /// Adam steps.
+    pub adam_t: u64,
+    /// The trainer's generator.
+    pub rng: Rng,
+    /// Every env.
+    pub envs: Vec<EnvSnapshot>,
+    /// Episodes finished per env.
+    pub episodes: Vec<u64>,
+    /// Return of the running episode per env.
+    pub ep_returns: Vec<f64>,
+    /// Best evaluation so far.
+    pub best_upeh: Option<f64>,
+    /// Wall seconds of earlier sessions.
+    pub wall_s: f64,
+}
+
+/// The seed of episode `k` of env `i`.
+pub fn episode_seed(seed: u64, i: usize, k: u64) -> u64 {
+    seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ ((i as u64) << 40) ^ k
+}
+
+/// The reward weights of a run.
+pub fn reward_weights(cfg: &TrainConfig, p: &Program) -> RewardWeights {
+    match cfg.reward {
+        None => p.reward,
+        Some(r) => RewardWeights {
+            completion: r.completion,
+            progress: r.progress,
+            idle_move: r.idle_move,
+            prediction_move: r.prediction_move,
+            parallel_processing: r.parallel_processing,
+            pending_time: r.pending_time,
+        },
+    }
+}
+
+/// The environment configuration of a run (training or evaluation).
+pub fn env_config(cfg: &TrainConfig, p: &Program, dt: f64, horizon: f64) -> EnvConfig {
+    let mut c = EnvConfig::from_program(p);
+    c.dt = dt;
+    c.horizon = horizon;
+    c.rng = RngMode::Seeded;
+    c.reward = reward_weights(cfg, p);
+    c.obs = ObsKind::parse(&cfg.obs).unwrap_or_default();
+    c
+}
+
+/// The no-op of the current robot.
+pub fn noop_of(env: &Env) -> usize {
+    let p = env.program();
+    p.robot_actions(env.current_robot()).find(|&a| p.actions[a].command == Command::NoOp).unwrap_or(0)
+}
+
+/// A PPO trainer for one program.
+pub struct Trainer {
+    /// Configuration.
+    pub cfg: TrainConfig,
+    /// The program.
+    pub program: Arc<Program>,
+    /// The network.
+    pub net: ActorCritic,
+    /// The optimiser.
+    pub opt: Adam,
+    envs: Vec<Env>,
+    rng: Rng,
+    dev: Device,
+    /// Updates done.
+    pub updates: u64,
+    /// Stored transitions.
+    pub steps: u64,
+    /// Sub-steps simulated.
+    pub substeps: u64,
+    episodes: Vec<u64>,
+    ep_returns: Vec<f64>,
+    /// Best evaluation UPEH so far.
+    pub best_upeh: Option<f64>,
+    wall_before: f64,
+    buf: Buffer,
+    final_obs: Vec<(usize, Vec<f32>)>,
+    finished: Vec<(f64, u32)>,
+}
+
+impl Trainer {
+    /// A fresh trainer: networks initialised from the seed, envs reset.
+    pub fn new(program: Arc<Program>, cfg: TrainConfig) -> Result<Self, TrainError> {
+        cfg.validate().map_err(TrainError::Config)?;
+        let dev = Device::Cpu;
+        let mut rng = Rng::new(cfg.seed, 0x7a1);
+        let obs_len = program.observation.len as usize;
+        let n_act = program.actions.len();
+        let net = ActorCritic::new(obs_len, n_act, &cfg.hidden, cfg.shared, &mut rng, &dev)?;
+        let opt = Adam::new(net.named_vars(), cfg.lr, cfg.adam_eps)?;
+        let ecfg = env_config(&cfg, &program, cfg.dt, cfg.horizon);
+        let mut envs = Vec::with_capacity(cfg.n_envs);
+        for i in 0..cfg.n_envs {
+            let mut c = ecfg.clone();
+            c.stream = i as u64;
+            let mut e = Env::new(program.clone(), c).map_err(|e| TrainError::Config(e.to_string()))?;
+            e.reset(episode_seed(cfg.seed, i, 0));
+            envs.push(e);
+        }
+        let mut t = Trainer {
+            episodes: vec![0; cfg.n_envs],
+            ep_returns: vec![0.0; cfg.n_envs],
+            cfg,
+            program,
+            net,
+            opt,
+            envs,
+            rng,
+            dev,
+            updates: 0,
+            steps: 0,
+            substeps: 0,
+            best_upeh: None,
+            wall_before: 0.0,
+            buf: Buffer::default(),
+            final_obs: Vec::new(),
+            finished: Vec::new(),
+        };
+        for i in 0..t.envs.len() {
+            t.skip_forced_at_start(i);
+        }
+        Ok(t)
+    }
+
+    /// The device (CPU).
+    pub fn device(&self) -> &Device {
+        &self.dev
+    }
+
+    /// The state to checkpoint.
+    pub fn state(&self) -> TrainerState {
+        TrainerState {
+            updates: self.updates,
+            steps: self.steps,
+            substeps: self.substeps,
+            adam_t: self.opt.t,
+            rng: self.rng.clone(),
+            envs: self.envs.iter().map(Env::snapshot).collect(),
+            episodes: self.episodes.clone(),
+            ep_returns: self.ep_returns.clone(),
+            best_upeh: self.best_upeh,
+            wall_s: self.wall_before,
+        }
+    }
+
+    /// Restores a checkpointed state (the weights and moments are loaded
+    /// separately into `net` and `opt`).
+    pub fn restore(&mut self, s: &TrainerState) -> Result<(), TrainError> {
+        if s.envs.len() != self.envs.len() {
+            return Err(TrainError::Checkpoint(format!(
+                "the checkpoint has {} environments, the configuration {}",
+                s.envs.len(),
+                self.envs.len()
+            )));
+        }
+        for (e, snap) in self.envs.iter_mut().zip(&s.envs) {
+            e.restore(snap).map_err(|e| TrainError::Checkpoint(e.to_string()))?;
+        }
+        self.updates = s.updates;
+        self.steps = s.steps;
+        self.substeps = s.substeps;
+        self.opt.t = s.adam_t;
+        self.rng = s.rng.clone();
+        self.episodes = s.episodes.clone();
+        self.ep_returns = s.ep_returns.clone();
+        self.best_upeh = s.best_upeh;
+        self.wall_before = s.wall_s;
+        Ok(())
+    }
+
+    fn step_discount(&self, time_advanced: f64) -> f64 {
+        match self.cfg.discount {
+            Discount::Substep => self.cfg.gamma,
+            Discount::Time => self.cfg.gamma.powf(time_advanced),
+        }
+    }
+
+    fn skip_forced_at_start(&mut self, i: usize) {
+        if !self.cfg.skip_forced {
+            return;
+        }
+        while !self.envs[i].ended() && self.envs[i].forced() {
+            let a = noop_of(&self.envs[i]);
+            let r = self.envs[i].step(a);
+            self.substeps += 1;
+            self.ep_returns[i] += r.reward;
+            if r.terminated || r.truncated {
+                self.end_episode(i);
+                return;
+            }
+        }
+    }
+
+    fn end_episode(&mut self, i: usize) {
+        self.finished.push((self.ep_returns[i], self.envs[i].done_count()));
+        self.ep_returns[i] = 0.0;
+        self.episodes[i] += 1;
+        let seed = episode_seed(self.cfg.seed, i, self.episodes[i]);
+        self.envs[i].reset(seed);
+        self.skip_forced_at_start(i);
+    }
+
+    fn obs_tensor(&self, rows: &[f32]) -> Result<Tensor, TrainError> {
+        let l = self.program.observation.len as usize;
+        Ok(Tensor::from_slice(rows, (rows.len() / l, l), &self.dev)?)
+    }
+
+    /// Collects one rollout; `Ok(false)` when `stop` was raised (the envs are
+    /// then restored to where the rollout began).
+    fn rollout(&mut self, stop: &AtomicBool) -> Result<bool, TrainError> {
+        let n = self.envs.len();
+        let l = self.program.observation.len as usize;
+        let na = self.program.actions.len();
+        let before: Vec<EnvSnapshot> = self.envs.iter().map(Env::snapshot).collect();
+        let (rng0, rets0, eps0, sub0) = (self.rng.clone(), self.ep_returns.clone(), self.episodes.clone(), self.substeps);
+        self.buf.clear();
+        self.final_obs.clear();
+        self.finished.clear();
+        let mut obs = vec![0.0f32; n * l];
+        let mut masks = vec![false; n * na];
+        let mut actions = Vec::with_capacity(n);
+        for _t in 0..self.cfg.n_steps {
+            if stop.load(Ordering::Relaxed) {
+                for (e, s) in self.envs.iter_mut().zip(&before) {
+                    e.restore(s).map_err(|e| TrainError::Config(e.to_string()))?;
+                }
+                self.rng = rng0;
+                self.ep_returns = rets0;
+                self.episodes = eps0;
+                self.substeps = sub0;
+                return Ok(false);
+            }
+            for (i, e) in self.envs.iter().enumerate() {
+                for (d, s) in obs[i * l..(i + 1) * l].iter_mut().zip(e.obs()) {
+                    *d = *s as f32;
+                }
+                masks[i * na..(i + 1) * na].copy_from_slice(e.mask());
+            }
+            let x = self.obs_tensor(&obs)?;
+            let bias = net::mask_bias(&masks, na, &self.dev)?;
+            let f = self.net.forward(&x, &bias)?;
+            let logp = f.logp.flatten_all()?.to_vec1::<f32>()?;
+            let values = f.value.to_vec1::<f32>()?;
+            net::sample(&logp, &masks, na, &mut self.rng, &mut actions);
+            for i in 0..n {
+                let a = actions[i];
+                self.buf.obs.extend_from_slice(&obs[i * l..(i + 1) * l]);
+                self.buf.masks.extend_from_slice(&masks[i * na..(i + 1) * na]);
+                self.buf.actions.push(a as u32);
+                self.buf.logp.push(logp[i * na + a]);
+                self.buf.values.push(values[i]);
+                let res = self.envs[i].step(a);
+                self.substeps += 1;
+                self.ep_returns[i] += res.reward;
+                let mut reward = res.reward;
+                let mut disc = self.step_discount(res.time_advanced);
+                let (mut term, mut trunc) = (res.terminated, res.truncated);
+                while self.cfg.skip_forced && !(term || trunc) && self.envs[i].forced() {
+                    let a = noop_of(&self.envs[i]);
+                    let r = self.envs[i].step(a);
+                    self.substeps += 1;
+                    self.ep_returns[i] += r.reward;
+                    reward += disc * r.reward;
+                    disc *= self.step_discount(r.time_advanced);
+                    term = r.terminated;
+                    trunc = r.truncated;
+                }
+                self.buf.rewards.push(reward as f32);
+                self.buf.discounts.push(disc as f32);
+                self.buf.terminated.push(term);
+                self.buf.truncated.push(trunc);
+                self.buf.final_values.push(0.0);
+                if trunc {
+                    let k = self.buf.len() - 1;
+                    self.final_obs.push((k, self.envs[i].obs().iter().map(|&v| v as f32).collect()));
+                }
+                if term || trunc {
+                    self.end_episode(i);
+                }
+            }
+            self.steps += n as u64;
+        }
+        Ok(true)
+    }
+
+    /// One update: rollout, GAE, `n_epochs` of minibatch PPO. `Ok(None)` when
+    /// `stop` interrupted the rollout (nothing changed).
+    pub fn update(&mut self, stop: &AtomicBool) -> Result<Option<UpdateStats>, TrainError> {
+        let t0 = Instant::now();
+        let steps0 = self.steps;
+        if !self.rollout(stop)? {
+            return Ok(None);
+        }
+        let n = self.envs.len();
+        let l = self.program.observation.len as usize;
+        let na = self.program.actions.len();
+        // Values for bootstrapping: the last observations and the final
+        // observations of truncated episodes.
+        let mut last = Vec::with_capacity(n * l);
+        for e in &self.envs {
+            last.extend(e.obs().iter().map(|&v| v as f32));
+        }
+        let last_values = self.net.value(&self.obs_tensor(&last)?)?.to_vec1::<f32>()?;
+        if !self.final_obs.is_empty() {
+            let rows: Vec<f32> = self.final_obs.iter().flat_map(|(_, o)| o.iter().copied()).collect();
+            let v = self.net.value(&self.obs_tensor(&rows)?)?.to_vec1::<f32>()?;
+            for ((k, _), v) in self.final_obs.iter().zip(v) {
+                self.buf.final_values[*k] = v;
+            }
+        }
+        let (adv, ret) = gae(&self.buf, n, &last_values, self.cfg.gae_lambda as f32);
+
+        let total = self.buf.len();
+        let all_obs = Tensor::from_slice(&self.buf.obs, (total, l), &self.dev)?;
+        let all_bias = net::mask_bias(&self.buf.masks, na, &self.dev)?;
+        let all_act = Tensor::from_vec(self.buf.actions.clone(), total, &self.dev)?;
+        let all_logp = Tensor::from_slice(&self.buf.logp, total, &self.dev)?;
+        let all_adv = Tensor::from_slice(&adv, total, &self.dev)?;
+        let all_ret = Tensor::from_slice(&ret, total, &self.dev)?;
+        let mut idx: Vec<u32> = (0..total as u32).collect();
+        let (mut pl, mut vl, mut ent, mut kl, mut cf, mut nb) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+        let clip = self.cfg.clip;
+        for _ in 0..self.cfg.n_epochs {
+            self.rng.shuffle(&mut idx);
+            for chunk in idx.chunks(self.cfg.batch_size) {
+                let ix = Tensor::from_slice(chunk, chunk.len(), &self.dev)?;
+                let obs = all_obs.index_select(&ix, 0)?;
+                let bias = all_bias.index_select(&ix, 0)?;
+                let act = all_act.index_select(&ix, 0)?;
+                let old = all_logp.index_select(&ix, 0)?;
+                let mut a = all_adv.index_select(&ix, 0)?;
+                let r = all_ret.index_select(&ix, 0)?;
+                if self.cfg.norm_adv && chunk.len() > 1 {
+                    let mean = a.mean_all()?;
+                    let c = a.broadcast_sub(&mean)?;
+                    let std = (c.sqr()?.sum_all()? / (chunk.len() - 1) as f64)?.sqrt()?;
+                    a = c.broadcast_div(&(std + 1e-8)?)?;
+                }
+                let f = self.net.forward(&obs, &bias)?;
+                let logp_a = f.logp.gather(&act.unsqueeze(1)?, 1)?.squeeze(1)?;
+                let log_ratio = (&logp_a - &old)?;
+                let ratio = log_ratio.exp()?;
+                let s1 = (&ratio * &a)?;
+                let s2 = (ratio.clamp(1.0 - clip, 1.0 + clip)? * &a)?;
+                let policy_loss = s1.minimum(&s2)?.mean_all()?.neg()?;
+                let value_loss = (&f.value - &r)?.sqr()?.mean_all()?;
+                let entropy = net::entropy(&f.logp)?.mean_all()?;
+                let mut loss = (&policy_loss + (&value_loss * self.cfg.vf_coef)?)?;
+                if self.cfg.ent_coef != 0.0 {
+                    loss = (loss - (&entropy * self.cfg.ent_coef)?)?;
+                }
+                let grads = loss.backward()?;
+                self.opt.step(&grads, Some(self.cfg.max_grad_norm))?;
+                let approx_kl = ((&ratio - 1.0)? - &log_ratio)?.mean_all()?;
+                let clipped = (ratio - 1.0)?.abs()?.gt(clip)?.to_dtype(DType::F32)?.mean_all()?;
+                pl += policy_loss.to_scalar::<f32>()? as f64;
+                vl += value_loss.to_scalar::<f32>()? as f64;
+                ent += entropy.to_scalar::<f32>()? as f64;
+                kl += approx_kl.to_scalar::<f32>()? as f64;
+                cf += clipped.to_scalar::<f32>()? as f64;
+                nb += 1.0;
+            }
+        }
+        self.updates += 1;
+        let dt = t0.elapsed().as_secs_f64();
+        self.wall_before += dt;
+        let eps = self.finished.len() as u64;
+        let mean = |f: &dyn Fn(&(f64, u32)) -> f64| {
+            (eps > 0).then(|| self.finished.iter().map(f).sum::<f64>() / eps as f64)
+        };
+        Ok(Some(UpdateStats {
+            update: self.updates,
+            step: self.steps,
+            substeps: self.substeps,
+            episodes: eps,
+            return_mean: mean(&|x| x.0),
+            wafers_mean: mean(&|x| x.1 as f64),
+            policy_loss: pl / nb,
+            value_loss: vl / nb,
+            entropy: ent / nb,
+            approx_kl: kl / nb,
+            clip_frac: cf / nb,
+            steps_per_s: (self.steps - steps0) as f64 / dt,
+            wall_s: self.wall_before,
+        }))
+    }
+}
+
+/// The deterministic policy: arg-max over the legal actions of the network's
+/// logits (forced decisions skip the network).
+pub struct NetPolicy {
+    net: ActorCritic,
+    dev: Device,
+    obs: Vec<f32>,
+    out: Vec<usize>,
+    name: String,
+}
+
+impl NetPolicy {
+    /// Wraps a network.
+    pub fn new(net: ActorCritic, name: impl Into<String>) -> Self {
+        NetPolicy { net, dev: Device::Cpu, obs: Vec::new(), out: Vec::new(), name: name.into() }
+    }
+
+    fn choose(&mut self, env: &Env) -> Result<usize, candle_core::Error> {
+        if env.forced() {
+            return Ok(noop_of(env));
+        }
+        self.obs.clear();
+        self.obs.extend(env.obs().iter().map(|&v| v as f32));
+        let x = Tensor::from_slice(&self.obs, (1, self.obs.len()), &self.dev)?;
+        let logits = self.net.logits(&x)?.squeeze(0)?.to_vec1::<f32>()?;
+        // Masked arg-max: the argmax of the masked log-softmax is the argmax
+        // of the logits over the valid actions.
+        net::argmax(&logits, env.mask(), logits.len(), &mut self.out);
+        Ok(self.out[0])
+    }
+}
+
+impl ctool_runtime::Policy for NetPolicy {
+    fn act(&mut self, env: &Env) -> usize {
+        self.choose(env).unwrap_or_else(|_| noop_of(env))
+    }
+    fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+/// Evaluates a network deterministically: `episodes` episodes at `dt` and
+/// `horizon`, seeds 0, 1, ...
+pub fn evaluate(
+    net: &ActorCritic,
+    program: &Arc<Program>,
+    cfg: &TrainConfig,
+    dt: f64,
+    horizon: f64,
+    episodes: usize,
+) -> Result<Vec<ctool_runtime::eval::EpisodeStats>, TrainError> {
+    let ecfg = env_config(cfg, program, dt, horizon);
+    let mut env = Env::new(program.clone(), ecfg).map_err(|e| TrainError::Config(e.to_string()))?;
+    let mut pol = NetPolicy::new(net.clone(), "ppo");
+    Ok((0..episodes as u64).map(|s| ctool_runtime::eval::run_episode(&mut env, &mut pol, s, |_, _| {})).collect())
+}
+
+/// The softmax probabilities of the masked distribution for one observation
+/// (tests and diagnostics).
+pub fn probabilities(net: &ActorCritic, obs: &[f32], mask: &[bool]) -> Result<Vec<f32>, TrainError> {
+    let dev = Device::Cpu;
+    let x = Tensor::from_slice(obs, (1, obs.len()), &dev)?;
+    let bias = net::mask_bias(mask, mask.len(), &dev)?;
+    let f = net.forward(&x, &bias)?;
+    Ok(f.logp.exp()?.squeeze(0)?.to_vec1::<f32>()?)
+}

@@ -1,0 +1,239 @@
+//! A training run in a folder: the spec and program hash, the full
+//! configuration, metrics (CSV and JSON lines), periodic checkpoints, the
+//! best policy by periodic deterministic evaluation, and resumption.
+
+use crate::checkpoint::{self, Sidecar};
+use crate::config::TrainConfig;
+use crate::net::ActorCritic;
+use crate::ppo::{evaluate, TrainError, Trainer, UpdateStats};
+use ctool_compiler::Program;
+use serde::{Deserialize, Serialize};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+/// `run.json`: what the run is of.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct RunInfo {
+    /// Tool name.
+    pub tool: String,
+    /// Program hash.
+    pub program_hash: String,
+    /// The spec as given on the command line.
+    pub spec_source: String,
+    /// ctool version that made the run.
+    pub ctool_version: String,
+}
+
+/// What happens during a run, for progress displays.
+pub enum Progress<'a> {
+    /// An update finished.
+    Update(&'a UpdateStats),
+    /// A periodic evaluation finished.
+    Eval {
+        /// Transitions at the time.
+        step: u64,
+        /// Mean UPEH.
+        upeh: f64,
+        /// It is the best so far.
+        best: bool,
+    },
+    /// A checkpoint was written.
+    Checkpoint(&'a str),
+    /// Something to tell the user.
+    Warning(&'a str),
+}
+
+const METRICS_HEADER: &str =
+    "step,episodes,return_mean,wafers_mean,policy_loss,value_loss,entropy,approx_kl,clip_frac,steps_per_s,wall_s,update";
+
+fn io(e: std::io::Error, p: &Path) -> TrainError {
+    TrainError::Io(format!("`{}`: {e}", p.display()))
+}
+
+fn opt(x: Option<f64>) -> String {
+    x.map_or(String::new(), |v| format!("{v}"))
+}
+
+/// Keeps only the rows of a CSV (after its header) whose `update` column
+/// (or, for eval.csv, step) is within the resumed state.
+fn truncate_csv(path: &Path, keep: impl Fn(&[&str]) -> bool) -> Result<(), TrainError> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Ok(()) };
+    let mut out = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let cols: Vec<&str> = line.split(',').collect();
+        if i == 0 || keep(&cols) {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+    std::fs::write(path, out).map_err(|e| io(e, path))
+}
+
+/// Paths of a run folder.
+pub struct RunDir {
+    /// The folder.
+    pub dir: PathBuf,
+}
+
+impl RunDir {
+    /// `dir/checkpoints`.
+    pub fn checkpoints(&self) -> PathBuf {
+        self.dir.join("checkpoints")
+    }
+    /// The spec copy.
+    pub fn spec(&self) -> PathBuf {
+        self.dir.join("spec.ctool")
+    }
+}
+
+/// Trains (or resumes) a run. `stop` ends it cleanly: a final checkpoint is
+/// written and the metrics flushed.
+pub fn train(
+    program: Arc<Program>,
+    spec_text: &str,
+    spec_source: &str,
+    out: &Path,
+    cfg: TrainConfig,
+    resume: bool,
+    stop: &AtomicBool,
+    mut on: impl FnMut(Progress<'_>),
+) -> Result<Trainer, TrainError> {
+    let run = RunDir { dir: out.to_path_buf() };
+    let ck = run.checkpoints();
+    let mut trainer = if resume {
+        let (t, stem, warnings) = checkpoint::resume(&ck, program.clone())?;
+        for w in &warnings {
+            on(Progress::Warning(w));
+        }
+        on(Progress::Warning(&format!("resuming from {stem} ({} transitions)", t.steps)));
+        let updates = t.updates;
+        let steps = t.steps;
+        truncate_csv(&out.join("metrics.csv"), |c| c.last().and_then(|u| u.parse::<u64>().ok()).is_some_and(|u| u <= updates))?;
+        truncate_csv(&out.join("eval.csv"), |c| c.first().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s <= steps))?;
+        if let Ok(text) = std::fs::read_to_string(out.join("metrics.jsonl")) {
+            let kept: String = text
+                .lines()
+                .filter(|l| serde_json::from_str::<UpdateStats>(l).is_ok_and(|s| s.update <= updates))
+                .map(|l| format!("{l}\n"))
+                .collect();
+            std::fs::write(out.join("metrics.jsonl"), kept).map_err(|e| io(e, out))?;
+        }
+        t
+    } else {
+        if ck.exists() && !checkpoint::list(&ck).is_empty() {
+            return Err(TrainError::Io(format!(
+                "`{}` already holds a run; continue it with --resume {0} or choose another --out",
+                out.display()
+            )));
+        }
+        std::fs::create_dir_all(out).map_err(|e| io(e, out))?;
+        std::fs::write(run.spec(), spec_text).map_err(|e| io(e, &run.spec()))?;
+        let info = RunInfo {
+            tool: program.tool.clone(),
+            program_hash: program.hash.clone(),
+            spec_source: spec_source.to_string(),
+            ctool_version: env!("CARGO_PKG_VERSION").to_string(),
+        };
+        std::fs::write(out.join("run.json"), serde_json::to_string_pretty(&info).expect("serialisable"))
+            .map_err(|e| io(e, out))?;
+        std::fs::write(out.join("config.toml"), toml::to_string(&cfg).expect("serialisable"))
+            .map_err(|e| io(e, out))?;
+        std::fs::write(out.join("metrics.csv"), format!("{METRICS_HEADER}\n")).map_err(|e| io(e, out))?;
+        std::fs::write(out.join("metrics.jsonl"), "").map_err(|e| io(e, out))?;
+        std::fs::write(out.join("eval.csv"), "step,upeh,wafers\n").map_err(|e| io(e, out))?;
+        Trainer::new(program.clone(), cfg)?
+    };
+    let open = |name: &str| {
+        std::fs::OpenOptions::new().append(true).create(true).open(out.join(name)).map_err(|e| io(e, &out.join(name)))
+    };
+    let mut csv = open("metrics.csv")?;
+    let mut jsonl = open("metrics.jsonl")?;
+    let mut evalcsv = open("eval.csv")?;
+    let cfg = trainer.cfg.clone();
+    let mut last_saved = trainer.updates;
+    while trainer.steps < cfg.total_steps {
+        let Some(stats) = trainer.update(stop)? else { break };
+        writeln!(
+            csv,
+            "{},{},{},{},{},{},{},{},{},{},{},{}",
+            stats.step,
+            stats.episodes,
+            opt(stats.return_mean),
+            opt(stats.wafers_mean),
+            stats.policy_loss,
+            stats.value_loss,
+            stats.entropy,
+            stats.approx_kl,
+            stats.clip_frac,
+            stats.steps_per_s,
+            stats.wall_s,
+            stats.update
+        )
+        .map_err(|e| io(e, out))?;
+        writeln!(jsonl, "{}", serde_json::to_string(&stats).expect("serialisable")).map_err(|e| io(e, out))?;
+        csv.flush().map_err(|e| io(e, out))?;
+        jsonl.flush().map_err(|e| io(e, out))?;
+        on(Progress::Update(&stats));
+        let last = trainer.steps >= cfg.total_steps;
+        if cfg.eval_every > 0 && (trainer.updates % cfg.eval_every as u64 == 0 || last) {
+            let eps = evaluate(&trainer.net, &trainer.program, &cfg, cfg.eval_dt, cfg.eval_horizon, cfg.eval_episodes.max(1))?;
+            let upeh = eps.iter().map(|e| e.upeh).sum::<f64>() / eps.len() as f64;
+            let wafers = eps.iter().map(|e| e.wafers as f64).sum::<f64>() / eps.len() as f64;
+            writeln!(evalcsv, "{},{},{}", trainer.steps, upeh, wafers).map_err(|e| io(e, out))?;
+            evalcsv.flush().map_err(|e| io(e, out))?;
+            let best = trainer.best_upeh.is_none_or(|b| upeh > b);
+            if best {
+                trainer.best_upeh = Some(upeh);
+                checkpoint::save(out, "best", &trainer.net, None, &trainer.program, &cfg, None, Some(upeh))?;
+            }
+            on(Progress::Eval { step: trainer.steps, upeh, best });
+        }
+        if cfg.checkpoint_every > 0 && trainer.updates % cfg.checkpoint_every as u64 == 0 {
+            let stem = checkpoint::save_trainer(&ck, &trainer, trainer.state())?;
+            last_saved = trainer.updates;
+            on(Progress::Checkpoint(&stem));
+        }
+    }
+    if trainer.updates != last_saved || checkpoint::list(&ck).is_empty() {
+        let stem = checkpoint::save_trainer(&ck, &trainer, trainer.state())?;
+        on(Progress::Checkpoint(&stem));
+    }
+    if !out.join("best.json").exists() {
+        checkpoint::save(out, "best", &trainer.net, None, &trainer.program, &cfg, None, None)?;
+    }
+    Ok(trainer)
+}
+
+/// A trained policy as found in a run folder (or a shipped policy folder):
+/// the best weights, or the newest checkpoint when no best was kept.
+pub struct LoadedPolicy {
+    /// The network.
+    pub net: ActorCritic,
+    /// Its sidecar.
+    pub sidecar: Sidecar,
+    /// The spec copy's text.
+    pub spec: String,
+    /// Which file was used.
+    pub stem: String,
+}
+
+/// Loads the policy of a run folder; `program` must be the one it was trained on.
+pub fn load_policy(dir: &Path, program: Option<&Program>) -> Result<LoadedPolicy, TrainError> {
+    let spec = std::fs::read_to_string(dir.join("spec.ctool"))
+        .map_err(|e| TrainError::Io(format!("`{}` is not a run folder (no spec.ctool): {e}", dir.display())))?;
+    let (base, stem) = if dir.join("best.json").exists() {
+        (dir.to_path_buf(), "best".to_string())
+    } else {
+        let ck = dir.join("checkpoints");
+        let stem = checkpoint::list(&ck)
+            .into_iter()
+            .next()
+            .ok_or_else(|| TrainError::Checkpoint(format!("`{}` holds no policy", dir.display())))?;
+        (ck, stem)
+    };
+    let sidecar = checkpoint::load_sidecar(&base, &stem, program)?;
+    let (net, _) = checkpoint::load_net(&base, &stem, &sidecar)?;
+    Ok(LoadedPolicy { net, sidecar, spec, stem })
+}

@@ -1,0 +1,175 @@
+//! Trainer tests: masked sampling, log-probabilities and entropy by hand,
+//! learning on a tiny tool, checkpoints (round trip, refusal, corruption,
+//! exact resumption).
+
+use ctool_trainer::checkpoint;
+use ctool_trainer::config::TrainConfig;
+use ctool_trainer::net::{self, ActorCritic};
+use ctool_trainer::ppo::{evaluate, probabilities, Trainer};
+use ctool_trainer::rng::Rng;
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+const TINY: &str = r#"
+tool tiny {
+    handling 1 s
+    variation none
+    loadport LP at (0, 0, 0) wafers 1000
+    module PM.1 at (1000, 0, 0) process 5 s
+    module PM.2 at (1000, 1000, 0) process 5 s
+    robot R arms 1 speed 1000 mm/s at (500, 0, 0) {
+        pick arm 1 from LP, PM.*
+        place arm 1 into LP, PM.*
+        move to LP, PM.*
+    }
+    recipe LP -> PM.* -> LP
+    // The single arm must not take a new wafer while both modules are full.
+    deadlock { holding R.1  full PM.*  step 1 }
+    run { horizon 200 s  dt 1 s }
+}
+"#;
+
+fn tiny() -> Arc<ctool_compiler::Program> {
+    Arc::new(ctool_compiler::compile_source(TINY).unwrap().program)
+}
+
+fn small_cfg() -> TrainConfig {
+    TrainConfig {
+        n_envs: 4,
+        n_steps: 64,
+        batch_size: 64,
+        n_epochs: 4,
+        lr: 1e-3,
+        hidden: vec![32, 32],
+        horizon: 200.0,
+        total_steps: 256 * 8,
+        eval_every: 0,
+        eval_dt: 1.0,
+        eval_horizon: 200.0,
+        ..TrainConfig::default()
+    }
+}
+
+#[test]
+fn masked_actions_are_never_sampled() {
+    let mut rng = Rng::new(1, 0);
+    let dev = candle_core::Device::Cpu;
+    let n_act = 7;
+    let net = ActorCritic::new(5, n_act, &[16], false, &mut rng, &dev).unwrap();
+    let mask = [false, true, false, true, true, false, false];
+    let p = probabilities(&net, &[0.3, -1.0, 0.5, 0.0, 2.0], &mask).unwrap();
+    for (a, &m) in mask.iter().enumerate() {
+        if !m {
+            assert_eq!(p[a], 0.0, "masked action {a} has probability {}", p[a]);
+        }
+    }
+    let logp: Vec<f32> = p.iter().map(|x| x.ln().max(-1e9)).collect();
+    let mut out = Vec::new();
+    let mut counts = [0u32; 7];
+    for _ in 0..100_000 {
+        net::sample(&logp, &mask, n_act, &mut rng, &mut out);
+        counts[out[0]] += 1;
+    }
+    for (a, &m) in mask.iter().enumerate() {
+        if !m {
+            assert_eq!(counts[a], 0);
+        }
+    }
+    assert_eq!(counts.iter().sum::<u32>(), 100_000);
+}
+
+#[test]
+fn log_prob_and_entropy_by_hand() {
+    let dev = candle_core::Device::Cpu;
+    let logits = candle_core::Tensor::from_vec(vec![1.0f32, 2.0, 3.0, 0.5], (1, 4), &dev).unwrap();
+    let mask = [true, false, true, true];
+    let bias = net::mask_bias(&mask, 4, &dev).unwrap();
+    let logp = net::masked_log_softmax(&logits, &bias).unwrap();
+    let v = logp.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+    // By hand over the valid logits {1, 3, 0.5}.
+    let z = (1f64.exp() + 3f64.exp() + 0.5f64.exp()).ln();
+    let want = [1.0 - z, f64::NEG_INFINITY, 3.0 - z, 0.5 - z];
+    for i in [0, 2, 3] {
+        assert!((v[i] as f64 - want[i]).abs() < 1e-5, "{v:?}");
+    }
+    assert!(v[1] < -1e8 && v[1].is_finite());
+    let h = net::entropy(&logp).unwrap().to_vec1::<f32>().unwrap()[0] as f64;
+    let hand: f64 = -[want[0], want[2], want[3]].iter().map(|l| l.exp() * l).sum::<f64>();
+    assert!((h - hand).abs() < 1e-5, "{h} vs {hand}");
+}
+
+#[test]
+fn ppo_learns_to_beat_random_on_a_tiny_tool() {
+    let p = tiny();
+    let cfg = TrainConfig { total_steps: 256 * 12, ..small_cfg() };
+    let before = evaluate(&Trainer::new(p.clone(), cfg.clone()).unwrap().net, &p, &cfg, 1.0, 200.0, 3).unwrap();
+    let mut random = 0.0;
+    {
+        let mut env = ctool_runtime::Env::new(p.clone(), ctool_trainer::ppo::env_config(&cfg, &p, 1.0, 200.0)).unwrap();
+        for s in 0..3 {
+            let mut pol = ctool_runtime::policy::RandomPolicy::new(s);
+            random += ctool_runtime::eval::run_episode(&mut env, &mut pol, s, |_, _| {}).wafers as f64 / 3.0;
+        }
+    }
+    let mut t = Trainer::new(p.clone(), cfg.clone()).unwrap();
+    let stop = AtomicBool::new(false);
+    while t.steps < cfg.total_steps {
+        t.update(&stop).unwrap().unwrap();
+    }
+    let after = evaluate(&t.net, &p, &cfg, 1.0, 200.0, 3).unwrap();
+    let w = |v: &[ctool_runtime::eval::EpisodeStats]| v.iter().map(|e| e.wafers as f64).sum::<f64>() / v.len() as f64;
+    assert!(w(&after) > random + 2.0, "trained {} vs random {random} (untrained {})", w(&after), w(&before));
+}
+
+fn weights(t: &Trainer) -> Vec<Vec<f32>> {
+    t.net.named_vars().iter().map(|(_, v)| v.as_tensor().flatten_all().unwrap().to_vec1::<f32>().unwrap()).collect()
+}
+
+#[test]
+fn checkpoint_round_trip_and_exact_resume() {
+    let p = tiny();
+    let cfg = TrainConfig { total_steps: 256 * 4, ..small_cfg() };
+    let stop = AtomicBool::new(false);
+    // Uninterrupted: 4 updates.
+    let mut a = Trainer::new(p.clone(), cfg.clone()).unwrap();
+    for _ in 0..4 {
+        a.update(&stop).unwrap().unwrap();
+    }
+    // Interrupted after 2, saved, resumed, 2 more.
+    let dir = std::env::temp_dir().join(format!("ctool-ckpt-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let mut b = Trainer::new(p.clone(), cfg.clone()).unwrap();
+    for _ in 0..2 {
+        b.update(&stop).unwrap().unwrap();
+    }
+    checkpoint::save_trainer(&dir, &b, b.state()).unwrap();
+    drop(b);
+    let (mut c, stem, warnings) = checkpoint::resume(&dir, p.clone()).unwrap();
+    assert_eq!(stem, "ckpt-0000002");
+    assert!(warnings.is_empty());
+    for _ in 0..2 {
+        c.update(&stop).unwrap().unwrap();
+    }
+    assert_eq!(weights(&a), weights(&c), "resumed run differs from the uninterrupted one");
+    assert_eq!(a.steps, c.steps);
+
+    // A checkpoint of another program is refused with a clear error.
+    let other = Arc::new(ctool_compiler::compile_source(&TINY.replace("process 5 s", "process 6 s")).unwrap().program);
+    let e = checkpoint::resume(&dir, other).err().expect("refused").to_string();
+    assert!(e.contains("was trained on program"), "{e}");
+
+    // A truncated weights file is detected; resume falls back to an older good one.
+    checkpoint::save_trainer(&dir, &c, c.state()).unwrap();
+    let newest = dir.join("ckpt-0000004.safetensors");
+    let bytes = std::fs::read(&newest).unwrap();
+    std::fs::write(&newest, &bytes[..bytes.len() / 2]).unwrap();
+    let (d, stem, warnings) = checkpoint::resume(&dir, p.clone()).unwrap();
+    assert_eq!(stem, "ckpt-0000002");
+    assert!(warnings.iter().any(|w| w.contains("truncated or corrupted")), "{warnings:?}");
+    assert_eq!(d.updates, 2);
+    // A corrupted sidecar too.
+    std::fs::write(dir.join("ckpt-0000002.json"), "{ not json").unwrap();
+    let e = checkpoint::resume(&dir, p).err().expect("nothing usable").to_string();
+    assert!(e.contains("no usable checkpoint"), "{e}");
+    let _ = std::fs::remove_dir_all(&dir);
+}
