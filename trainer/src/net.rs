@@ -230,3 +230,57 @@ pub fn argmax(logp_rows: &[f32], masks: &[bool], actions: usize, out: &mut Vec<u
         out.push(best.1);
     }
 }
+
+/// A copy of the actor's weights for fast single-observation inference in
+/// plain Rust (evaluation runs one decision at a time, where candle's
+/// per-operation overhead dominates).
+#[derive(Clone, Debug)]
+pub struct FastActor {
+    /// `(weights [in * out] row-major, bias [out], in, out)`, trunk layers first.
+    layers: Vec<(Vec<f32>, Vec<f32>, usize, usize)>,
+    /// Number of layers followed by tanh.
+    hidden: usize,
+}
+
+impl FastActor {
+    /// Extracts the actor (with the shared trunk, if any).
+    pub fn new(net: &ActorCritic) -> Result<Self> {
+        let mut layers = Vec::new();
+        let mut push = |m: &Mlp| -> Result<()> {
+            for (w, b) in &m.layers {
+                let (i, o) = w.as_tensor().dims2()?;
+                layers.push((w.as_tensor().flatten_all()?.to_vec1::<f32>()?, b.as_tensor().to_vec1::<f32>()?, i, o));
+            }
+            Ok(())
+        };
+        if let Some(t) = &net.trunk {
+            push(t)?;
+        }
+        push(&net.actor)?;
+        let hidden = layers.len() - 1;
+        Ok(FastActor { layers, hidden })
+    }
+
+    /// Logits of one observation into `out` (`scratch` is reused).
+    pub fn logits(&self, obs: &[f32], scratch: &mut Vec<f32>, out: &mut Vec<f32>) {
+        out.clear();
+        out.extend_from_slice(obs);
+        for (k, (w, b, i, o)) in self.layers.iter().enumerate() {
+            scratch.clear();
+            scratch.extend_from_slice(b);
+            for (row, &x) in w.chunks_exact(*o).zip(out.iter()).take(*i) {
+                if x != 0.0 {
+                    for (s, &wv) in scratch.iter_mut().zip(row) {
+                        *s += x * wv;
+                    }
+                }
+            }
+            if k < self.hidden {
+                for s in scratch.iter_mut() {
+                    *s = crate::fastmath::tanh(*s);
+                }
+            }
+            std::mem::swap(scratch, out);
+        }
+    }
+}

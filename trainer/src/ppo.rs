@@ -478,11 +478,13 @@ impl Trainer {
 }
 
 /// The deterministic policy: arg-max over the legal actions of the network's
-/// logits (forced decisions skip the network).
+/// logits (forced decisions skip the network). Inference runs in plain Rust
+/// on a copy of the actor's weights.
 pub struct NetPolicy {
-    net: ActorCritic,
-    dev: Device,
+    actor: net::FastActor,
     obs: Vec<f32>,
+    scratch: Vec<f32>,
+    logits: Vec<f32>,
     out: Vec<usize>,
     name: String,
 }
@@ -490,27 +492,27 @@ pub struct NetPolicy {
 impl NetPolicy {
     /// Wraps a network.
     pub fn new(net: ActorCritic, name: impl Into<String>) -> Self {
-        NetPolicy { net, dev: Device::Cpu, obs: Vec::new(), out: Vec::new(), name: name.into() }
+        let actor = net::FastActor::new(&net).expect("the actor's weights are f32 matrices");
+        NetPolicy { actor, obs: Vec::new(), scratch: Vec::new(), logits: Vec::new(), out: Vec::new(), name: name.into() }
     }
 
-    fn choose(&mut self, env: &Env) -> Result<usize, candle_core::Error> {
+    fn choose(&mut self, env: &Env) -> usize {
         if env.forced() {
-            return Ok(noop_of(env));
+            return noop_of(env);
         }
         self.obs.clear();
         self.obs.extend(env.obs().iter().map(|&v| v as f32));
-        let x = Tensor::from_slice(&self.obs, (1, self.obs.len()), &self.dev)?;
-        let logits = self.net.logits(&x)?.squeeze(0)?.to_vec1::<f32>()?;
-        // Masked arg-max: the argmax of the masked log-softmax is the argmax
-        // of the logits over the valid actions.
-        net::argmax(&logits, env.mask(), logits.len(), &mut self.out);
-        Ok(self.out[0])
+        self.actor.logits(&self.obs, &mut self.scratch, &mut self.logits);
+        // The arg-max of the masked distribution is the arg-max of the
+        // logits over the valid actions.
+        net::argmax(&self.logits, env.mask(), self.logits.len(), &mut self.out);
+        self.out[0]
     }
 }
 
 impl ctool_runtime::Policy for NetPolicy {
     fn act(&mut self, env: &Env) -> usize {
-        self.choose(env).unwrap_or_else(|_| noop_of(env))
+        self.choose(env)
     }
     fn name(&self) -> &str {
         &self.name

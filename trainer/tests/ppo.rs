@@ -173,3 +173,21 @@ fn checkpoint_round_trip_and_exact_resume() {
     assert!(e.contains("no usable checkpoint"), "{e}");
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn fast_inference_matches_candle() {
+    let mut rng = Rng::new(3, 0);
+    let dev = candle_core::Device::Cpu;
+    for shared in [false, true] {
+        let net = ActorCritic::new(9, 6, &[16, 8], shared, &mut rng, &dev).unwrap();
+        let obs: Vec<f32> = (0..9).map(|i| (i as f32 * 0.37).sin()).collect();
+        let x = candle_core::Tensor::from_slice(&obs, (1, 9), &dev).unwrap();
+        let want = net.logits(&x).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap();
+        let fast = net::FastActor::new(&net).unwrap();
+        let (mut s, mut got) = (Vec::new(), Vec::new());
+        fast.logits(&obs, &mut s, &mut got);
+        for (a, b) in want.iter().zip(&got) {
+            assert!((a - b).abs() < 1e-5, "{want:?} vs {got:?}");
+        }
+    }
+}
