@@ -5,6 +5,13 @@
 //!   mistake, described by its first line. It must be rejected; every error
 //!   must carry a primary label and a help line; the rendered diagnostics
 //!   are snapshotted (with the source) in `snapshots/fail/<stem>.snap`.
+//!   `check-*` fixtures pass name resolution and fail a graph check
+//!   (`ctool::check::*`).
+//! * `fixtures/warn/*.ctool`: valid tools with a warning or advice, described
+//!   by their first line. They must check without errors; every diagnostic
+//!   must carry a primary label and a help line; the rendered diagnostics
+//!   and the summary are snapshotted (with the source) in
+//!   `snapshots/warn/<stem>.snap`.
 //! * `fixtures/pass/*.ctool` and `../examples/*.ctool`: valid tools. Each must
 //!   check without any diagnostic; the `ctoolc check` summary is snapshotted
 //!   in `snapshots/pass/`; the formatter must round-trip (same AST, spans
@@ -35,6 +42,10 @@ fn ctool_files(dir: &Path) -> Vec<PathBuf> {
 
 fn fail_dir() -> PathBuf {
     Path::new(HERE).join("fixtures/fail")
+}
+
+fn warn_dir() -> PathBuf {
+    Path::new(HERE).join("fixtures/warn")
 }
 
 fn pass_dir() -> PathBuf {
@@ -71,6 +82,30 @@ fn for_each(files: &[PathBuf], f: impl Fn(&Path)) {
 }
 
 const SEPARATOR: &str = "---------------------------------------- diagnostics ----------------------------------------";
+const SUMMARY_SEPARATOR: &str =
+    "------------------------------------------ summary ------------------------------------------";
+
+/// Every diagnostic has one primary label with text and a help line, and
+/// every label lies inside the source.
+fn assert_well_formed(name: &str, src: &str, diags: &ctool_grammar::Diagnostics) {
+    for d in diags.iter() {
+        let primary: Vec<_> = d.labels.iter().filter(|l| l.primary).collect();
+        assert_eq!(primary.len(), 1, "{name}: `{}` needs one primary label", d.code);
+        assert!(d.help.as_deref().is_some_and(|h| !h.trim().is_empty()), "{name}: `{}` has no help line", d.code);
+        assert!(!primary[0].message.trim().is_empty(), "{name}: the primary label of `{}` has no text", d.code);
+        for l in &d.labels {
+            assert!(
+                l.span.start <= l.span.end
+                    && l.span.end <= src.len()
+                    && src.is_char_boundary(l.span.start)
+                    && src.is_char_boundary(l.span.end),
+                "{name}: `{}` has a label outside the source: {:?}",
+                d.code,
+                l.span
+            );
+        }
+    }
+}
 
 // ------------------------------------------------------------------ fail
 
@@ -95,29 +130,8 @@ fn fail_fixtures_are_rejected_with_good_diagnostics() {
             out.diagnostics.iter().map(|d| &d.code).collect::<Vec<_>>()
         );
 
-        for d in out.diagnostics.iter() {
-            let primary: Vec<_> = d.labels.iter().filter(|l| l.primary).collect();
-            if d.is_error() {
-                assert_eq!(primary.len(), 1, "{name}: `{}` needs one primary label", d.code);
-                assert!(
-                    d.help.as_deref().is_some_and(|h| !h.trim().is_empty()),
-                    "{name}: `{}` has no help line",
-                    d.code
-                );
-                assert!(!primary[0].message.trim().is_empty(), "{name}: the primary label of `{}` has no text", d.code);
-            }
-            for l in &d.labels {
-                assert!(
-                    l.span.start <= l.span.end
-                        && l.span.end <= src.len()
-                        && src.is_char_boundary(l.span.start)
-                        && src.is_char_boundary(l.span.end),
-                    "{name}: `{}` has a label outside the source: {:?}",
-                    d.code,
-                    l.span
-                );
-            }
-        }
+        // Warnings given on the way must be as good as the errors.
+        assert_well_formed(&name, &src, &out.diagnostics);
 
         let rendered = render_all(&out.diagnostics, &name, &src, Style::PLAIN);
         assert!(!rendered.contains('\u{1b}'), "{name}: the plain rendering contains ANSI escape codes");
@@ -173,9 +187,86 @@ fn fail_fixtures_cover_the_diagnostic_codes() {
         "ctool::resolve::no-such-step",
         "ctool::resolve::missing-recipe",
         "ctool::resolve::duplicate-attribute",
+        "ctool::check::unserved-step",
+        "ctool::check::recipe-too-short",
+        "ctool::check::recipe-ends",
+        "ctool::check::loadport-mid-recipe",
+        "ctool::check::unreachable-module",
+        "ctool::check::dead-end-module",
     ];
     let missing: Vec<_> = want.iter().filter(|c| !codes.contains(**c)).collect();
     assert!(missing.is_empty(), "no fail fixture produces {missing:?}");
+}
+
+/// Each `check-*` fixture makes exactly one mistake, so it gets exactly one
+/// diagnostic: the graph checks must not report consequences of it.
+#[test]
+fn check_fixtures_give_one_diagnostic() {
+    let files: Vec<PathBuf> =
+        ctool_files(&fail_dir()).into_iter().filter(|p| file_name(p).starts_with("check-")).collect();
+    assert!(files.len() >= 10, "only {} check-* fixtures", files.len());
+    for_each(&files, |path| {
+        let name = file_name(path);
+        let src = read(path);
+        assert!(ctool_compiler::check_source(&src).is_ok(), "{name}: rejected by name resolution");
+        let out = ctoolc::check::check_source(&src);
+        let codes: Vec<&str> = out.diagnostics.iter().map(|d| d.code.as_str()).collect();
+        assert_eq!(codes.len(), 1, "{name}: expected one diagnostic, got {codes:?}");
+    });
+}
+
+// ------------------------------------------------------------------ warn
+
+#[test]
+fn warn_fixtures_are_valid_with_good_warnings() {
+    let files = ctool_files(&warn_dir());
+    assert!(files.len() >= 6, "only {} warn fixtures", files.len());
+    for_each(&files, |path| {
+        let name = file_name(path);
+        let src = read(path);
+        assert!(src.starts_with("// "), "{name}: the first line must be a `//` comment saying what the warning is");
+        let out = ctoolc::check::check_source(&src);
+        let rendered = render_all(&out.diagnostics, &name, &src, Style::PLAIN);
+        assert!(out.ok(), "{name} is rejected:\n{rendered}");
+        assert!(!out.diagnostics.has_errors(), "{name}: valid but with errors:\n{rendered}");
+        assert!(!out.diagnostics.is_empty(), "{name}: no warning or advice");
+        assert_well_formed(&name, &src, &out.diagnostics);
+        assert!(!rendered.contains('\u{1b}'), "{name}: the plain rendering contains ANSI escape codes");
+        for d in out.diagnostics.iter() {
+            assert!(rendered.contains(&d.code), "{name}: `{}` is not rendered", d.code);
+        }
+        let summary = ctoolc::check::summary_text(&ctoolc::check::summary(out.tool.as_ref().unwrap(), &src), &name);
+        let snapshot = format!("{src}{SEPARATOR}\n{rendered}{SUMMARY_SEPARATOR}\n{summary}");
+        insta::with_settings!({
+            snapshot_path => "snapshots/warn",
+            prepend_module_to_snapshot => false,
+            omit_expression => true,
+            description => src.lines().next().unwrap_or_default().trim_start_matches("// "),
+        }, {
+            insta::assert_snapshot!(stem(path), snapshot);
+        });
+    });
+}
+
+/// The warn fixtures together produce every warning and advice code.
+#[test]
+fn warn_fixtures_cover_the_warnings() {
+    use ctool_grammar::Severity;
+    let mut seen = std::collections::BTreeSet::new();
+    for p in ctool_files(&warn_dir()) {
+        for d in ctoolc::check::check_source(&read(&p)).diagnostics.iter() {
+            seen.insert((d.code.clone(), d.severity));
+        }
+    }
+    let want = [
+        ("ctool::check::unused-action", Severity::Warning),
+        ("ctool::check::unused-module", Severity::Warning),
+        ("ctool::check::cycle", Severity::Warning),
+        ("ctool::check::cycle", Severity::Advice),
+        ("ctool::resolve::duplicate-target", Severity::Warning),
+    ];
+    let missing: Vec<_> = want.iter().filter(|(c, s)| !seen.contains(&(c.to_string(), *s))).collect();
+    assert!(missing.is_empty(), "no warn fixture produces {missing:?}");
 }
 
 // ------------------------------------------------------------------ pass
@@ -265,6 +356,7 @@ fn pass_fixtures_and_examples_are_valid() {
             out.diagnostics.iter().all(|d| d.severity == ctool_grammar::Severity::Advice),
             "{name} is valid but has warnings:\n{rendered}"
         );
+        assert_well_formed(&name, &src, &out.diagnostics);
         let tool = out.tool.as_ref().unwrap();
         let mut text = ctoolc::check::summary_text(&ctoolc::check::summary(tool, &src), &name);
         // One line per advice, so that a change in the checks shows up here
@@ -285,7 +377,8 @@ fn pass_fixtures_and_examples_are_valid() {
 #[test]
 fn formatter_round_trips_and_is_idempotent() {
     let files = valid_files();
-    let paths: Vec<PathBuf> = files.iter().map(|(_, p)| p.clone()).collect();
+    let mut paths: Vec<PathBuf> = files.iter().map(|(_, p)| p.clone()).collect();
+    paths.extend(ctool_files(&warn_dir()));
     for_each(&paths, |path| {
         let name = file_name(path);
         let src = read(path);
@@ -568,7 +661,8 @@ fn reentrant_recipe_records_every_step() {
 }
 
 /// Windows line endings change nothing but the spans: every valid tool stays
-/// valid with the same actions, every fail fixture gives the same codes.
+/// valid with the same actions, every fail and warn fixture gives the same
+/// codes.
 #[test]
 fn crlf_line_endings_give_the_same_results() {
     let crlf = |s: &str| s.replace("\r\n", "\n").replace('\n', "\r\n");
@@ -579,7 +673,9 @@ fn crlf_line_endings_give_the_same_results() {
         assert!(b.ok(), "{} with CRLF is rejected", path.display());
         assert_eq!(a.tool.map(|t| t.actions.len()), b.tool.map(|t| t.actions.len()), "{}", path.display());
     }
-    for path in ctool_files(&fail_dir()) {
+    let mut files = ctool_files(&fail_dir());
+    files.extend(ctool_files(&warn_dir()));
+    for path in files {
         let src = read(&path);
         let codes =
             |s: &str| ctoolc::check::check_source(s).diagnostics.iter().map(|d| d.code.clone()).collect::<Vec<_>>();
@@ -605,6 +701,7 @@ fn no_orphan_snapshots() {
     };
     let fail: Vec<String> = ctool_files(&fail_dir()).iter().map(|p| stem(p)).collect();
     let pass: Vec<String> = valid_files().into_iter().map(|(n, _)| n).collect();
+    let warn: Vec<String> = ctool_files(&warn_dir()).iter().map(|p| stem(p)).collect();
     let orphans: Vec<String> = names("snapshots/fail")
         .into_iter()
         .filter(|n| !fail.contains(n))
@@ -614,6 +711,12 @@ fn no_orphan_snapshots() {
                 .into_iter()
                 .filter(|n| !pass.contains(n))
                 .map(|n| format!("snapshots/pass/{n}.snap")),
+        )
+        .chain(
+            names("snapshots/warn")
+                .into_iter()
+                .filter(|n| !warn.contains(n))
+                .map(|n| format!("snapshots/warn/{n}.snap")),
         )
         .collect();
     assert!(orphans.is_empty(), "snapshots without a fixture (delete them): {orphans:?}");

@@ -280,3 +280,42 @@ fn color_flag_works_after_the_subcommand() {
     assert_eq!(code(&o), 1);
     assert!(!has_ansi(&stderr(&o)));
 }
+
+// -------------------------------------------------------------- compile
+
+#[test]
+fn compile_emit_bytecode_exits_0() {
+    let o = ctoolc(&["compile", "examples/radial.ctool", "--emit", "bytecode"]);
+    assert_eq!(code(&o), 0, "stderr: {}", stderr(&o));
+    let out = stdout(&o);
+    assert!(out.starts_with("; mask bytecode of `radial` (examples/radial.ctool): 35 actions"), "stdout: {out}");
+    assert!(out.contains("\naction 34: "), "stdout: {out}");
+    assert!(stderr(&o).is_empty(), "stderr: {}", stderr(&o));
+}
+
+#[test]
+fn compile_of_an_invalid_file_exits_1() {
+    let o = ctoolc(&["--color", "never", "compile", FAIL_FIXTURE, "--emit", "bytecode"]);
+    assert_eq!(code(&o), 1);
+    assert!(stderr(&o).contains(FAIL_CODE), "stderr: {}", stderr(&o));
+    assert!(stdout(&o).is_empty(), "stdout: {}", stdout(&o));
+}
+
+// --------------------------------------------------------------- import
+
+#[test]
+fn import_prints_a_spec_that_checks() {
+    let o = ctoolc(&["--color", "never", "import", "tests/data/reference/radial.json"]);
+    assert_eq!(code(&o), 0, "stderr: {}", stderr(&o));
+    let spec = stdout(&o);
+    assert!(spec.contains("tool radial"), "stdout: {spec}");
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ctoolc-cli-{}-import", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("radial.ctool");
+    std::fs::write(&path, &spec).unwrap();
+    let o = ctoolc(&["--color", "never", "check", path.to_str().unwrap()]);
+    assert_eq!(code(&o), 0, "stderr: {}", stderr(&o));
+    assert!(stdout(&o).contains("35 actions"), "stdout: {}", stdout(&o));
+    assert!(stderr(&o).is_empty(), "stderr: {}", stderr(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -2,14 +2,26 @@
 //! names can be reached by a wafer from the load port and can send it on
 //! towards the load port again, and every module serves some step.
 
-use crate::model::{ModuleKind, Tool};
-use crate::transfer::TransferGraph;
+use crate::model::{Command, ModuleKind, Tool};
+use crate::transfer::{source_steps, targets, TransferGraph};
 use ctool_grammar::{Diagnostic, Diagnostics};
 use petgraph::visit::{Bfs, Reversed};
 use std::collections::BTreeSet;
 
-/// Runs the pass.
+/// Runs the pass: [`shape`], then [`reach`] when the shape is right.
 pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
+    let mut diags = shape(tool, src);
+    if !diags.has_errors() {
+        diags.extend(reach(tool, g, src));
+    }
+    diags
+}
+
+/// The shape of the recipe (errors): it has a process step, starts and ends
+/// at the load port and does not visit it in between; and every module
+/// serves some step (warnings). The other graph checks assume the shape and
+/// run only when this gives no error.
+pub fn shape(tool: &Tool, src: &str) -> Diagnostics {
     let mut diags = Diagnostics::new();
     let lp = tool.loadport();
     let k_max = tool.recipe.len() as u32;
@@ -19,40 +31,59 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
         src[s.start..s.end].to_string()
     };
     let lp_name = &tool.modules[lp].name;
-    let mut shape_ok = true;
 
-    if tool.recipe.len() < 3 {
+    let processing = tool.recipe.iter().any(|s| s.modules.iter().any(|&m| m != lp));
+    if !processing {
+        let n = tool.recipe.len();
+        let example = tool.modules.iter().find(|m| m.kind != ModuleKind::LoadPort).map_or("PM", |m| m.name.as_str());
         diags.push(
             Diagnostic::error("ctool::check::recipe-too-short", "the recipe has no process step")
-                .with_primary(recipe_span.unwrap_or(tool.name_span), format!("{} step{}", tool.recipe.len(), if tool.recipe.len() == 1 { "" } else { "s" }))
-                .with_help(format!("a recipe runs from the load port through at least one module back to it: `{lp_name} -> ... -> {lp_name}`")),
+                .with_primary(
+                    recipe_span.unwrap_or(tool.name_span),
+                    format!("{n} step{}, {} the load port", if n == 1 { "" } else { "s" }, if n == 1 { "only" } else { "all" }),
+                )
+                .with_help(format!(
+                    "a recipe runs from the load port through at least one module back to it, e.g. `{lp_name} -> {example} -> {lp_name}`"
+                )),
         );
-        shape_ok = false;
     }
     for (end, k) in [("start", 1u32), ("end", k_max)] {
-        if k == 0 || tool.recipe.len() < 2 && end == "end" {
+        if !processing || k == 0 || k_max < 2 && end == "end" {
             continue;
         }
         let step = &tool.recipe[(k - 1) as usize];
         if step.modules != [lp] {
-            let what = if step.modules.contains(&lp) {
-                format!("step {k} also lists other modules")
+            let (span, what) = if let Some(i) =
+                step.modules.iter().position(|&m| m != lp).filter(|_| step.modules.contains(&lp))
+            {
+                let others: Vec<String> =
+                    step.modules.iter().filter(|&&m| m != lp).map(|&m| format!("`{}`", tool.modules[m].name)).collect();
+                (step.spans[i], format!("step {k} also lists {}", others.join(", ")))
             } else {
-                format!("step {k} is `{}`", step_text(k))
+                (step.span, format!("step {k} is `{}`", step_text(k)))
             };
-            diags.push(
-                Diagnostic::error(
-                    "ctool::check::recipe-ends",
-                    format!("the recipe must {end} at the load port `{lp_name}`"),
-                )
-                .with_primary(step.span, what)
-                .with_help(if end == "start" {
-                    format!("begin the recipe with `{lp_name} ->`")
-                } else {
-                    format!("end the recipe with `-> {lp_name}`")
-                }),
-            );
-            shape_ok = false;
+            let others: Vec<&str> =
+                step.modules.iter().filter(|&&m| m != lp).map(|&m| tool.modules[m].name.as_str()).collect();
+            let (it, its) = if others.len() == 1 { ("it", "its") } else { ("them", "their") };
+            let others = list(&others);
+            let help = match (end, step.modules.contains(&lp)) {
+                ("start", true) => {
+                    format!("remove {others} from this step; to visit {it}, give {it} a step of {its} own after `{lp_name} ->`")
+                }
+                ("start", false) => format!("begin the recipe with `{lp_name} ->`"),
+                (_, true) => {
+                    format!("remove {others} from this step; to visit {it}, give {it} a step of {its} own before `-> {lp_name}`")
+                }
+                _ => format!("end the recipe with `-> {lp_name}`"),
+            };
+            let message = if step.modules.contains(&lp) {
+                let which = if end == "start" { "first" } else { "last" };
+                format!("the {which} recipe step must be the load port `{lp_name}` alone")
+            } else {
+                format!("the recipe must {end} at the load port `{lp_name}`")
+            };
+            diags
+                .push(Diagnostic::error("ctool::check::recipe-ends", message).with_primary(span, what).with_help(help));
         }
     }
     for k in 2..k_max {
@@ -66,11 +97,12 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
                 .with_primary(step.spans[i], "the load port can only be the first and the last step")
                 .with_help("wafers return to the load port only when finished; remove it from this step"),
             );
-            shape_ok = false;
         }
     }
 
-    for (m, module) in tool.modules.iter().enumerate() {
+    // Modules in no step: not worth a warning when the recipe has no
+    // process step at all (that error names the real problem).
+    for module in tool.modules.iter().filter(|_| processing) {
         if module.steps.is_empty() && module.kind != ModuleKind::LoadPort {
             diags.push(
                 Diagnostic::warning(
@@ -81,11 +113,34 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
                 .with_help("add it to a recipe step, or remove it"),
             );
         }
-        let _ = m;
     }
-    if !shape_ok {
-        return diags;
-    }
+    diags
+}
+
+/// Every module of a step can be reached from the load port and can pass
+/// its wafers on towards the load port again (errors). Assumes the shape
+/// that [`shape`] checks.
+pub fn reach(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
+    let mut diags = Diagnostics::new();
+    let lp = tool.loadport();
+    let k_max = tool.recipe.len() as u32;
+    let step_text = |k: u32| {
+        let s = tool.recipe[(k - 1) as usize].span;
+        src[s.start..s.end].to_string()
+    };
+
+    // The robots that pick from step `k` (Pick) or place into it (Place).
+    let robots_with = |command: Command, k: u32| -> Vec<&str> {
+        (0..tool.robots.len())
+            .filter(|&r| {
+                targets(tool, r, command).iter().any(|&m| match command {
+                    Command::Pick => source_steps(tool, m, k_max).contains(&k),
+                    _ => tool.modules[m].steps.contains(&k),
+                })
+            })
+            .map(|r| tool.robots[r].name.as_str())
+            .collect()
+    };
 
     // Reachability from (load port, 1) and co-reachability to (load port, K).
     let start = g.nodes[&(lp, 1)];
@@ -118,11 +173,20 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
                     )
                     .with_primary(step.spans[i], format!("no robot places step-{} wafers into `{name}`", k - 1))
                     .with_label(tool.modules[m].span, "declared here")
-                    .with_help(format!(
-                        "give a robot that picks from step {} (`{}`) a `place into {name}` clause",
-                        k - 1,
-                        step_text(k - 1)
-                    )),
+                    .with_help(match robots_with(Command::Pick, k - 1).as_slice() {
+                        [] => format!(
+                            "give a robot that picks from step {} (`{}`) a `place into {name}` clause",
+                            k - 1,
+                            step_text(k - 1)
+                        ),
+                        rs => format!(
+                            "add `{name}` to a `place into` clause of {}, which pick{} from step {} (`{}`)",
+                            list(rs),
+                            if rs.len() == 1 { "s" } else { "" },
+                            k - 1,
+                            step_text(k - 1)
+                        ),
+                    }),
                 );
             } else if any_leaves && fwd.contains(&(m, k)) && !bwd.contains(&(m, k)) {
                 diags.push(
@@ -132,14 +196,32 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
                     )
                     .with_primary(step.spans[i], format!("no robot picks from `{name}` and places into step {}", k + 1))
                     .with_label(tool.modules[m].span, "declared here")
-                    .with_help(format!(
-                        "give a robot that places into step {} (`{}`) a `pick from {name}` clause",
-                        k + 1,
-                        step_text(k + 1)
-                    )),
+                    .with_help(match robots_with(Command::Place, k + 1).as_slice() {
+                        [] => format!(
+                            "give a robot that places into step {} (`{}`) a `pick from {name}` clause",
+                            k + 1,
+                            step_text(k + 1)
+                        ),
+                        rs => format!(
+                            "add `{name}` to a `pick from` clause of {}, which place{} into step {} (`{}`)",
+                            list(rs),
+                            if rs.len() == 1 { "s" } else { "" },
+                            k + 1,
+                            step_text(k + 1)
+                        ),
+                    }),
                 );
             }
         }
     }
     diags
+}
+
+fn list(items: &[&str]) -> String {
+    let quoted: Vec<String> = items.iter().map(|s| format!("`{s}`")).collect();
+    match quoted.len() {
+        0 => String::new(),
+        1 => quoted[0].clone(),
+        n => format!("{} and {}", quoted[..n - 1].join(", "), quoted[n - 1]),
+    }
 }

@@ -8,8 +8,10 @@
 //!   robots' reach into the action list in the reference order.
 //! * [`transfer`]: the transfer graph (petgraph); recipe steps no robot
 //!   connects, reach clauses no wafer can use.
-//! * [`flow`]: the recipe starts and ends at the load port; every module is
-//!   reachable and can pass its wafers on.
+//! * [`flow`]: the recipe starts and ends at the load port (when it does
+//!   not, the transfer and reachability checks are skipped: they would only
+//!   report consequences); every module is reachable and can pass its
+//!   wafers on.
 //! * [`cycles`]: re-entrant cycles, as full paths `A -> B -> A`.
 //! * [`ceiling`]: the throughput ceiling and its bottleneck.
 //! * [`lower`]: the action table, observation layout, progress constants and
@@ -94,8 +96,16 @@ pub fn compile_source(src: &str) -> Result<Compiled, Diagnostics> {
     let Checked { tool, warnings } = check_source(src)?;
     let mut diags = warnings;
     let g = transfer::TransferGraph::build(&tool);
+    // A recipe of the wrong shape (not from the load port back to it) makes
+    // every later check report consequences of that one mistake.
+    let shape = flow::shape(&tool, src);
+    if shape.has_errors() {
+        diags.extend(shape);
+        return Err(diags);
+    }
     diags.extend(transfer::check(&tool, &g, src));
-    diags.extend(flow::check(&tool, &g, src));
+    diags.extend(shape);
+    diags.extend(flow::reach(&tool, &g, src));
     if diags.has_errors() {
         return Err(diags);
     }

@@ -46,6 +46,14 @@ impl Dim {
             Dim::Percent => "a percentage",
         }
     }
+    /// What a unit of this dimension is called: "`sec` is not a time unit".
+    fn unit_noun(self) -> &'static str {
+        match self {
+            Dim::Time => "a time unit",
+            Dim::Speed => "a speed unit",
+            Dim::Percent => "a percentage",
+        }
+    }
     fn example(self) -> &'static str {
         match self {
             Dim::Time => "`1.5 s` (units: `s`, `ms`, `min`)",
@@ -104,7 +112,7 @@ impl Resolver {
             return Some(scale(q.number.value, &unit.text));
         }
         let mut d =
-            Diagnostic::error("ctool::resolve::bad-unit", format!("`{}` is not a unit of {}", unit.text, dim.what()));
+            Diagnostic::error("ctool::resolve::bad-unit", format!("`{}` is not {}", unit.text, dim.unit_noun()));
         d = match unit_dim(&unit.text) {
             Some(other) => d.with_primary(unit.span, format!("this is {}", other.what())).with_help(format!(
                 "{what} is {}, e.g. {}",
@@ -112,7 +120,18 @@ impl Resolver {
                 dim.example()
             )),
             None => {
-                let label = match did_you_mean(&unit.text, KNOWN_UNITS.iter().copied()) {
+                let alias = match unit.text.to_lowercase().as_str() {
+                    "sec" | "secs" | "second" | "seconds" => Some("s"),
+                    "msec" | "msecs" | "millisecond" | "milliseconds" => Some("ms"),
+                    "mins" | "minute" | "minutes" => Some("min"),
+                    "mm/sec" => Some("mm/s"),
+                    "m/sec" => Some("m/s"),
+                    "percent" | "pct" => Some("%"),
+                    _ => None,
+                };
+                let fits: Vec<&str> = KNOWN_UNITS.iter().copied().filter(|u| dim.factor(u).is_some()).collect();
+                let alias = alias.filter(|a| fits.contains(a));
+                let label = match alias.or_else(|| did_you_mean(&unit.text, fits.iter().copied())) {
                     Some(s) => format!("unknown unit; did you mean `{s}`?"),
                     None => "unknown unit".to_string(),
                 };
@@ -436,9 +455,12 @@ impl Resolver {
             Some((steps, _)) => steps,
             None => {
                 self.err(
-                    Diagnostic::error("ctool::resolve::missing-recipe", format!("tool `{}` has no recipe", t.name.text))
-                        .with_primary(t.name.span, "declared here")
-                        .with_help("add the flow, e.g. `recipe LoadPort -> Chamber* -> LoadPort`"),
+                    Diagnostic::error(
+                        "ctool::resolve::missing-recipe",
+                        format!("tool `{}` has no recipe", t.name.text),
+                    )
+                    .with_primary(t.name.span, "declared here")
+                    .with_help("add the flow, e.g. `recipe LoadPort -> Chamber* -> LoadPort`"),
                 );
                 ok = false;
                 Vec::new()
@@ -897,22 +919,7 @@ impl Resolver {
                     for n in list {
                         match self.integer(n, "an arm number", 1) {
                             Some(a) if a as u32 > robot.arms => {
-                                self.err(
-                                    Diagnostic::error(
-                                        "ctool::resolve::no-such-arm",
-                                        format!("robot `{}` has no arm {a}", r.name.text),
-                                    )
-                                    .with_primary(
-                                        n.span,
-                                        format!(
-                                            "`{}` has {} arm{}",
-                                            r.name.text,
-                                            robot.arms,
-                                            if robot.arms == 1 { "" } else { "s" }
-                                        ),
-                                    )
-                                    .with_help(format!("arms are numbered 1 to {}", robot.arms)),
-                                );
+                                self.err(no_such_arm(&r.name.text, &a.to_string(), robot.arms, n.span));
                                 ok = false;
                             }
                             Some(a) => v.push((a as u32, n.span)),
@@ -1092,14 +1099,7 @@ impl Resolver {
         match arm.parse::<u32>() {
             Ok(a) if a >= 1 && a <= robot.arms => Some((ri, a, it.span)),
             _ => {
-                self.err(
-                    Diagnostic::error("ctool::resolve::no-such-arm", format!("robot `{rname}` has no arm `{arm}`"))
-                        .with_primary(
-                            arm_span,
-                            format!("`{rname}` has {} arm{}", robot.arms, if robot.arms == 1 { "" } else { "s" }),
-                        )
-                        .with_help(format!("arms are numbered 1 to {}", robot.arms)),
-                );
+                self.err(no_such_arm(rname, arm, robot.arms, arm_span));
                 None
             }
         }
@@ -1144,7 +1144,7 @@ impl Resolver {
                 self.err(
                     Diagnostic::error("ctool::resolve::expected-number", format!("`{}` takes a number", e.key.text))
                         .with_primary(w.span, "not a number")
-                        .with_help(format!("write e.g. `{} 1`", e.key.text)),
+                        .with_help(format!("write e.g. `{}`", number_example(&e.key.text))),
                 );
                 None
             }
@@ -1281,6 +1281,29 @@ impl Resolver {
                 .with_primary(span, "not allowed here")
                 .with_help(format!("write `{key}` followed by {allowed}")),
         );
+    }
+}
+
+/// `robot` has no arm `arm`: the same diagnostic for reach clauses
+/// (`pick arm 3 from ...`) and deadlock patterns (`holding R.3`).
+fn no_such_arm(robot: &str, arm: &str, arms: u32, span: Span) -> Diagnostic {
+    let help =
+        if arms == 1 { format!("`{robot}` has one arm, arm `1`") } else { format!("arms are numbered 1 to {arms}") };
+    Diagnostic::error("ctool::resolve::no-such-arm", format!("robot `{robot}` has no arm `{arm}`"))
+        .with_primary(span, format!("`{robot}` has {arms} arm{}", if arms == 1 { "" } else { "s" }))
+        .with_help(help)
+}
+
+/// A valid setting with a number, for the help of `expected-number`.
+fn number_example(key: &str) -> String {
+    match key {
+        "horizon" => "horizon 1000 s".to_string(),
+        "dt" => "dt 0.1 s".to_string(),
+        "units" => "units 60".to_string(),
+        "robots" => "robots 10".to_string(),
+        "random_init_states" => "random_init_states 100".to_string(),
+        // Reward weights are plain numbers.
+        k => format!("{k} 1"),
     }
 }
 

@@ -103,15 +103,39 @@ fn step_text(src: &str, tool: &Tool, k: u32) -> String {
     src[s.start..s.end].to_string()
 }
 
+/// Step `k` as the targets of a reach clause: `[PM.*, Etch]` is `PM.*, Etch`.
+fn step_targets(src: &str, tool: &Tool, k: u32) -> String {
+    let t = step_text(src, tool, k);
+    t.strip_prefix('[').and_then(|t| t.strip_suffix(']')).map_or(t.clone(), |t| t.trim().to_string())
+}
+
+/// The robots that can move a wafer out of `(m, k)` (to any module of step
+/// `k + 1`), in robot order.
+fn movers_from(g: &TransferGraph, m: usize, k: u32) -> BTreeSet<usize> {
+    let Some(&n) = g.nodes.get(&(m, k)) else { return BTreeSet::new() };
+    g.graph.edges(n).flat_map(|e| e.weight().iter().copied()).collect()
+}
+
+/// The robots that can move a wafer into `(m, k)` (from any module of step
+/// `k - 1`), in robot order.
+fn movers_into(g: &TransferGraph, m: usize, k: u32) -> BTreeSet<usize> {
+    let Some(&n) = g.nodes.get(&(m, k)) else { return BTreeSet::new() };
+    g.graph.edges_directed(n, petgraph::Direction::Incoming).flat_map(|e| e.weight().iter().copied()).collect()
+}
+
 /// Runs the pass: errors for unconnected recipe steps, warnings for unusable
-/// reach clauses.
+/// reach clauses. A clause that is unusable only because of an unconnected
+/// step (a pick from step k, a place into step k + 1, when no robot connects
+/// k and k + 1) gets no warning: the step's error already explains it.
 pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
     let mut diags = Diagnostics::new();
     let k_max = g.steps;
+    let mut unserved = BTreeSet::new();
     for k in 1..k_max {
         if !g.robots_between(k).is_empty() {
             continue;
         }
+        unserved.insert(k);
         let from = &tool.recipe[(k - 1) as usize];
         let to = &tool.recipe[k as usize];
         // Robots that come closest: those that serve one side of the move.
@@ -129,20 +153,20 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
         }
         let from_text = step_text(src, tool, k);
         let to_text = step_text(src, tool, k + 1);
-        let mut help = String::new();
-        if let Some(r) = pickers.first() {
-            help = format!(
-                "`{r}` already picks from step {k}; give it `place into {to_text}`, or give another robot both clauses"
-            );
-        } else if let Some(r) = placers.first() {
-            help = format!(
-                "`{r}` already places into step {}; give it `pick from {from_text}`, or give another robot both clauses",
+        let (from_targets, to_targets) = (step_targets(src, tool, k), step_targets(src, tool, k + 1));
+        let help = match (pickers.first(), placers.first()) {
+            (Some(p), Some(q)) if pickers.len() == 1 && placers.len() == 1 && p != q => format!(
+                "give `{q}` `pick from {from_targets}`, or `{p}` `place into {to_targets}`, so that one robot makes the whole move"
+            ),
+            (Some(p), _) => format!(
+                "`{p}` already picks from step {k}; give it `place into {to_targets}`, or give another robot both clauses"
+            ),
+            (None, Some(q)) => format!(
+                "`{q}` already places into step {}; give it `pick from {from_targets}`, or give another robot both clauses",
                 k + 1
-            );
-        }
-        if help.is_empty() {
-            help = format!("give one robot `pick from {from_text}` and `place into {to_text}`");
-        }
+            ),
+            (None, None) => format!("give one robot `pick from {from_targets}` and `place into {to_targets}`"),
+        };
         let closest = match (pickers.is_empty(), placers.is_empty()) {
             (true, true) => "no robot picks from the first or places into the second".to_string(),
             _ => {
@@ -176,49 +200,121 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
         );
     }
 
-    // Unusable actions, one warning per (robot, command, pattern).
-    let mut unused: IndexMap<(usize, Command, Span), Vec<usize>> = IndexMap::new();
+    // Unusable actions, one warning per (robot, command, pattern): `all`
+    // holds every module the pattern gives the robot, `unused` those no
+    // wafer can use.
+    struct Group {
+        all: Vec<usize>,
+        unused: Vec<usize>,
+    }
+    let mut groups: IndexMap<(usize, Command, Span), Group> = IndexMap::new();
     for (r, _) in tool.robots.iter().enumerate() {
         let picks = targets(tool, r, Command::Pick);
         let places = targets(tool, r, Command::Place);
         for a in &tool.actions[tool.robots[r].actions.clone()] {
             let Some(m) = a.target else { continue };
-            let usable = match a.command {
-                Command::Pick => source_steps(tool, m, k_max)
-                    .iter()
-                    .any(|k| places.iter().any(|n| tool.modules[*n].steps.contains(&(k + 1)))),
-                Command::Place => tool.modules[m]
-                    .steps
-                    .iter()
-                    .any(|&k| k > 1 && picks.iter().any(|p| source_steps(tool, *p, k_max).contains(&(k - 1)))),
-                _ => true,
-            };
-            if !usable {
-                let e = unused.entry((r, a.command, a.span)).or_default();
-                if !e.contains(&m) {
-                    e.push(m);
+            let (usable, explained) = match a.command {
+                Command::Pick => {
+                    let steps = source_steps(tool, m, k_max);
+                    let usable = steps.iter().any(|k| places.iter().any(|n| tool.modules[*n].steps.contains(&(k + 1))));
+                    (usable, steps.iter().any(|k| unserved.contains(k)))
                 }
+                Command::Place => {
+                    let steps: Vec<u32> = tool.modules[m].steps.iter().copied().filter(|&k| k > 1).collect();
+                    let usable =
+                        steps.iter().any(|&k| picks.iter().any(|p| source_steps(tool, *p, k_max).contains(&(k - 1))));
+                    (usable, steps.iter().any(|k| unserved.contains(&(k - 1))))
+                }
+                _ => continue,
+            };
+            let e = groups.entry((r, a.command, a.span)).or_insert(Group { all: Vec::new(), unused: Vec::new() });
+            if !e.all.contains(&m) {
+                e.all.push(m);
+            }
+            if !usable && !explained && !e.unused.contains(&m) {
+                e.unused.push(m);
             }
         }
     }
-    for ((r, command, span), modules) in unused {
+    for ((r, command, span), group) in groups {
+        if group.unused.is_empty() {
+            continue;
+        }
         let robot = &tool.robots[r].name;
-        let names: Vec<&str> = modules.iter().map(|&m| tool.modules[m].name.as_str()).collect();
-        let (msg, help) = match command {
+        let names: Vec<&str> = group.unused.iter().map(|&m| tool.modules[m].name.as_str()).collect();
+        let written = &src[span.start..span.end];
+        let kept: Vec<&str> =
+            group.all.iter().filter(|m| !group.unused.contains(m)).map(|&m| tool.modules[m].name.as_str()).collect();
+        let fix = if written.contains('*') && !kept.is_empty() {
+            format!("replace `{written}` with {}", list(&kept))
+        } else {
+            format!("remove `{written}` from this clause")
+        };
+        // The steps on either side of the unusable move, and the robots
+        // that make that move instead.
+        let mut others = BTreeSet::new();
+        let mut steps = BTreeSet::new();
+        for &m in &group.unused {
+            if command == Command::Pick {
+                for k in source_steps(tool, m, k_max) {
+                    steps.insert(k + 1);
+                    others.extend(movers_from(g, m, k));
+                }
+            } else {
+                for &k in tool.modules[m].steps.iter().filter(|&&k| k > 1) {
+                    steps.insert(k - 1);
+                    others.extend(movers_into(g, m, k));
+                }
+            }
+        }
+        let others: Vec<&str> = others.iter().map(|&o| tool.robots[o].name.as_str()).collect();
+        let step_list: Vec<String> = steps.iter().map(|&k| step_targets(src, tool, k)).collect();
+        let steps_text = step_list.join(", ");
+        let (msg, label, help) = match command {
             Command::Pick => (
                 format!("`{robot}` can pick from {} but can place those wafers nowhere", list(&names)),
-                "add a `place into` clause for the step that follows, or remove the target from this clause",
+                match steps.iter().collect::<Vec<_>>().as_slice() {
+                    [&k] => format!(
+                        "`{robot}` cannot place into step {k} (`{}`), where these wafers go next",
+                        step_text(src, tool, k)
+                    ),
+                    _ => format!("`{robot}` places into no module of the next step"),
+                },
+                if !others.is_empty() {
+                    format!(
+                        "{fix}: {} already move{} these wafers on",
+                        list(&others),
+                        if others.len() == 1 { "s" } else { "" }
+                    )
+                } else if steps_text.is_empty() {
+                    fix
+                } else {
+                    format!("give `{robot}` `place into {steps_text}`, or {fix}")
+                },
             ),
             _ => (
                 format!("`{robot}` can place into {} but never holds a wafer that may go there", list(&names)),
-                "add a `pick from` clause for the step that precedes, or remove the target from this clause",
+                match steps.iter().collect::<Vec<_>>().as_slice() {
+                    [&k] => format!(
+                        "`{robot}` picks from no module of step {k} (`{}`), where these wafers come from",
+                        step_text(src, tool, k)
+                    ),
+                    _ => format!("`{robot}` picks from no module of the step before"),
+                },
+                if !others.is_empty() {
+                    format!(
+                        "{fix}: {} already place{} these wafers",
+                        list(&others),
+                        if others.len() == 1 { "s" } else { "" }
+                    )
+                } else if steps_text.is_empty() {
+                    fix
+                } else {
+                    format!("give `{robot}` `pick from {steps_text}`, or {fix}")
+                },
             ),
         };
-        diags.push(
-            Diagnostic::warning("ctool::check::unused-action", msg)
-                .with_primary(span, "no wafer can use these actions")
-                .with_help(help),
-        );
+        diags.push(Diagnostic::warning("ctool::check::unused-action", msg).with_primary(span, label).with_help(help));
     }
     diags
 }

@@ -195,18 +195,64 @@ impl<'a> IntoIterator for &'a Diagnostics {
     }
 }
 
-/// The closest candidate to `name` by edit distance, if it is close enough to
-/// be a plausible typo.
+/// The closest candidate to `name`, if it is close enough to be a plausible
+/// typo: a high Jaro-Winkler similarity, or (for short names, where that
+/// measure is too strict) one edit away by Damerau-Levenshtein: one letter
+/// added, dropped, replaced or two neighbours swapped (`VMT` for `VTM`).
+/// Names of one or two characters only match by a swap (`MP` for `PM`),
+/// so that `A` does not suggest `B`. Comparison ignores case; the closest
+/// by edit distance wins, then the most similar, then the first.
 pub fn did_you_mean<'a, I>(name: &str, candidates: I) -> Option<&'a str>
 where
     I: IntoIterator<Item = &'a str>,
 {
-    let mut best: Option<(f64, &str)> = None;
+    let name = name.to_lowercase();
+    let mut best: Option<(usize, f64, &str)> = None;
     for c in candidates {
-        let score = strsim::jaro_winkler(&name.to_lowercase(), &c.to_lowercase());
-        if score > 0.8 && best.is_none_or(|(b, _)| score > b) {
-            best = Some((score, c));
+        let lc = c.to_lowercase();
+        let score = strsim::jaro_winkler(&name, &lc);
+        let dist = strsim::damerau_levenshtein(&name, &lc);
+        let short = name.chars().count().min(lc.chars().count());
+        let swapped = dist == 1 && name.chars().count() == lc.chars().count() && {
+            let (mut a, mut b): (Vec<char>, Vec<char>) = (name.chars().collect(), lc.chars().collect());
+            a.sort_unstable();
+            b.sort_unstable();
+            a == b
+        };
+        let close = score > 0.8 || (dist == 1 && (short >= 3 || swapped));
+        if !close {
+            continue;
+        }
+        let better = best.is_none_or(|(bd, bs, _)| dist < bd || dist == bd && score > bs);
+        if better {
+            best = Some((dist, score, c));
         }
     }
-    best.map(|(_, c)| c)
+    best.map(|(_, _, c)| c)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::did_you_mean;
+
+    #[test]
+    fn suggests_plausible_typos() {
+        assert_eq!(did_you_mean("VMT", ["ATM", "VTM"]), Some("VTM"));
+        assert_eq!(did_you_mean("PN.", ["LP", "PM.", "PM."]), Some("PM."));
+        assert_eq!(did_you_mean("PM.3", ["LP", "PM.1", "PM.2"]), Some("PM.1"));
+        assert_eq!(did_you_mean("modle", ["module", "robot"]), Some("module"));
+        assert_eq!(did_you_mean("MP", ["PM", "LP"]), Some("PM"));
+        assert_eq!(did_you_mean("vtm", ["VTM"]), Some("VTM"));
+        assert_eq!(did_you_mean("Chamber2", ["Loader", "Chamber1"]), Some("Chamber1"));
+    }
+
+    #[test]
+    fn rejects_unrelated_names() {
+        assert_eq!(did_you_mean("A", ["B", "C"]), None);
+        assert_eq!(did_you_mean("LP", ["PM", "R"]), None);
+        assert_eq!(did_you_mean("XYZ", ["VTM", "ATM"]), None);
+        assert_eq!(did_you_mean("sec", ["s", "ms", "min", "mm/s", "m/s", "%"]), None);
+        assert_eq!(did_you_mean("Robot", ["LP", "PM.1"]), None);
+        assert_eq!(did_you_mean("foo", ["horizon", "dt"]), None);
+    }
 }

@@ -29,9 +29,30 @@ pub fn parse(src: &str) -> Result<File, Diagnostics> {
     }
 }
 
+/// The span of a node, from its first to the end of its last real token.
+///
+/// pest's span of a non-atomic rule that ends in a repetition (`name_list`,
+/// `module_attr*`, ...) also covers the whitespace and comments skipped
+/// before the repetition gave up; diagnostics and the formatter's blank-line
+/// and trailing-comment logic want the end of the last token instead.
 fn span_of(p: &Pair<'_, Rule>) -> Span {
     let s = p.as_span();
-    Span::new(s.start(), s.end())
+    Span::new(s.start(), token_end(p))
+}
+
+/// The end of the last token of `p`: atomic and compound-atomic rules end
+/// where they end (a string at its closing quote); other rules end with
+/// their last inner pair.
+fn token_end(p: &Pair<'_, Rule>) -> usize {
+    let atomic =
+        matches!(p.as_rule(), Rule::name | Rule::number | Rule::unit | Rule::quantity | Rule::string | Rule::word);
+    if atomic {
+        return p.as_span().end();
+    }
+    match p.clone().into_inner().last() {
+        Some(last) => token_end(&last),
+        None => p.as_span().end(),
+    }
 }
 
 struct Builder {
@@ -402,6 +423,9 @@ fn token_at(src: &str, pos: usize) -> String {
     if rest.is_empty() {
         return "end of file".into();
     }
+    if rest.starts_with("->") {
+        return "`->`".into();
+    }
     let is_word = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '*' | '%' | '/');
     let first = rest.chars().next().unwrap();
     let tok: String = if is_word(first) || first == '-' || first == '+' {
@@ -419,6 +443,9 @@ fn token_len(src: &str, pos: usize) -> usize {
     let Some(first) = rest.chars().next() else {
         return 0;
     };
+    if rest.starts_with("->") {
+        return 2;
+    }
     let is_word = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '*' | '%' | '/');
     if is_word(first) || first == '-' || first == '+' {
         first.len_utf8() + rest.chars().skip(1).take_while(|&c| is_word(c)).map(char::len_utf8).sum::<usize>()
@@ -455,7 +482,7 @@ fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     }
     // Collapse the long lists into their meaning.
     let mut summary: Vec<String> = Vec::new();
-    let stmt_kw: Vec<&str> = STATEMENTS.iter().map(|s| *s).collect();
+    let stmt_kw: Vec<&str> = STATEMENTS.to_vec();
     let n_stmt = expected.iter().filter(|d| stmt_kw.iter().any(|k| **d == format!("`{k}`"))).count();
     let reach = ["`pick`", "`place`", "`move`", "`noop`"];
     let n_reach = expected.iter().filter(|d| reach.contains(d)).count();
@@ -470,6 +497,9 @@ fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     }
     summary.extend(rest.iter().map(|s| s.to_string()));
     let summary_refs: Vec<&str> = summary.iter().map(String::as_str).collect();
+    if let Some(c) = src[pos.min(src.len())..].chars().next().filter(|c| !c.is_ascii()) {
+        return non_ascii(src, pos, c);
+    }
     let found = token_at(src, pos);
     let len = token_len(src, pos).max(if pos < src.len() { 1 } else { 0 });
     let label =
@@ -490,6 +520,10 @@ fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     let at_statement = n_stmt >= 4;
     if let Some(kw) = did_you_mean(word, kw_candidates.iter().copied()).filter(|_| found != "end of file") {
         d = d.with_help(format!("did you mean `{kw}`?"));
+    } else if word == "," && rules.contains(&Rule::arrow) {
+        d = d.with_help(unbracketed_step(src, pos));
+    } else if forgot_arrow(src, pos, &rules, word) {
+        d = d.with_help("recipe steps are separated by `->`; did you forget one?");
     } else if is_word && at_statement {
         let list: Vec<String> = STATEMENTS.iter().map(|s| format!("`{s}`")).collect();
         let refs: Vec<&str> = list.iter().map(String::as_str).collect();
@@ -507,4 +541,61 @@ fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
         d = d.with_help("see docs/language.md for the syntax of each statement");
     }
     d
+}
+
+/// True when a recipe could continue with `->` at `pos` and what stands
+/// there is another recipe step (a name, pattern or `[`) on the same line:
+/// the arrow between two steps is missing. On a new line the word is more
+/// likely the start of a mistyped statement.
+fn forgot_arrow(src: &str, pos: usize, rules: &[Rule], word: &str) -> bool {
+    let step_like =
+        word.starts_with('[') || word.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_' || c == '*');
+    if !rules.contains(&Rule::arrow) || !step_like {
+        return false;
+    }
+    let before = &src[..pos.min(src.len())];
+    let gap_start = before.trim_end().len();
+    !before[gap_start..].contains('\n')
+}
+
+/// A non-ASCII character where pest expected a token: names and keywords
+/// are ASCII, so say that instead of listing what was expected.
+fn non_ascii(src: &str, pos: usize, c: char) -> Diagnostic {
+    let is_name = |c: char| c.is_alphanumeric() || matches!(c, '_' | '.' | '*');
+    // The whole word around the character, e.g. `Kämmer`.
+    let start = src[..pos].char_indices().rev().take_while(|&(_, c)| is_name(c)).last().map_or(pos, |(i, _)| i);
+    let end = pos + src[pos..].chars().take_while(|&c| is_name(c)).map(char::len_utf8).sum::<usize>();
+    let end = end.max(pos + c.len_utf8());
+    let word = &src[start..end];
+    let mut d = Diagnostic::error("ctool::syntax::unexpected", format!("unexpected non-ASCII character `{c}`"))
+        .with_primary(Span::new(pos, pos + c.len_utf8()), "not an ASCII character");
+    let rule = "names and keywords are ASCII (letters, digits, `_`, `.`)";
+    d = match c {
+        '\u{2192}' | '\u{2013}' | '\u{2014}' | '\u{2212}' => {
+            d.with_help(format!("{rule}; write the arrow between recipe steps as `->`"))
+        }
+        _ if src[..start].trim_end_matches([' ', '\t']).ends_with(|ch: char| ch.is_ascii_digit()) => {
+            d.with_help("units are ASCII too: `s`, `ms`, `min`, `mm/s`, `m/s` or `%`")
+        }
+        _ if c.is_alphanumeric() && word.chars().count() > 1 => {
+            d.with_help(format!("{rule}; rename `{word}` using ASCII letters only"))
+        }
+        _ => d.with_help(format!("{rule}; remove `{c}` or move it into a comment or string")),
+    };
+    d
+}
+
+/// `recipe LP -> PM.1, PM.2 -> LP`: a comma after a recipe step. The step
+/// was meant to list several modules, which takes brackets.
+fn unbracketed_step(src: &str, pos: usize) -> String {
+    let is_name = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '*');
+    let before = src[..pos].trim_end();
+    let first = &before[before.trim_end_matches(is_name).len()..];
+    let after = src[pos + 1..].trim_start();
+    let second = &after[..after.len() - after.trim_start_matches(is_name).len()];
+    if first.is_empty() || second.is_empty() {
+        "a recipe step that lists several modules is written in brackets, e.g. `[PM.1, PM.2]`".to_string()
+    } else {
+        format!("a recipe step that lists several modules is written in brackets: `[{first}, {second}]`")
+    }
 }

@@ -1,0 +1,111 @@
+//! Snapshot tests of what `ctoolc compile` emits for the examples: the
+//! action table (`--emit actions`), the mask bytecode disassembly
+//! (`--emit bytecode`), the program JSON (`--emit program`, the default
+//! output) and the throughput ceiling that `ctoolc check` prints.
+//!
+//! A change to the compiler that moves an action, an instruction or a byte
+//! of the program shows up here as a snapshot diff (`snapshots/emit/`).
+
+use std::path::{Path, PathBuf};
+
+const HERE: &str = env!("CARGO_MANIFEST_DIR");
+
+/// `examples/*.ctool`, sorted by name.
+fn examples() -> Vec<PathBuf> {
+    let dir = Path::new(HERE).join("../examples");
+    let mut v: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("cannot read {}: {e}", dir.display()))
+        .map(|e| e.expect("directory entry").path())
+        .filter(|p| p.extension().is_some_and(|x| x == "ctool"))
+        .collect();
+    v.sort();
+    assert!(v.len() >= 3, "examples/ is missing files: {v:?}");
+    v
+}
+
+fn stem(p: &Path) -> String {
+    p.file_stem().unwrap().to_string_lossy().into_owned()
+}
+
+/// The compiled example and the name the dumps show (as `ctoolc` run from
+/// the workspace root would: `examples/radial.ctool`).
+fn compile(path: &Path) -> (ctool_compiler::Compiled, String) {
+    let src = std::fs::read_to_string(path).unwrap_or_else(|e| panic!("cannot read {}: {e}", path.display()));
+    let name = format!("examples/{}", path.file_name().unwrap().to_string_lossy());
+    let out = ctoolc::check::check_source(&src);
+    let compiled = out.compiled.unwrap_or_else(|| panic!("{name} does not compile"));
+    (compiled, name)
+}
+
+/// Snapshots `text` as `snapshots/emit/<name>.snap`.
+fn snapshot(name: &str, description: &str, text: &str) {
+    insta::with_settings!({
+        snapshot_path => "snapshots/emit",
+        prepend_module_to_snapshot => false,
+        omit_expression => true,
+        description => description,
+    }, {
+        insta::assert_snapshot!(name, text);
+    });
+}
+
+#[test]
+fn action_tables() {
+    for path in examples() {
+        let (c, name) = compile(&path);
+        let text = ctoolc::dump::actions(&c.program, &name);
+        assert_eq!(text.lines().filter(|l| !l.starts_with(';')).count(), c.program.actions.len() + 1, "{name}");
+        snapshot(&format!("{}-actions", stem(&path)), &format!("ctoolc compile {name} --emit actions"), &text);
+    }
+}
+
+#[test]
+fn bytecode_disassembly() {
+    for path in examples() {
+        let (c, name) = compile(&path);
+        let text = ctoolc::dump::bytecode(&c.program, &name);
+        for a in 0..c.program.actions.len() {
+            assert!(text.contains(&format!("\naction {a}: ")), "{name}: action {a} is not disassembled");
+        }
+        snapshot(&format!("{}-bytecode", stem(&path)), &format!("ctoolc compile {name} --emit bytecode"), &text);
+    }
+}
+
+#[test]
+fn program_json() {
+    for path in examples() {
+        let (c, name) = compile(&path);
+        let json = c.program.to_json();
+        // What is written is what is read back, hash included.
+        let back = ctool_compiler::Program::from_json(&json).unwrap_or_else(|e| panic!("{name}: {e:?}"));
+        assert_eq!(back.to_json(), json, "{name}: the program does not round-trip");
+        snapshot(&format!("{}-program", stem(&path)), &format!("ctoolc compile {name} --emit program"), &json);
+    }
+}
+
+#[test]
+fn throughput_ceilings() {
+    for path in examples() {
+        let (c, name) = compile(&path);
+        let text = ctoolc::check::ceiling_text(&c.ceiling);
+        snapshot(&format!("{}-ceiling", stem(&path)), &format!("the throughput ceiling of {name}"), &text);
+    }
+}
+
+/// Every snapshot belongs to an example and a dump.
+#[test]
+fn no_orphan_snapshots() {
+    let dir = Path::new(HERE).join("snapshots/emit");
+    let want: Vec<String> = examples()
+        .iter()
+        .flat_map(|p| ["actions", "bytecode", "program", "ceiling"].map(|k| format!("{}-{k}.snap", stem(p))))
+        .collect();
+    let orphans: Vec<String> = std::fs::read_dir(&dir)
+        .map(|rd| {
+            rd.map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+                .filter(|n| n.ends_with(".snap") && !want.contains(n))
+                .collect()
+        })
+        .unwrap_or_default();
+    assert!(orphans.is_empty(), "snapshots without an example (delete them): {orphans:?}");
+}
