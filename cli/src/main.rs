@@ -63,6 +63,16 @@ enum Cmd {
         /// file; an array when several files are given).
         #[arg(long, value_enum, default_value_t = Format::Text)]
         format: Format,
+        /// Skip the deadlock analysis (docs/analysis.md).
+        #[arg(long)]
+        no_deadlock: bool,
+        /// Propose deadlock patterns that make the tool deadlock-free.
+        #[arg(long, conflicts_with = "no_deadlock")]
+        suggest: bool,
+        /// Write the counterexample of the analysis as a replayable action
+        /// list (JSON, docs/analysis.md section 6); one spec only.
+        #[arg(long, value_name = "FILE", conflicts_with = "no_deadlock")]
+        trace: Option<PathBuf>,
     },
     /// Compile a spec into a program (the runtime's and trainer's input).
     ///
@@ -193,6 +203,9 @@ enum Cmd {
         /// Entropy bonus coefficient.
         #[arg(long)]
         ent_coef: Option<f64>,
+        /// Behaviour cloning of a baseline before PPO (greedy, paper-track, none).
+        #[arg(long)]
+        pretrain: Option<String>,
     },
     /// Evaluate a trained policy (a run folder or a shipped policy folder)
     /// beside the baselines and the ceiling.
@@ -309,7 +322,10 @@ fn main() -> ExitCode {
     let width = if std::io::stderr().is_terminal() { 100 } else { 100 };
     let style = Style { color, width };
     let code = match cli.command {
-        Cmd::Check { files, format } => cmd_check(&files, format, style),
+        Cmd::Check { files, format, no_deadlock, suggest, trace } => {
+            let args = ctoolc::deadlock::Args { skip: no_deadlock, suggest };
+            cmd_check(&files, format, style, &args, trace.as_ref())
+        }
         Cmd::Fmt { files, write, check } => cmd_fmt(&files, write, check, style),
         Cmd::Compile { file, emit, output } => cmd_compile(&file, emit, output.as_ref(), style),
         Cmd::Import { file, output } => cmd_import(&file, output.as_ref(), style),
@@ -330,8 +346,8 @@ fn main() -> ExitCode {
             Err(code) => code,
             Ok(c) => ctoolc::sim::replay_cmd(&c, &trace),
         },
-        Cmd::Train { spec, out, config, resume, seed, steps, envs, lr, obs, eval_every, skip_forced, discount, ent_coef } => {
-            let ov = ctoolc::train::Overrides { seed, steps, envs, lr, obs, eval_every, skip_forced, discount, ent_coef };
+        Cmd::Train { spec, out, config, resume, seed, steps, envs, lr, obs, eval_every, skip_forced, discount, ent_coef, pretrain } => {
+            let ov = ctoolc::train::Overrides { seed, steps, envs, lr, obs, eval_every, skip_forced, discount, ent_coef, pretrain };
             ctoolc::train::train(&spec, &out, config.as_deref(), &ov, resume, style)
         }
         Cmd::Eval { run, dt, horizon, episodes, log, format } => {
@@ -372,7 +388,17 @@ fn read(path: &PathBuf) -> Result<String, i32> {
     })
 }
 
-fn cmd_check(files: &[PathBuf], format: Format, style: Style) -> i32 {
+fn cmd_check(
+    files: &[PathBuf],
+    format: Format,
+    style: Style,
+    args: &ctoolc::deadlock::Args,
+    trace: Option<&PathBuf>,
+) -> i32 {
+    if trace.is_some() && files.len() != 1 {
+        eprintln!("error: --trace takes exactly one spec");
+        return exit::USAGE;
+    }
     let mut code = exit::OK;
     let mut reports = Vec::new();
     for path in files {
@@ -381,12 +407,17 @@ fn cmd_check(files: &[PathBuf], format: Format, style: Style) -> i32 {
             Err(c) => return c,
         };
         let name = path.display().to_string();
-        let out = check::check_source(&src);
-        if !out.ok() {
+        let mut out = check::check_source(&src);
+        let dl = ctoolc::deadlock::run(&mut out, &src, args);
+        if !out.ok() || dl.as_ref().is_some_and(|d| d.failed()) {
             code = exit::INVALID;
         }
         match format {
-            Format::Json => reports.push(check::json_report(&name, &src, &out)),
+            Format::Json => {
+                let mut v = serde_json::to_value(check::json_report(&name, &src, &out)).expect("serialisable");
+                ctoolc::deadlock::add_json(&mut v, dl.as_ref());
+                reports.push(v);
+            }
             Format::Text => {
                 if !out.diagnostics.is_empty() {
                     eprint!("{}", check::diagnostics_text(&out, &name, &src, style));
@@ -395,12 +426,33 @@ fn cmd_check(files: &[PathBuf], format: Format, style: Style) -> i32 {
                     (Some(t), Some(c)) => {
                         print!("{}", check::summary_text(&check::summary(t, &src), &name));
                         print!("{}", check::ceiling_text(&c.ceiling));
+                        if let Some(r) = &dl {
+                            print!("{}", ctoolc::deadlock::summary_text(t, r));
+                            if let Some(s) = &r.suggestion {
+                                print!("{}", ctoolc::deadlock::suggestion_text(s));
+                            }
+                            if r.failed() {
+                                let n = out.diagnostics.error_count();
+                                eprintln!("{name}: {n} error{}", if n == 1 { "" } else { "s" });
+                            }
+                        }
                     }
                     _ => {
                         let n = out.diagnostics.error_count();
                         eprintln!("{name}: {n} error{}", if n == 1 { "" } else { "s" });
                     }
                 }
+            }
+        }
+        if let Some(t) = trace {
+            match dl.as_ref().and_then(|r| r.trace.as_ref()) {
+                Some(tr) => {
+                    if let Err(e) = std::fs::write(t, tr.to_json()) {
+                        eprintln!("error: cannot write `{}`: {e}", t.display());
+                        return exit::USAGE;
+                    }
+                }
+                None => eprintln!("{name}: no counterexample; `{}` not written", t.display()),
             }
         }
     }

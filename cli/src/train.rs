@@ -35,6 +35,8 @@ pub struct Overrides {
     pub discount: Option<String>,
     /// Entropy coefficient.
     pub ent_coef: Option<f64>,
+    /// Behaviour cloning teacher.
+    pub pretrain: Option<String>,
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -94,6 +96,9 @@ pub fn train(spec: &Path, out: &Path, config: Option<&Path>, ov: &Overrides, res
     if let Some(x) = ov.ent_coef {
         cfg.ent_coef = x;
     }
+    if let Some(t) = &ov.pretrain {
+        cfg.pretrain = if t == "none" { String::new() } else { t.clone() };
+    }
     if let Some(d) = &ov.discount {
         cfg.discount = match d.as_str() {
             "substep" => ctool_trainer::config::Discount::Substep,
@@ -144,10 +149,21 @@ pub fn train(spec: &Path, out: &Path, config: Option<&Path>, ov: &Overrides, res
             }
         }
         Progress::Eval { step, upeh, best } => {
-            pb.println(format!("eval at {step} transitions: {upeh:.1} UPEH{}", if best { " (best so far)" } else { "" }));
+            let line = format!("eval at {step} transitions: {upeh:.1} UPEH{}", if best { " (best so far)" } else { "" });
+            if tty {
+                pb.println(line);
+            } else {
+                eprintln!("{line}");
+            }
         }
         Progress::Checkpoint(stem) => pb.set_message(format!("{} ({stem})", program.tool)),
-        Progress::Warning(w) => pb.println(format!("note: {w}")),
+        Progress::Warning(w) => {
+            if tty {
+                pb.println(format!("note: {w}"));
+            } else {
+                eprintln!("note: {w}");
+            }
+        }
     });
     pb.finish_and_clear();
     match result {

@@ -76,6 +76,15 @@ pub struct TrainConfig {
     pub keep_checkpoints: usize,
     /// Seed of everything (initialisation, sampling, environments).
     pub seed: u64,
+    /// Behaviour cloning before PPO: the baseline to imitate (`greedy`,
+    /// `paper-track`), or empty for none.
+    pub pretrain: String,
+    /// Teacher decisions to collect for behaviour cloning.
+    pub pretrain_decisions: usize,
+    /// Epochs of behaviour cloning over them.
+    pub pretrain_epochs: usize,
+    /// Learning rate of behaviour cloning.
+    pub pretrain_lr: f64,
 }
 
 /// Reward weights for a run (semantics §7).
@@ -134,6 +143,10 @@ impl Default for TrainConfig {
             checkpoint_every: 10,
             keep_checkpoints: 3,
             seed: 0,
+            pretrain: String::new(),
+            pretrain_decisions: 100_000,
+            pretrain_epochs: 8,
+            pretrain_lr: 1e-3,
         }
     }
 }

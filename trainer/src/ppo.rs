@@ -303,7 +303,8 @@ impl Trainer {
         let l = self.program.observation.len as usize;
         let na = self.program.actions.len();
         let before: Vec<EnvSnapshot> = self.envs.iter().map(Env::snapshot).collect();
-        let (rng0, rets0, eps0, sub0) = (self.rng.clone(), self.ep_returns.clone(), self.episodes.clone(), self.substeps);
+        let (rng0, rets0, eps0, sub0, steps0) =
+            (self.rng.clone(), self.ep_returns.clone(), self.episodes.clone(), self.substeps, self.steps);
         self.buf.clear();
         self.final_obs.clear();
         self.finished.clear();
@@ -319,6 +320,8 @@ impl Trainer {
                 self.ep_returns = rets0;
                 self.episodes = eps0;
                 self.substeps = sub0;
+                self.steps = steps0;
+                self.finished.clear();
                 return Ok(false);
             }
             for (i, e) in self.envs.iter().enumerate() {
@@ -474,6 +477,95 @@ impl Trainer {
             steps_per_s: (self.steps - steps0) as f64 / dt,
             wall_s: self.wall_before,
         }))
+    }
+}
+
+impl Trainer {
+    /// Behaviour cloning: imitates a baseline's decisions (cross-entropy of
+    /// the masked policy on the teacher's action) and fits the critic to the
+    /// teacher's discounted returns, on separate environments. Returns the
+    /// final imitation accuracy.
+    pub fn pretrain(&mut self, teacher: &str, decisions: usize, epochs: usize, lr: f64) -> Result<f64, TrainError> {
+        let p = self.program.clone();
+        let l = p.observation.len as usize;
+        let na = p.actions.len();
+        let Some(mut pol) = ctool_runtime::policy::by_name(teacher, &p, self.cfg.seed) else {
+            return Err(TrainError::Config(format!("unknown teacher `{teacher}`")));
+        };
+        let ecfg = env_config(&self.cfg, &p, self.cfg.dt, self.cfg.horizon);
+        let mut env = Env::new(p.clone(), ecfg).map_err(|e| TrainError::Config(e.to_string()))?;
+        let (mut obs, mut masks, mut acts, mut rets) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let mut episode = 0u64;
+        while acts.len() < decisions {
+            env.reset(episode_seed(self.cfg.seed ^ 0xbc, 0, episode));
+            pol.reset(episode);
+            episode += 1;
+            let start = acts.len();
+            let mut rewards: Vec<f64> = Vec::new();
+            let mut discounts: Vec<f64> = Vec::new();
+            loop {
+                let a = pol.act(&env);
+                let store = !(self.cfg.skip_forced && env.forced());
+                if store {
+                    obs.extend(env.obs().iter().map(|&v| v as f32));
+                    masks.extend_from_slice(env.mask());
+                    acts.push(a as u32);
+                    rewards.push(0.0);
+                    discounts.push(1.0);
+                }
+                let r = env.step(a);
+                if let (Some(rw), Some(d)) = (rewards.last_mut(), discounts.last_mut()) {
+                    *rw += *d * r.reward;
+                    *d *= self.step_discount(r.time_advanced);
+                }
+                if r.terminated || r.truncated {
+                    break;
+                }
+            }
+            // Discounted returns of the stored decisions.
+            let mut g = 0.0;
+            let mut ep_rets = vec![0.0f32; rewards.len()];
+            for k in (0..rewards.len()).rev() {
+                g = rewards[k] + discounts[k] * g;
+                ep_rets[k] = g as f32;
+            }
+            debug_assert_eq!(acts.len() - start, ep_rets.len());
+            rets.extend(ep_rets);
+        }
+        let n = acts.len();
+        let all_obs = Tensor::from_slice(&obs, (n, l), &self.dev)?;
+        let all_bias = net::mask_bias(&masks, na, &self.dev)?;
+        let all_act = Tensor::from_vec(acts, n, &self.dev)?;
+        let all_ret = Tensor::from_vec(rets, n, &self.dev)?;
+        let saved_lr = self.opt.lr;
+        self.opt.lr = lr;
+        let mut idx: Vec<u32> = (0..n as u32).collect();
+        let mut acc = 0.0;
+        for _ in 0..epochs {
+            self.rng.shuffle(&mut idx);
+            let (mut hits, mut seen) = (0.0, 0.0);
+            for chunk in idx.chunks(self.cfg.batch_size) {
+                let ix = Tensor::from_slice(chunk, chunk.len(), &self.dev)?;
+                let obs = all_obs.index_select(&ix, 0)?;
+                let bias = all_bias.index_select(&ix, 0)?;
+                let act = all_act.index_select(&ix, 0)?;
+                let ret = all_ret.index_select(&ix, 0)?;
+                let f = self.net.forward(&obs, &bias)?;
+                let nll = f.logp.gather(&act.unsqueeze(1)?, 1)?.squeeze(1)?.mean_all()?.neg()?;
+                let vl = (&f.value - &ret)?.sqr()?.mean_all()?;
+                let loss = (&nll + (&vl * self.cfg.vf_coef)?)?;
+                let grads = loss.backward()?;
+                self.opt.step(&grads, Some(self.cfg.max_grad_norm))?;
+                let pred = f.logp.argmax(1)?.to_dtype(DType::U32)?;
+                hits += pred.eq(&act)?.to_dtype(DType::F32)?.sum_all()?.to_scalar::<f32>()? as f64;
+                seen += chunk.len() as f64;
+            }
+            acc = hits / seen;
+        }
+        self.opt.lr = saved_lr;
+        // Fresh moments for PPO: the cloning steps used another learning rate.
+        self.opt = Adam::new(self.net.named_vars(), self.cfg.lr, self.cfg.adam_eps)?;
+        Ok(acc)
     }
 }
 

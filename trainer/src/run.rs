@@ -143,7 +143,27 @@ pub fn train(
         std::fs::write(out.join("metrics.csv"), format!("{METRICS_HEADER}\n")).map_err(|e| io(e, out))?;
         std::fs::write(out.join("metrics.jsonl"), "").map_err(|e| io(e, out))?;
         std::fs::write(out.join("eval.csv"), "step,upeh,wafers\n").map_err(|e| io(e, out))?;
-        Trainer::new(program.clone(), cfg)?
+        let mut t = Trainer::new(program.clone(), cfg.clone())?;
+        if !cfg.pretrain.is_empty() {
+            let acc = t.pretrain(&cfg.pretrain, cfg.pretrain_decisions, cfg.pretrain_epochs, cfg.pretrain_lr)?;
+            on(Progress::Warning(&format!(
+                "behaviour cloning of `{}`: {} decisions, {} epochs, imitation accuracy {:.1} %",
+                cfg.pretrain,
+                cfg.pretrain_decisions,
+                cfg.pretrain_epochs,
+                100.0 * acc
+            )));
+            if cfg.eval_every > 0 {
+                let eps = evaluate(&t.net, &t.program, &cfg, cfg.eval_dt, cfg.eval_horizon, cfg.eval_episodes.max(1))?;
+                let upeh = eps.iter().map(|e| e.upeh).sum::<f64>() / eps.len() as f64;
+                let wafers = eps.iter().map(|e| e.wafers as f64).sum::<f64>() / eps.len() as f64;
+                std::fs::write(out.join("eval.csv"), format!("step,upeh,wafers\n0,{upeh},{wafers}\n")).map_err(|e| io(e, out))?;
+                t.best_upeh = Some(upeh);
+                checkpoint::save(out, "best", &t.net, None, &t.program, &cfg, None, Some(upeh))?;
+                on(Progress::Eval { step: 0, upeh, best: true });
+            }
+        }
+        t
     };
     let open = |name: &str| {
         std::fs::OpenOptions::new().append(true).create(true).open(out.join(name)).map_err(|e| io(e, &out.join(name)))
