@@ -252,8 +252,10 @@ pub fn parse_log(text: &str) -> Result<Log, LogError> {
     if header.format != FORMAT {
         return Err(LogError { line: 1, message: format!("format `{}`, expected `{FORMAT}`", header.format) });
     }
-    let modules: HashMap<&str, u32> = header.modules.iter().enumerate().map(|(k, m)| (m.name.as_str(), k as u32)).collect();
-    let robots: HashMap<&str, u32> = header.robots.iter().enumerate().map(|(k, r)| (r.name.as_str(), k as u32)).collect();
+    let modules: HashMap<&str, u32> =
+        header.modules.iter().enumerate().map(|(k, m)| (m.name.as_str(), k as u32)).collect();
+    let robots: HashMap<&str, u32> =
+        header.robots.iter().enumerate().map(|(k, r)| (r.name.as_str(), k as u32)).collect();
     let mut events = Vec::with_capacity(text.len() / 120);
     let mut footer = None;
     for (n, line) in lines {
@@ -592,23 +594,23 @@ pub fn build(log: &Log) -> Chart {
     let mut rows = Vec::new();
     let mut groups: Vec<Group> = Vec::new();
     let mut module_row = vec![u32::MAX; nm];
-    let mut group_of_step: Vec<Option<usize>> = vec![None; h.recipe.len()];
     for (k, step) in h.recipe.iter().enumerate() {
-        let fresh: Vec<u32> =
-            step.iter().copied().filter(|&m| Some(m) != lp && (m as usize) < nm && module_row[m as usize] == u32::MAX).collect();
+        let fresh: Vec<u32> = step
+            .iter()
+            .copied()
+            .filter(|&m| Some(m) != lp && (m as usize) < nm && module_row[m as usize] == u32::MAX)
+            .collect();
         if fresh.is_empty() {
             // A re-entrant step: its modules have rows already.
             if let Some(&m) = step.iter().find(|&&m| Some(m) != lp && (m as usize) < nm) {
                 let g = rows.get(module_row[m as usize] as usize).map(|r: &Row| r.group as usize);
                 if let Some(g) = g {
-                    group_of_step[k] = Some(g);
                     groups[g].heading.push_str(&format!(", {}", k + 1));
                 }
             }
             continue;
         }
         let g = groups.len();
-        group_of_step[k] = Some(g);
         let names: Vec<&str> = fresh.iter().map(|&m| h.modules[m as usize].name.as_str()).collect();
         groups.push(Group {
             heading: format!("step {}", k + 1),
@@ -622,24 +624,42 @@ pub fn build(log: &Log) -> Chart {
             rows.push(Row { kind: RowKind::Module(m), label: h.modules[m as usize].name.clone(), group: g as u32 });
         }
     }
+    // Modules outside the recipe (none in a checked program) still get rows.
+    let strays: Vec<u32> = (0..nm as u32).filter(|&m| Some(m) != lp && module_row[m as usize] == u32::MAX).collect();
+    if !strays.is_empty() {
+        let g = groups.len();
+        let names: Vec<&str> = strays.iter().map(|&m| h.modules[m as usize].name.as_str()).collect();
+        groups.push(Group {
+            heading: "no step".into(),
+            name: group_name(&names),
+            first: rows.len() as u32,
+            rows: strays.len() as u32,
+            robot: false,
+        });
+        for &m in &strays {
+            module_row[m as usize] = rows.len() as u32;
+            rows.push(Row { kind: RowKind::Module(m), label: h.modules[m as usize].name.clone(), group: g as u32 });
+        }
+    }
     let module_rows = rows.len() as u32;
     let mut arm_row = Vec::new();
     for (r, rb) in h.robots.iter().enumerate() {
         let g = groups.len() as u32;
         let arms = rb.arms.max(1);
-        groups.push(Group { heading: rb.name.clone(), name: String::new(), first: rows.len() as u32, rows: arms, robot: true });
+        groups.push(Group {
+            heading: rb.name.clone(),
+            name: String::new(),
+            first: rows.len() as u32,
+            rows: arms,
+            robot: true,
+        });
         arm_row.push(rows.len() as u32);
         for a in 1..=arms {
             rows.push(Row { kind: RowKind::Arm { robot: r as u32, arm: a }, label: format!("arm {a}"), group: g });
         }
     }
 
-    let t_end = log
-        .footer
-        .as_ref()
-        .map(|f| f.time)
-        .unwrap_or_else(|| log.events.last().map_or(0.0, |e| e.t))
-        .max(0.0);
+    let t_end = log.footer.as_ref().map(|f| f.time).unwrap_or_else(|| log.events.last().map_or(0.0, |e| e.t)).max(0.0);
     let mut bars = Vec::with_capacity(log.events.len() * 2);
     // Module state: the wafer waiting or processing, when it is finished,
     // and the process event.
@@ -745,7 +765,8 @@ pub fn build(log: &Log) -> Chart {
             EventKind::Done { wafer } => last_done = Some((wafer, e.i, n)),
             EventKind::Complete { robot, command, arm, target, wafer } => {
                 let r = robot as usize;
-                let p = pending[r].take().unwrap_or(Pending { ev: NO_EVENT, t: e.t, command, arm, target, duration: 0.0 });
+                let p =
+                    pending[r].take().unwrap_or(Pending { ev: NO_EVENT, t: e.t, command, arm, target, duration: 0.0 });
                 let mut extra = NO_EVENT;
                 match command {
                     Cmd::Pick => {
@@ -808,15 +829,12 @@ pub fn build(log: &Log) -> Chart {
     // What is still running at the end.
     for r in 0..h.robots.len() {
         if let Some(p) = pending[r].take() {
-            let wafer = if p.command == Cmd::Place && p.arm >= 1 {
-                carry[r][arm_idx(p.arm)].map_or(0, |c| c.0)
-            } else {
-                0
-            };
+            let wafer =
+                if p.command == Cmd::Place && p.arm >= 1 { carry[r][arm_idx(p.arm)].map_or(0, |c| c.0) } else { 0 };
             robot_bars(&mut bars, r, &p, wafer, NO_EVENT, NO_EVENT, true);
         }
-        for a in 0..2 {
-            if let Some((w, since, pev)) = carry[r][a].take() {
+        for (a, slot) in carry[r].iter_mut().enumerate() {
+            if let Some((w, since, pev)) = slot.take() {
                 bars.push(Bar {
                     row: arm_row[r] + a as u32,
                     span: 1,
@@ -853,11 +871,11 @@ pub fn build(log: &Log) -> Chart {
         }
     }
 
-    let stats = stats(log, &bars, &rows, t_end, &group_of_step);
+    let stats = stats(log, &bars, &rows, t_end);
     Chart { header: log.header.clone(), handling, rows, module_rows, groups, bars, stats }
 }
 
-fn stats(log: &Log, bars: &[Bar], rows: &[Row], t_end: f64, _group_of_step: &[Option<usize>]) -> Stats {
+fn stats(log: &Log, bars: &[Bar], rows: &[Row], t_end: f64) -> Stats {
     let h = &log.header;
     let lp = loadport(h);
     let nm = h.modules.len();
@@ -924,9 +942,11 @@ fn stats(log: &Log, bars: &[Bar], rows: &[Row], t_end: f64, _group_of_step: &[Op
             transfers: transfers[r],
         })
         .collect();
-    let wafers = log.footer.as_ref().map(|f| f.wafers).unwrap_or_else(|| {
-        log.events.iter().filter(|e| matches!(e.kind, EventKind::Done { .. })).count() as u32
-    });
+    let wafers = log
+        .footer
+        .as_ref()
+        .map(|f| f.wafers)
+        .unwrap_or_else(|| log.events.iter().filter(|e| matches!(e.kind, EventKind::Done { .. })).count() as u32);
     Stats {
         wafers,
         upeh: if h.horizon > 0.0 { wafers as f64 * 3600.0 / h.horizon } else { 0.0 },
@@ -1115,7 +1135,7 @@ pub fn svg(c: &Chart, o: &RenderOptions) -> String {
     let robot_gap = 10.0;
     let title_h = 26.0;
     let legend = legend_layout(x0, x1, title_h + 4.0);
-    let legend_h = 22.0 + legend.last().map_or(0.0, |l| l.1 - (title_h + 4.0));
+    let legend_h = 22.0 + legend.last().map_or(0.0, |l| l.2 - (title_h + 4.0));
     let axis_h = 18.0;
     let top = title_h + legend_h + axis_h;
     let row_y = |r: u32| top + r as f64 * row_h + if r >= c.module_rows { robot_gap } else { 0.0 };
@@ -1141,10 +1161,22 @@ pub fn svg(c: &Chart, o: &RenderOptions) -> String {
     for &(k, lx, ly) in &legend {
         let (label, h) = legend_item(k);
         if k == BarKind::Pick {
-            s.el("rect").class(&format!("bar {}", k.class())).n("x", lx).n("y", ly).n("width", 9.0).n("height", h).end();
+            s.el("rect")
+                .class(&format!("bar {}", k.class()))
+                .n("x", lx)
+                .n("y", ly)
+                .n("width", 9.0)
+                .n("height", h)
+                .end();
             s.el("rect").class("bar place").n("x", lx + 10.0).n("y", ly).n("width", 9.0).n("height", h).end();
         } else {
-            s.el("rect").class(&format!("bar {}", k.class())).n("x", lx).n("y", ly + (11.0 - h) / 2.0).n("width", 19.0).n("height", h).end();
+            s.el("rect")
+                .class(&format!("bar {}", k.class()))
+                .n("x", lx)
+                .n("y", ly + (11.0 - h) / 2.0)
+                .n("width", 19.0)
+                .n("height", h)
+                .end();
         }
         s.el("text").class("leg").n("x", lx + 24.0).n("y", ly + 9.5).text(label).end();
     }
@@ -1170,7 +1202,13 @@ pub fn svg(c: &Chart, o: &RenderOptions) -> String {
     s.el("line").class("sep").n("x1", 0.0).n("y1", chart_bottom).n("x2", x1).n("y2", chart_bottom).end();
     for (r, row) in c.rows.iter().enumerate() {
         let y = row_y(r as u32);
-        s.el("text").class("lbl").n("x", x0 - 6.0).n("y", y + row_h / 2.0 + 4.0).a("text-anchor", "end").text(row.label.clone()).end();
+        s.el("text")
+            .class("lbl")
+            .n("x", x0 - 6.0)
+            .n("y", y + row_h / 2.0 + 4.0)
+            .a("text-anchor", "end")
+            .text(row.label.clone())
+            .end();
     }
 
     // Time axis (top and bottom) and grid.
@@ -1194,7 +1232,8 @@ pub fn svg(c: &Chart, o: &RenderOptions) -> String {
 
     // Bars.
     s.el("g").class("bars").open();
-    let mut order: Vec<&Bar> = c.bars.iter().filter(|b| b.t1 >= from && b.t0 <= to).collect();
+    let visible = |b: &&Bar| (b.t1 > from && b.t0 < to) || (b.t0 == b.t1 && b.t0 >= from && b.t0 <= to);
+    let mut order: Vec<&Bar> = c.bars.iter().filter(visible).collect();
     // Carry strips on top of the robots' action bars; moves below.
     order.sort_by_key(|b| match b.kind {
         BarKind::Move => 0,
@@ -1261,11 +1300,35 @@ fn stats_svg(s: &mut Svg, c: &Chart, x: f64, y: f64, width: f64) {
     for (k, g) in st.groups.iter().enumerate() {
         let yy = ty + 16.0 * (k as f64 + 1.0);
         s.el("text").class("td").n("x", x).n("y", yy).text(format!("{} {}", g.step, g.name)).end();
-        s.el("text").class("td").n("x", x + cols[1] + 30.0).n("y", yy).a("text-anchor", "end").text(g.modules.to_string()).end();
+        s.el("text")
+            .class("td")
+            .n("x", x + cols[1] + 30.0)
+            .n("y", yy)
+            .a("text-anchor", "end")
+            .text(g.modules.to_string())
+            .end();
         s.el("rect").class("uback").n("x", x + cols[2]).n("y", yy - 9.0).n("width", 70.0).n("height", 10.0).end();
-        s.el("rect").class("ubar").n("x", x + cols[2]).n("y", yy - 9.0).n("width", 70.0 * g.utilisation.clamp(0.0, 1.0)).n("height", 10.0).end();
-        s.el("text").class("td").n("x", x + cols[2] + 118.0).n("y", yy).a("text-anchor", "end").text(format!("{:.1} %", 100.0 * g.utilisation)).end();
-        s.el("text").class("td").n("x", x + cols[3] + 70.0).n("y", yy).a("text-anchor", "end").text(format!("{:.1}", g.blocking_s)).end();
+        s.el("rect")
+            .class("ubar")
+            .n("x", x + cols[2])
+            .n("y", yy - 9.0)
+            .n("width", 70.0 * g.utilisation.clamp(0.0, 1.0))
+            .n("height", 10.0)
+            .end();
+        s.el("text")
+            .class("td")
+            .n("x", x + cols[2] + 118.0)
+            .n("y", yy)
+            .a("text-anchor", "end")
+            .text(format!("{:.1} %", 100.0 * g.utilisation))
+            .end();
+        s.el("text")
+            .class("td")
+            .n("x", x + cols[3] + 70.0)
+            .n("y", yy)
+            .a("text-anchor", "end")
+            .text(format!("{:.1}", g.blocking_s))
+            .end();
         s.el("rect")
             .class("bbar")
             .n("x", x + cols[4])
@@ -1273,7 +1336,13 @@ fn stats_svg(s: &mut Svg, c: &Chart, x: f64, y: f64, width: f64) {
             .n("width", (60.0 * g.blocking_share / max_blk).max(0.0))
             .n("height", 10.0)
             .end();
-        s.el("text").class("td").n("x", x + cols[4] + 110.0).n("y", yy).a("text-anchor", "end").text(format!("{:.1} %", 100.0 * g.blocking_share)).end();
+        s.el("text")
+            .class("td")
+            .n("x", x + cols[4] + 110.0)
+            .n("y", yy)
+            .a("text-anchor", "end")
+            .text(format!("{:.1} %", 100.0 * g.blocking_share))
+            .end();
     }
     // Robots.
     let (rx, ty) = if width >= x + ROBOT_TABLE_X + ROBOT_TABLE_W {
@@ -1290,11 +1359,41 @@ fn stats_svg(s: &mut Svg, c: &Chart, x: f64, y: f64, width: f64) {
         let yy = ty + 16.0 * (k as f64 + 1.0);
         s.el("text").class("td").n("x", rx).n("y", yy).text(r.name.clone()).end();
         s.el("rect").class("uback").n("x", rx + rcols[1]).n("y", yy - 9.0).n("width", 70.0).n("height", 10.0).end();
-        s.el("rect").class("ubar").n("x", rx + rcols[1]).n("y", yy - 9.0).n("width", 70.0 * r.utilisation.clamp(0.0, 1.0)).n("height", 10.0).end();
-        s.el("text").class("td").n("x", rx + rcols[1] + 118.0).n("y", yy).a("text-anchor", "end").text(format!("{:.1} %", 100.0 * r.utilisation)).end();
-        s.el("text").class("td").n("x", rx + rcols[2] + 60.0).n("y", yy).a("text-anchor", "end").text(format!("{:.1}", r.travel_s)).end();
-        s.el("text").class("td").n("x", rx + rcols[3] + 70.0).n("y", yy).a("text-anchor", "end").text(format!("{:.1}", r.handling_s)).end();
-        s.el("text").class("td").n("x", rx + rcols[4] + 50.0).n("y", yy).a("text-anchor", "end").text(r.transfers.to_string()).end();
+        s.el("rect")
+            .class("ubar")
+            .n("x", rx + rcols[1])
+            .n("y", yy - 9.0)
+            .n("width", 70.0 * r.utilisation.clamp(0.0, 1.0))
+            .n("height", 10.0)
+            .end();
+        s.el("text")
+            .class("td")
+            .n("x", rx + rcols[1] + 118.0)
+            .n("y", yy)
+            .a("text-anchor", "end")
+            .text(format!("{:.1} %", 100.0 * r.utilisation))
+            .end();
+        s.el("text")
+            .class("td")
+            .n("x", rx + rcols[2] + 60.0)
+            .n("y", yy)
+            .a("text-anchor", "end")
+            .text(format!("{:.1}", r.travel_s))
+            .end();
+        s.el("text")
+            .class("td")
+            .n("x", rx + rcols[3] + 70.0)
+            .n("y", yy)
+            .a("text-anchor", "end")
+            .text(format!("{:.1}", r.handling_s))
+            .end();
+        s.el("text")
+            .class("td")
+            .n("x", rx + rcols[4] + 50.0)
+            .n("y", yy)
+            .a("text-anchor", "end")
+            .text(r.transfers.to_string())
+            .end();
     }
     s.close();
 }
@@ -1323,7 +1422,7 @@ pub fn html_page(title: &str, body: &str) -> String {
     o.push_str("h1{font-size:20px}h2{font-size:17px;margin-top:28px}p.note{color:#555;font-size:13px}\n");
     o.push_str("svg{max-width:100%;height:auto;display:block}\n");
     o.push_str("table{border-collapse:collapse;font-size:13px}td,th{padding:3px 10px;border-bottom:1px solid #ddd;text-align:right}td:first-child,th:first-child,.t{text-align:left}\n");
-    o.push_str(".pair{display:grid;grid-template-columns:repeat(auto-fit,minmax(640px,1fr));gap:16px}pre{font-size:12px;background:#f6f6f6;padding:8px;overflow-x:auto}\n");
+    o.push_str(".pair{display:grid;grid-template-columns:repeat(auto-fit,minmax(820px,1fr));gap:16px}pre{font-size:12px;background:#f6f6f6;padding:8px;overflow-x:auto}\n");
     o.push_str("</style>\n</head>\n<body>\n");
     o.push_str(body);
     o.push_str("\n<script>\n");
@@ -1336,7 +1435,9 @@ pub fn html_page(title: &str, body: &str) -> String {
 pub fn html(c: &Chart, o: &RenderOptions) -> String {
     let title = o.title.clone().unwrap_or_else(|| default_title(c));
     let mut body = String::new();
-    body.push_str("<p class=\"note\">Hover a bar for its wafer and times; every bar of that wafer is highlighted.</p>\n");
+    body.push_str(
+        "<p class=\"note\">Hover a bar for its wafer and times; every bar of that wafer is highlighted.</p>\n",
+    );
     let mut o2 = o.clone();
     o2.title = Some(title.clone());
     body.push_str(&svg(c, &o2));
@@ -1389,5 +1490,31 @@ pub fn write_output(path: Option<&std::path::Path>, text: &str) -> i32 {
                 Err(_) => crate::exit::USAGE,
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn group_names() {
+        assert_eq!(group_name(&["Chamber1.1", "Chamber1.2"]), "Chamber1.*");
+        assert_eq!(group_name(&["UnitE.1", "UnitE.10"]), "UnitE.1*");
+        assert_eq!(group_name(&["AL"]), "AL");
+        assert_eq!(group_name(&["A", "B"]), "A .. B");
+    }
+
+    #[test]
+    fn reentrant_steps_share_rows() {
+        let text = r#"{"format":"ctool-log/1","tool":"re","horizon":10,"modules":[{"name":"LP","kind":"loadport"},{"name":"X.1","kind":"module"},{"name":"X.2","kind":"module"},{"name":"Y","kind":"module"},{"name":"Z","kind":"module"}],"robots":[{"name":"R","arms":2}],"recipe":[[0],[1,2],[3],[1,2],[0]]}"#;
+        let c = build(&parse_log(text).unwrap());
+        let heads: Vec<(&str, &str, u32)> =
+            c.groups.iter().map(|g| (g.heading.as_str(), g.name.as_str(), g.rows)).collect();
+        assert_eq!(heads, [("step 2, 4", "X.*", 2), ("step 3", "Y", 1), ("no step", "Z", 1), ("R", "", 2)]);
+        assert_eq!(c.module_rows, 4);
+        // Both visits count in the step statistics.
+        assert_eq!(c.stats.groups.iter().map(|g| g.step).collect::<Vec<_>>(), [2, 3, 4]);
+        assert_eq!(handling_time(&parse_log(text).unwrap()), 0.0);
     }
 }

@@ -183,7 +183,14 @@ pub struct PlotOptions {
 
 impl Default for PlotOptions {
     fn default() -> Self {
-        PlotOptions { band: Band::MinMax, smooth: 1, panel_width: 460.0, panel_height: 300.0, title: None, id: "curve".into() }
+        PlotOptions {
+            band: Band::MinMax,
+            smooth: 1,
+            panel_width: 460.0,
+            panel_height: 300.0,
+            title: None,
+            id: "curve".into(),
+        }
     }
 }
 
@@ -268,9 +275,15 @@ pub fn curve(runs: &[&Table], x: &str, y: &str, band: Band, k: usize) -> Curve {
         let n = v.len() as f64;
         let mean = v.iter().sum::<f64>() / n;
         let (lo, hi) = match band {
-            Band::MinMax => (v.iter().copied().fold(f64::INFINITY, f64::min), v.iter().copied().fold(f64::NEG_INFINITY, f64::max)),
+            Band::MinMax => {
+                (v.iter().copied().fold(f64::INFINITY, f64::min), v.iter().copied().fold(f64::NEG_INFINITY, f64::max))
+            }
             Band::Sd => {
-                let sd = if v.len() > 1 { (v.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt() } else { 0.0 };
+                let sd = if v.len() > 1 {
+                    (v.iter().map(|a| (a - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt()
+                } else {
+                    0.0
+                };
                 (mean - sd, mean + sd)
             }
         };
@@ -327,7 +340,10 @@ fn draw_panel(s: &mut Svg, p: &Panel, x: f64, y: f64, w: f64, h: f64, o: &PlotOp
     let (px0, px1, py0, py1) = (x + l, x + w - r, y + t, y + h - b);
     s.el("text").class("ptitle").n("x", px0).n("y", y + 15.0).text(p.title).end();
     let (xlo, xhi) = range(p.curves.iter().flat_map(|c| c.seeds.iter().flatten().map(|q| q.0)));
-    let (ylo, yhi) = range(p.curves.iter().flat_map(|c| c.seeds.iter().flatten().map(|q| q.1).chain(c.lo.iter().copied()).chain(c.hi.iter().copied())));
+    let (ylo, yhi) =
+        range(p.curves.iter().flat_map(|c| {
+            c.seeds.iter().flatten().map(|q| q.1).chain(c.lo.iter().copied()).chain(c.hi.iter().copied())
+        }));
     let pad = (yhi - ylo) * 0.05;
     let (ylo, yhi) = (ylo - pad, yhi + pad);
     let xlo = xlo.min(0.0);
@@ -337,14 +353,26 @@ fn draw_panel(s: &mut Svg, p: &Panel, x: f64, y: f64, w: f64, h: f64, o: &PlotOp
     for v in svg::ticks(ylo, yhi, 5) {
         let yy = sy(v);
         s.el("line").class("grid").n("x1", px0).n("y1", yy).n("x2", px1).n("y2", yy).end();
-        s.el("text").class("tick").n("x", px0 - 4.0).n("y", yy + 3.5).a("text-anchor", "end").text(svg::fmt_num(v)).end();
+        s.el("text")
+            .class("tick")
+            .n("x", px0 - 4.0)
+            .n("y", yy + 3.5)
+            .a("text-anchor", "end")
+            .text(svg::fmt_num(v))
+            .end();
     }
     for v in svg::ticks(xlo, xhi, 5) {
         let xx = sx(v);
         s.el("line").class("grid").n("x1", xx).n("y1", py0).n("x2", xx).n("y2", py1).end();
         s.el("text").class("tick").n("x", xx).n("y", py1 + 13.0).a("text-anchor", "middle").text(fmt_steps(v)).end();
     }
-    s.el("text").class("axl").n("x", (px0 + px1) / 2.0).n("y", py1 + 30.0).a("text-anchor", "middle").text("environment steps").end();
+    s.el("text")
+        .class("axl")
+        .n("x", (px0 + px1) / 2.0)
+        .n("y", py1 + 30.0)
+        .a("text-anchor", "middle")
+        .text("environment steps")
+        .end();
     s.el("text")
         .class("axl")
         .n("x", x + 12.0)
@@ -354,7 +382,13 @@ fn draw_panel(s: &mut Svg, p: &Panel, x: f64, y: f64, w: f64, h: f64, o: &PlotOp
         .text(p.ylabel)
         .end();
     if p.curves.iter().all(|c| c.seeds.is_empty()) {
-        s.el("text").class("tick").n("x", (px0 + px1) / 2.0).n("y", (py0 + py1) / 2.0).a("text-anchor", "middle").text("no data").end();
+        s.el("text")
+            .class("tick")
+            .n("x", (px0 + px1) / 2.0)
+            .n("y", (py0 + py1) / 2.0)
+            .a("text-anchor", "middle")
+            .text("no data")
+            .end();
         return;
     }
     for (k, c) in p.curves.iter().enumerate() {
@@ -383,10 +417,17 @@ fn draw_panel(s: &mut Svg, p: &Panel, x: f64, y: f64, w: f64, h: f64, o: &PlotOp
                         d.l(sx(xx), sy(yy));
                     }
                 }
-                s.el("path").a("d", d.as_str()).a("fill", "none").a("stroke", col).n("stroke-opacity", 0.35).n("stroke-width", 0.8).end();
+                s.el("path")
+                    .a("d", d.as_str())
+                    .a("fill", "none")
+                    .a("stroke", col)
+                    .n("stroke-opacity", 0.35)
+                    .n("stroke-width", 0.8)
+                    .end();
             }
         }
-        let pts: Vec<(f64, f64)> = if many { c.x.iter().copied().zip(c.mean.iter().copied()).collect() } else { c.seeds[0].clone() };
+        let pts: Vec<(f64, f64)> =
+            if many { c.x.iter().copied().zip(c.mean.iter().copied()).collect() } else { c.seeds[0].clone() };
         let mut d = PathData::new();
         for (i, &(xx, yy)) in pts.iter().enumerate() {
             if i == 0 {
@@ -457,7 +498,8 @@ pub fn plot_svg(exps: &[Experiment], o: &PlotOptions) -> String {
     for (k, e) in exps.iter().enumerate() {
         let (col, dash) = COLOURS[k % COLOURS.len()];
         let y = ly + 22.0 * k as f64;
-        let mut el = s.el("line").n("x1", 64.0).n("y1", y).n("x2", 100.0).n("y2", y).a("stroke", col).n("stroke-width", 2.0);
+        let mut el =
+            s.el("line").n("x1", 64.0).n("y1", y).n("x2", 100.0).n("y2", y).a("stroke", col).n("stroke-width", 2.0);
         if !dash.is_empty() {
             el = el.a("stroke-dasharray", dash);
         }
@@ -469,7 +511,11 @@ pub fn plot_svg(exps: &[Experiment], o: &PlotOptions) -> String {
         };
         let smooth = if o.smooth > 1 { format!(", rolling mean over {} updates", o.smooth) } else { String::new() };
         let label = if n > 1 {
-            format!("{} — mean of {n} seeds ({}); {spread}{smooth}", e.name, e.runs.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(", "))
+            format!(
+                "{} — mean of {n} seeds ({}); {spread}{smooth}",
+                e.name,
+                e.runs.iter().map(|r| r.name.as_str()).collect::<Vec<_>>().join(", ")
+            )
         } else {
             format!("{} — 1 run{smooth}", e.name)
         };

@@ -268,7 +268,12 @@ fn eval_row(o: &mut String, name: &str, source: &str, e: &Evaluation, ceiling: f
 /// Builds the report page of a run directory. `trained` is the trained
 /// policy (see [`trained_policy`]); without it the report shows the
 /// trainer's own `eval.csv` and leaves the chart's place marked.
-pub fn build_report(run_dir: &Path, o: &ReportOptions, trained: Option<Trained>, style: Style) -> Result<String, String> {
+pub fn build_report(
+    run_dir: &Path,
+    o: &ReportOptions,
+    trained: Option<Trained>,
+    style: Style,
+) -> Result<String, String> {
     let name = run_dir.file_name().map_or_else(|| run_dir.display().to_string(), |n| n.to_string_lossy().into_owned());
     let spec_path = run_dir.join("spec.ctool");
     let src = std::fs::read_to_string(&spec_path).map_err(|e| format!("cannot read `{}`: {e}", spec_path.display()))?;
@@ -293,7 +298,10 @@ pub fn build_report(run_dir: &Path, o: &ReportOptions, trained: Option<Trained>,
     };
     let eval_csv = run_dir.join("eval.csv");
     let eval_table = if eval_csv.exists() {
-        Some(plot::Table::parse(&std::fs::read_to_string(&eval_csv).map_err(|e| e.to_string())?).map_err(|e| format!("`{}`: {e}", eval_csv.display()))?)
+        Some(
+            plot::Table::parse(&std::fs::read_to_string(&eval_csv).map_err(|e| e.to_string())?)
+                .map_err(|e| format!("`{}`: {e}", eval_csv.display()))?,
+        )
     } else {
         None
     };
@@ -342,7 +350,11 @@ pub fn build_report(run_dir: &Path, o: &ReportOptions, trained: Option<Trained>,
     }
     for e in &baselines {
         let none = e.episodes.iter().all(|x| x.wafers == 0);
-        let source = if none { "baseline, evaluated here (no wafer finished: a rule set for another tool?)" } else { "baseline, evaluated here" };
+        let source = if none {
+            "baseline, evaluated here (no wafer finished: a rule set for another tool?)"
+        } else {
+            "baseline, evaluated here"
+        };
         eval_row(&mut body, &e.policy, source, e, ceiling);
     }
     let _ = writeln!(body, "<tr><td>ceiling</td><td class=\"t\">compiler bound</td><td>–</td><td><b>{ceiling:.1}</b></td><td>100 %</td><td>–</td><td>–</td></tr>");
@@ -355,7 +367,11 @@ pub fn build_report(run_dir: &Path, o: &ReportOptions, trained: Option<Trained>,
     h(&mut body, "h2", "Training");
     match plot::experiments(&[run_dir.to_path_buf()]) {
         Ok(exps) => {
-            let po = PlotOptions { id: "report-curve".into(), title: Some(format!("Training curves: {name}")), ..Default::default() };
+            let po = PlotOptions {
+                id: "report-curve".into(),
+                title: Some(format!("Training curves: {name}")),
+                ..Default::default()
+            };
             body.push_str(&plot::plot_svg(&exps, &po));
         }
         Err(e) => {
@@ -365,13 +381,23 @@ pub fn build_report(run_dir: &Path, o: &ReportOptions, trained: Option<Trained>,
 
     // Gantt charts.
     h(&mut body, "h2", "Schedules");
-    let ro = |id: &str, title: String| RenderOptions { from: o.from, to: o.to, width: 1000.0, id: id.into(), title: Some(title), stats: true };
+    let ro = |id: &str, title: String| RenderOptions {
+        from: o.from,
+        to: o.to,
+        width: 1000.0,
+        id: id.into(),
+        title: Some(title),
+        stats: true,
+    };
     body.push_str("<p class=\"note\">First episode of each evaluation, same window; hover a bar for its wafer.</p>\n<div class=\"pair\">\n");
     body.push_str("<div>\n");
     match &trained_eval {
         Some(e) => {
             let chart = gantt::build(&gantt::parse_log(&e.log).map_err(|x| x.to_string())?);
-            body.push_str(&gantt::svg(&chart, &ro("gantt-trained", format!("trained ({}) · seed {}", e.policy, o.seed))));
+            body.push_str(&gantt::svg(
+                &chart,
+                &ro("gantt-trained", format!("trained ({}) · seed {}", e.policy, o.seed)),
+            ));
         }
         None => {
             // HOOK(trainer): the trained policy's chart goes here.

@@ -31,7 +31,7 @@ pub fn num(out: &mut String, x: f64) {
     let _ = write!(out, "{}", a / 100);
     let frac = a % 100;
     if frac != 0 {
-        if frac % 10 == 0 {
+        if (frac / 10) * 10 == frac {
             let _ = write!(out, ".{}", frac / 10);
         } else {
             let _ = write!(out, ".{frac:02}");
@@ -283,7 +283,7 @@ impl PathData {
 
 /// "Nice" tick positions covering `[lo, hi]`, about `target` of them.
 pub fn ticks(lo: f64, hi: f64, target: usize) -> Vec<f64> {
-    if !(hi > lo) || !lo.is_finite() || !hi.is_finite() {
+    if !lo.is_finite() || !hi.is_finite() || hi <= lo {
         return vec![lo];
     }
     let step = nice_step((hi - lo) / target.max(1) as f64);

@@ -22,13 +22,14 @@ pub trait Policy: Send {
 }
 
 /// The names accepted by [`by_name`].
-pub const BASELINES: &[&str] = &["random", "greedy", "paper-track"];
+pub const BASELINES: &[&str] = &["random", "greedy", "lookahead", "paper-track"];
 
 /// A baseline by name (`random`, `greedy`, `paper-track`).
 pub fn by_name(name: &str, program: &Program, seed: u64) -> Option<Box<dyn Policy>> {
     match name {
         "random" => Some(Box::new(RandomPolicy::new(seed))),
         "greedy" => Some(Box::new(Greedy::new(program))),
+        "lookahead" => Some(Box::new(Lookahead::new(program))),
         "paper-track" => Some(Box::new(PaperTrack::new(program))),
         _ => None,
     }
@@ -212,9 +213,21 @@ impl Policy for Greedy {
                 }
                 _ => continue,
             };
+            // Places: the nearest first (a swap puts the held wafer into the
+            // module just emptied), downstream on ties; picks: downstream
+            // first, nearest on ties.
             let better = match best {
                 None => true,
-                Some((bp, bd, _)) => prio > bp || (prio == bp && d < bd),
+                Some((bp, bd, _)) => {
+                    let (place, bplace) = (prio >= 1000, bp >= 1000);
+                    if place != bplace {
+                        place
+                    } else if place {
+                        d < bd - 1e-9 || ((d - bd).abs() <= 1e-9 && prio > bp)
+                    } else {
+                        prio > bp || (prio == bp && d < bd)
+                    }
+                }
             };
             if better {
                 best = Some((prio, d, a));
@@ -394,5 +407,86 @@ impl Policy for PaperTrack {
     }
     fn name(&self) -> &str {
         "paper-track"
+    }
+}
+
+/// [`Greedy`] plus pre-positioning: when greedy would wait, an idle robot
+/// moves to where it will be needed next, the module whose processing ends
+/// first among those it will pick from (a wafer it could deliver) or, when
+/// it holds a wafer, the busy destination that frees first. This is ctool's
+/// own stronger heuristic (it predicts, which the paper's rule does not).
+#[derive(Clone, Debug)]
+pub struct Lookahead {
+    greedy: Greedy,
+}
+
+impl Lookahead {
+    /// Prepares the rules for a program.
+    pub fn new(p: &Program) -> Self {
+        Lookahead { greedy: Greedy::new(p) }
+    }
+}
+
+impl Policy for Lookahead {
+    fn act(&mut self, env: &Env) -> usize {
+        let a = self.greedy.act(env);
+        let p = env.program();
+        if p.actions[a].command != Command::NoOp {
+            return a;
+        }
+        let r = env.current_robot();
+        let s = env.state();
+        let rs = &s.robots[r];
+        if rs.remaining > 0.0 {
+            return a;
+        }
+        let mask = env.mask();
+        let arms = p.robots[r].arms as usize;
+        let held = rs.arms[..arms].iter().filter(|x| x.full()).count();
+        // (remaining time, action) of the best move.
+        let mut best: Option<(f64, usize)> = None;
+        for m_act in p.robot_actions(r) {
+            let act = &p.actions[m_act];
+            if act.command != Command::Move || !mask[m_act] {
+                continue;
+            }
+            let t = act.target.expect("moves have targets") as usize;
+            let ms = &s.modules[t];
+            if ms.remaining <= 0.0 || t == p.loadport as usize {
+                continue;
+            }
+            let useful = if ms.slot.full() {
+                // A wafer being processed that this robot will pick.
+                let can_pick = p.robot_actions(r).any(|x| {
+                    let pa = &p.actions[x];
+                    pa.command == Command::Pick && pa.target == Some(t as u32)
+                });
+                let w = ms.slot.step as usize;
+                let deliverable = self.greedy.places[r].get(w + 1).is_some_and(|d| d.iter().any(|&n| free_for(env, n, r)));
+                can_pick && (held + 1 < arms || deliverable) && held < arms
+            } else {
+                // An airlock pumping back that a held wafer is waiting for.
+                held > 0
+                    && rs.arms[..arms].iter().any(|x| x.full() && p.modules[t].steps.contains(&(x.step + 1)))
+                    && p.robot_actions(r).any(|x| p.actions[x].command == Command::Place && p.actions[x].target == Some(t as u32))
+            };
+            if useful && best.is_none_or(|(b, _)| ms.remaining < b) {
+                best = Some((ms.remaining, m_act));
+            }
+        }
+        match best {
+            Some((_, mv)) => {
+                let t = p.actions[mv].target.expect("target") as usize;
+                if rs.pos == p.modules[t].position {
+                    a
+                } else {
+                    mv
+                }
+            }
+            None => a,
+        }
+    }
+    fn name(&self) -> &str {
+        "lookahead"
     }
 }
