@@ -97,8 +97,14 @@ pub struct Trained {
 /// seeds and settings as the baselines, adds it to the evaluation table and
 /// draws its Gantt chart next to `greedy`'s.
 pub fn trained_policy(run_dir: &Path, program: &Arc<Program>) -> Result<Option<Trained>, String> {
-    let _ = (run_dir, program);
-    Ok(None)
+    let has_policy = run_dir.join("best.json").exists() || run_dir.join("checkpoints").exists();
+    if !has_policy {
+        return Ok(None);
+    }
+    let loaded = ctool_trainer::run::load_policy(run_dir, Some(program)).map_err(|e| e.to_string())?;
+    let cfg = &loaded.sidecar.config;
+    let env = ctool_trainer::ppo::env_config(cfg, program, cfg.eval_dt, cfg.eval_horizon);
+    Ok(Some(Trained { policy: Box::new(ctool_trainer::ppo::NetPolicy::new(loaded.net, "ppo")), env: Some(env) }))
 }
 
 /// Evaluates a policy under the program's default environment (see
