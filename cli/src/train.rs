@@ -248,7 +248,7 @@ pub fn eval(run_dir: &Path, dt: f64, horizon: f64, episodes: u64, log: Option<&P
     }
     let wall = start.elapsed().as_secs_f64();
     rows.push((format!("ppo ({})", loaded.stem), ppo));
-    for name in ["greedy", "paper-track"] {
+    for name in ["greedy", "lookahead", "paper-track"] {
         let Some(mut b) = policy::by_name(name, &program, 0) else { continue };
         if name == "paper-track" && program.robots.len() < 3 {
             continue;
