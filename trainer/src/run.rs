@@ -103,7 +103,13 @@ pub fn train(
     let run = RunDir { dir: out.to_path_buf() };
     let ck = run.checkpoints();
     let mut trainer = if resume {
-        let (t, stem, warnings) = checkpoint::resume(&ck, program.clone())?;
+        let (mut t, stem, warnings) = checkpoint::resume(&ck, program.clone())?;
+        // The run keeps its configuration; only its length may be extended.
+        if cfg.total_steps != t.cfg.total_steps {
+            t.cfg.total_steps = cfg.total_steps;
+            std::fs::write(out.join("config.toml"), toml::to_string(&t.cfg).expect("serialisable"))
+                .map_err(|e| io(e, out))?;
+        }
         for w in &warnings {
             on(Progress::Warning(w));
         }
