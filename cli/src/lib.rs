@@ -8,6 +8,7 @@
 #![forbid(unsafe_code)]
 
 pub mod check;
+pub mod deadlock;
 pub mod dump;
 pub mod gantt;
 pub mod plot;

@@ -337,7 +337,16 @@ fn main() -> ExitCode {
                         RngArg::Seeded => ctool_runtime::RngMode::Seeded,
                         RngArg::Reference => ctool_runtime::RngMode::Reference,
                     };
-                    let o = ctoolc::sim::SimOptions { policy, dt, horizon, seeds, seed, rng, log, json: format == Format::Json };
+                    let o = ctoolc::sim::SimOptions {
+                        policy,
+                        dt,
+                        horizon,
+                        seeds,
+                        seed,
+                        rng,
+                        log,
+                        json: format == Format::Json,
+                    };
                     ctoolc::sim::simulate(&c, &spec.display().to_string(), &o)
                 }
             }
@@ -346,8 +355,34 @@ fn main() -> ExitCode {
             Err(code) => code,
             Ok(c) => ctoolc::sim::replay_cmd(&c, &trace),
         },
-        Cmd::Train { spec, out, config, resume, seed, steps, envs, lr, obs, eval_every, skip_forced, discount, ent_coef, pretrain } => {
-            let ov = ctoolc::train::Overrides { seed, steps, envs, lr, obs, eval_every, skip_forced, discount, ent_coef, pretrain };
+        Cmd::Train {
+            spec,
+            out,
+            config,
+            resume,
+            seed,
+            steps,
+            envs,
+            lr,
+            obs,
+            eval_every,
+            skip_forced,
+            discount,
+            ent_coef,
+            pretrain,
+        } => {
+            let ov = ctoolc::train::Overrides {
+                seed,
+                steps,
+                envs,
+                lr,
+                obs,
+                eval_every,
+                skip_forced,
+                discount,
+                ent_coef,
+                pretrain,
+            };
             ctoolc::train::train(&spec, &out, config.as_deref(), &ov, resume, style)
         }
         Cmd::Eval { run, dt, horizon, episodes, log, format } => {

@@ -212,7 +212,11 @@ pub fn simulate(c: &Compiled, file: &str, o: &SimOptions) -> i32 {
         .enumerate()
         .filter(|(_, s)| !s.iter().all(|&m| m == program.loadport))
         .map(|(k, s)| {
-            let u: f64 = episodes.iter().map(|e| s.iter().map(|&m| e.module_busy[m as usize]).sum::<f64>() / s.len() as f64).sum::<f64>() / n;
+            let u: f64 = episodes
+                .iter()
+                .map(|e| s.iter().map(|&m| e.module_busy[m as usize]).sum::<f64>() / s.len() as f64)
+                .sum::<f64>()
+                / n;
             let written = c.tool.recipe[k].span;
             (format!("{}", k + 1) + " " + &step_text(c, written), u)
         })
@@ -278,7 +282,13 @@ fn report_text(r: &SimReport, file: &str, c: &Compiled) -> String {
         }
     );
     let wafers: Vec<String> = r.episodes.iter().map(|e| e.wafers.to_string()).collect();
-    let _ = writeln!(o, "  UPEH        {:.1} ± {:.1} (95% CI; wafers per episode: {})", r.upeh_mean, r.upeh_ci95, wafers.join(", "));
+    let _ = writeln!(
+        o,
+        "  UPEH        {:.1} ± {:.1} (95% CI; wafers per episode: {})",
+        r.upeh_mean,
+        r.upeh_ci95,
+        wafers.join(", ")
+    );
     let _ = writeln!(
         o,
         "  ceiling     {:.1} wafers/h (bottleneck {}), reached {:.0} %",
@@ -395,7 +405,10 @@ pub fn bench(c: &Compiled, substeps: u64, dt: f64, json: bool) -> i32 {
             "{}: {} sub-steps in {:.3} s = {:.0} sub-steps/s (random policy, one thread, observation and mask every sub-step)",
             r.tool, r.substeps, r.wall_s, r.substeps_per_s
         );
-        println!("  mask: {:.1} ns per action program, {:.1} ns per robot decision", r.ns_per_mask, r.ns_per_robot_mask);
+        println!(
+            "  mask: {:.1} ns per action program, {:.1} ns per robot decision",
+            r.ns_per_mask, r.ns_per_robot_mask
+        );
     }
     exit::OK
 }

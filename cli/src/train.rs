@@ -56,7 +56,8 @@ pub fn train(spec: &Path, out: &Path, config: Option<&Path>, ov: &Overrides, res
     };
     let mut cfg = match config {
         None => TrainConfig::default(),
-        Some(p) => match std::fs::read_to_string(p).map_err(|e| e.to_string()).and_then(|t| TrainConfig::from_toml(&t)) {
+        Some(p) => match std::fs::read_to_string(p).map_err(|e| e.to_string()).and_then(|t| TrainConfig::from_toml(&t))
+        {
             Ok(c) => c,
             Err(e) => {
                 eprintln!("error: `{}`: {e}", p.display());
@@ -131,40 +132,42 @@ pub fn train(spec: &Path, out: &Path, config: Option<&Path>, ov: &Overrides, res
     }
     pb.set_message(program.tool.clone());
     let mut last_line = std::time::Instant::now();
-    let result = run::train(program.clone(), &spec_text, &spec.display().to_string(), out, cfg, resume, &STOP, |p| match p {
-        Progress::Update(s) => {
-            pb.set_position(s.step.min(total));
-            if !tty && last_line.elapsed().as_secs_f64() > 10.0 {
-                last_line = std::time::Instant::now();
-                eprintln!(
-                    "update {} step {} wafers/episode {} return {} entropy {:.3} kl {:.4} {:.0} transitions/s",
-                    s.update,
-                    s.step,
-                    s.wafers_mean.map_or("-".into(), |w| format!("{w:.1}")),
-                    s.return_mean.map_or("-".into(), |w| format!("{w:.2}")),
-                    s.entropy,
-                    s.approx_kl,
-                    s.steps_per_s
-                );
+    let result =
+        run::train(program.clone(), &spec_text, &spec.display().to_string(), out, cfg, resume, &STOP, |p| match p {
+            Progress::Update(s) => {
+                pb.set_position(s.step.min(total));
+                if !tty && last_line.elapsed().as_secs_f64() > 10.0 {
+                    last_line = std::time::Instant::now();
+                    eprintln!(
+                        "update {} step {} wafers/episode {} return {} entropy {:.3} kl {:.4} {:.0} transitions/s",
+                        s.update,
+                        s.step,
+                        s.wafers_mean.map_or("-".into(), |w| format!("{w:.1}")),
+                        s.return_mean.map_or("-".into(), |w| format!("{w:.2}")),
+                        s.entropy,
+                        s.approx_kl,
+                        s.steps_per_s
+                    );
+                }
             }
-        }
-        Progress::Eval { step, upeh, best } => {
-            let line = format!("eval at {step} transitions: {upeh:.1} UPEH{}", if best { " (best so far)" } else { "" });
-            if tty {
-                pb.println(line);
-            } else {
-                eprintln!("{line}");
+            Progress::Eval { step, upeh, best } => {
+                let line =
+                    format!("eval at {step} transitions: {upeh:.1} UPEH{}", if best { " (best so far)" } else { "" });
+                if tty {
+                    pb.println(line);
+                } else {
+                    eprintln!("{line}");
+                }
             }
-        }
-        Progress::Checkpoint(stem) => pb.set_message(format!("{} ({stem})", program.tool)),
-        Progress::Warning(w) => {
-            if tty {
-                pb.println(format!("note: {w}"));
-            } else {
-                eprintln!("note: {w}");
+            Progress::Checkpoint(stem) => pb.set_message(format!("{} ({stem})", program.tool)),
+            Progress::Warning(w) => {
+                if tty {
+                    pb.println(format!("note: {w}"));
+                } else {
+                    eprintln!("note: {w}");
+                }
             }
-        }
-    });
+        });
     pb.finish_and_clear();
     match result {
         Ok(t) => {
@@ -283,7 +286,12 @@ pub fn eval(run_dir: &Path, dt: f64, horizon: f64, episodes: u64, log: Option<&P
             let (m, ci) = mean_ci95(v);
             println!("  {n:<20} {m:6.1} ± {ci:4.1} UPEH");
         }
-        println!("  {:<20} {:6.1} wafers/h (bottleneck {})", "ceiling", c.ceiling.wafers_per_hour, c.ceiling.bottleneck.join(", "));
+        println!(
+            "  {:<20} {:6.1} wafers/h (bottleneck {})",
+            "ceiling",
+            c.ceiling.wafers_per_hour,
+            c.ceiling.bottleneck.join(", ")
+        );
         println!("  policy evaluated in {wall:.2} s");
     }
     exit::OK

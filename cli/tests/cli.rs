@@ -231,7 +231,9 @@ fn fmt_check_and_write_on_an_unformatted_file() {
     assert_eq!(written, printed, "--write writes what plain fmt prints");
     assert!(written.contains("    recipe LP -> PM -> LP\n"), "{written}");
     assert_eq!(code(&ctoolc(&["fmt", "--check", p])), 0);
-    assert_eq!(code(&ctoolc(&["check", p])), 0);
+    // (The single-arm robot of this tool can deadlock: the deadlock analysis
+    // is not what this test is about.)
+    assert_eq!(code(&ctoolc(&["check", "--no-deadlock", p])), 0);
     let _ = std::fs::remove_dir_all(&dir);
 }
 
@@ -313,9 +315,54 @@ fn import_prints_a_spec_that_checks() {
     std::fs::create_dir_all(&dir).unwrap();
     let path = dir.join("radial.ctool");
     std::fs::write(&path, &spec).unwrap();
-    let o = ctoolc(&["--color", "never", "check", path.to_str().unwrap()]);
+    let o = ctoolc(&["--color", "never", "check", "--no-deadlock", path.to_str().unwrap()]);
     assert_eq!(code(&o), 0, "stderr: {}", stderr(&o));
     assert!(stdout(&o).contains("35 actions"), "stdout: {}", stdout(&o));
     assert!(stderr(&o).is_empty(), "stderr: {}", stderr(&o));
+    // The reference's own deadlock patterns are not enough (docs/analysis.md).
+    let o = ctoolc(&["--color", "never", "check", path.to_str().unwrap()]);
+    assert_eq!(code(&o), 1, "stdout: {}", stdout(&o));
+    assert!(stderr(&o).contains("ctool::deadlock::reachable"), "stderr: {}", stderr(&o));
+    assert!(stdout(&o).contains("35 actions"), "the summary is still printed: {}", stdout(&o));
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ------------------------------------------------------------- deadlock
+
+#[test]
+fn check_proves_the_examples_free_of_deadlocks() {
+    for f in examples() {
+        let o = ctoolc(&["--color", "never", "check", &f]);
+        assert_eq!(code(&o), 0, "{f}: {}", stderr(&o));
+        assert!(
+            stdout(&o).contains("deadlock analysis: proved free of deadlocks and stuck wafers"),
+            "{f}: {}",
+            stdout(&o)
+        );
+    }
+    let o = ctoolc(&["check", "--format", "json", "examples/track.ctool"]);
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("valid JSON");
+    assert_eq!(v["deadlock"]["proved"], true);
+    assert_eq!(v["deadlock"]["method"], "decomposition");
+}
+
+#[test]
+fn check_trace_writes_the_counterexample_and_suggest_fixes_it() {
+    let dir = scratch("trace");
+    let trace = dir.join("radial.trace.json");
+    let fixture = "tests/fixtures/deadlock/radial-reference.ctool";
+    let o = ctoolc(&["--color", "never", "check", "--suggest", "--trace", trace.to_str().unwrap(), fixture]);
+    assert_eq!(code(&o), 1);
+    assert!(stderr(&o).contains("ctool::deadlock::reachable"), "{}", stderr(&o));
+    let t: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&trace).unwrap()).unwrap();
+    assert_eq!(t["format"], "ctool-deadlock-trace/1");
+    assert_eq!(t["kind"], "deadlock");
+    assert_eq!(t["actions"].as_array().unwrap().len(), 25);
+    let out = stdout(&o);
+    assert!(out.contains("suggest: 1 deadlock pattern"), "{out}");
+    assert!(out.contains("holding ATM.1\n        full Airlock_Entry\n        step 1"), "{out}");
+    // --no-deadlock skips the analysis; --trace takes one spec.
+    assert_eq!(code(&ctoolc(&["check", "--no-deadlock", fixture])), 0);
+    assert_eq!(code(&ctoolc(&["check", "--trace", trace.to_str().unwrap(), fixture, fixture])), 2);
     let _ = std::fs::remove_dir_all(&dir);
 }

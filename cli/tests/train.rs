@@ -45,7 +45,8 @@ fn final_weights(run: &Path) -> String {
         .filter(|n| n.starts_with("ckpt-") && n.ends_with(".json"))
         .collect();
     names.sort();
-    let side: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(ck.join(names.last().unwrap())).unwrap()).unwrap();
+    let side: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(ck.join(names.last().unwrap())).unwrap()).unwrap();
     assert_eq!(side["state"]["steps"], 6400);
     side["weights_sha256"].as_str().unwrap().to_string()
 }
@@ -87,7 +88,8 @@ fn interrupted_run_resumes_to_the_same_weights() {
     assert_eq!(rows.lines().count(), 1 + 100, "{rows}");
 
     // eval works on the run folder.
-    let st = ctoolc().args(["eval"]).arg(&a).args(["--dt", "1", "--horizon", "200", "--episodes", "2"]).output().unwrap();
+    let st =
+        ctoolc().args(["eval"]).arg(&a).args(["--dt", "1", "--horizon", "200", "--episodes", "2"]).output().unwrap();
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
     let out = String::from_utf8_lossy(&st.stdout);
     assert!(out.contains("ppo") && out.contains("greedy") && out.contains("ceiling"), "{out}");

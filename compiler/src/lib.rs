@@ -16,6 +16,10 @@
 //! * [`ceiling`]: the throughput ceiling and its bottleneck.
 //! * [`lower`]: the action table, observation layout, progress constants and
 //!   the mask bytecode ([`bytecode`]).
+//! * [`deadlock`]: the deadlock analysis of the compiled masks (proof or
+//!   shortest counterexample, stuck wafers, pattern warnings, synthesis of
+//!   patterns); run by [`analyse_source`], not by [`compile_source`], so that
+//!   a tool that can deadlock can still be compiled and simulated.
 //!
 //! ```
 //! let src = r#"
@@ -49,6 +53,7 @@
 pub mod bytecode;
 pub mod ceiling;
 pub mod cycles;
+pub mod deadlock;
 pub mod flow;
 pub mod import;
 pub mod lower;
@@ -113,4 +118,22 @@ pub fn compile_source(src: &str) -> Result<Compiled, Diagnostics> {
     let ceiling = ceiling::compute(&tool, &g, src);
     let program = lower::lower(&tool, src);
     Ok(Compiled { tool, program, ceiling, warnings: diags })
+}
+
+/// A compiled tool with its deadlock analysis.
+#[derive(Clone, Debug)]
+pub struct Analysed {
+    /// The compiled tool.
+    pub compiled: Compiled,
+    /// The analysis; its diagnostics hold the errors for deadlocks found.
+    pub analysis: deadlock::Analysis,
+}
+
+/// Runs every pass, then the deadlock analysis ([`deadlock::analyse`]): what
+/// `ctoolc check` does. `Err` only when the tool does not compile; the
+/// deadlocks the analysis finds are errors in `analysis.diagnostics`.
+pub fn analyse_source(src: &str, opts: &deadlock::Options) -> Result<Analysed, Diagnostics> {
+    let compiled = compile_source(src)?;
+    let analysis = deadlock::analyse(&compiled.tool, &compiled.program, src, opts);
+    Ok(Analysed { compiled, analysis })
 }

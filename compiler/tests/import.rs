@@ -121,14 +121,26 @@ fn example_without_comments(src: &str) -> String {
     ctool_grammar::format(&file, &out)
 }
 
+/// examples/radial.ctool without the deadlock pattern that ctool adds to
+/// the reference's three (the reference's are not enough; see the comment
+/// in the example and docs/analysis.md): the rest is the reference config.
+fn radial_reference_part() -> String {
+    let start = RADIAL_CTOOL.find("\n    // Added by ctool").expect("the added pattern's comment");
+    let end = start + RADIAL_CTOOL[start..].find("\n    }\n").expect("the added pattern") + "\n    }".len();
+    format!("{}{}", &RADIAL_CTOOL[..start], &RADIAL_CTOOL[end..])
+}
+
 #[test]
 fn radial_imports_to_the_example() {
     let imported = import(RADIAL_JSON, "radial");
     assert!(imported.warnings.is_empty(), "{:#?}", imported.warnings);
-    assert_same_tool(&check(&imported.text), &check(RADIAL_CTOOL));
+    // The example carries one deadlock pattern more than the reference.
+    let example = radial_reference_part();
+    assert_eq!(check(RADIAL_CTOOL).deadlocks.len(), check(&example).deadlocks.len() + 1);
+    assert_same_tool(&check(&imported.text), &check(&example));
     assert!(imported.text.starts_with("// Imported from radial.json by ctoolc import.\ntool radial {\n"));
     let body = imported.text.split_once('\n').unwrap().1;
-    assert_eq!(body, example_without_comments(RADIAL_CTOOL));
+    assert_eq!(body, example_without_comments(&example));
 }
 
 #[test]

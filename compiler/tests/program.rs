@@ -150,6 +150,26 @@ fn imported_reference_configs_compile_to_the_examples_tables() {
         assert_eq!(strip(&a), strip(&b), "{json}");
         assert_eq!(a.observation, b.observation, "{json}");
         assert_eq!(a.progress, b.progress, "{json}");
-        assert_eq!(a.masks.code.iter().map(|i| &i.op).collect::<Vec<_>>(), b.masks.code.iter().map(|i| &i.op).collect::<Vec<_>>());
+        let ops = |p: &ctool_compiler::Program| p.masks.code.iter().map(|i| i.op.clone()).collect::<Vec<_>>();
+        if example == "radial.ctool" {
+            // examples/radial.ctool adds a deadlock pattern to the
+            // reference's three (docs/analysis.md): its deadlock list and
+            // the deadlock guards of the ATM's pick from the load port
+            // differ; every other instruction is the same.
+            assert_eq!(b.deadlocks.len(), a.deadlocks.len() + 1);
+            let rules = |p: &ctool_compiler::Program| {
+                p.deadlocks
+                    .iter()
+                    .map(|d| (d.holding.clone(), d.full.clone(), d.steps.clone(), d.robots.clone()))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(rules(&b)[..a.deadlocks.len()], rules(&a)[..]);
+            let rest = |p: &ctool_compiler::Program| {
+                ops(p).into_iter().filter(|o| !matches!(o, Op::NotDeadlock { .. })).collect::<Vec<_>>()
+            };
+            assert_eq!(rest(&a), rest(&b));
+        } else {
+            assert_eq!(ops(&a), ops(&b), "{json}");
+        }
     }
 }

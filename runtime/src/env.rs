@@ -320,11 +320,8 @@ impl Env {
         if !(0.0..1.0).contains(&cfg.variation) {
             return Err(EnvError::Config(format!("the variation must be in [0, 1), not {}", cfg.variation)));
         }
-        let info = p
-            .modules
-            .iter()
-            .map(|m| ModInfo { kind: m.kind, pos: m.position, process: m.process_time })
-            .collect();
+        let info =
+            p.modules.iter().map(|m| ModInfo { kind: m.kind, pos: m.position, process: m.process_time }).collect();
         let k_max = p.recipe.len();
         let pr = &p.progress;
         let mut place_base = vec![0.0; k_max + 2];
@@ -661,11 +658,8 @@ impl Env {
 
         let time_up = self.s.time >= self.cfg.horizon;
         let empty = self.tool_empty();
-        let (terminated, truncated) = if self.cfg.reference_quirks {
-            (time_up || empty, false)
-        } else {
-            (empty, time_up && !empty)
-        };
+        let (terminated, truncated) =
+            if self.cfg.reference_quirks { (time_up || empty, false) } else { (empty, time_up && !empty) };
         self.ended = terminated || truncated;
         obs::write(self);
         self.update_mask();
@@ -857,7 +851,13 @@ impl Env {
             }
         }
         if self.record {
-            self.events.push(Event::Completed { robot: r as u32, command: run.command, arm: run.arm, target: t as u32, wafer });
+            self.events.push(Event::Completed {
+                robot: r as u32,
+                command: run.command,
+                arm: run.arm,
+                target: t as u32,
+                wafer,
+            });
         }
     }
 

@@ -32,7 +32,12 @@ pub struct EpisodeStats {
 
 /// Runs one episode from `reset(seed)` to its end; `on_step` sees the env
 /// after every sub-step (for logs and progress bars).
-pub fn run_episode(env: &mut Env, policy: &mut dyn Policy, seed: u64, mut on_step: impl FnMut(&Env, usize)) -> EpisodeStats {
+pub fn run_episode(
+    env: &mut Env,
+    policy: &mut dyn Policy,
+    seed: u64,
+    mut on_step: impl FnMut(&Env, usize),
+) -> EpisodeStats {
     env.reset(seed);
     policy.reset(seed);
     let mut reward_sum = 0.0;

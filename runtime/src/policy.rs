@@ -156,7 +156,8 @@ impl Greedy {
         // taken by an incoming wafer while an outgoing one waits for it; keep
         // one wafer of slack per such module so the flow cannot lock up.
         let lp = p.loadport as usize;
-        let stations = p.modules.iter().enumerate().filter(|(m, _)| *m != lp && !p.modules[*m].steps.is_empty()).count();
+        let stations =
+            p.modules.iter().enumerate().filter(|(m, _)| *m != lp && !p.modules[*m].steps.is_empty()).count();
         let shared = p.modules.iter().enumerate().filter(|(m, md)| *m != lp && md.steps.len() > 1).count();
         let wip_cap = if shared == 0 { u32::MAX } else { (stations - shared).max(1) as u32 };
         Greedy { places, wip_cap }
@@ -300,7 +301,8 @@ impl PaperTrack {
                     .copied()
                     .filter(|&m| if m == lp { k == 1 } else { p.modules[m].steps.contains(&k) })
                     .collect();
-                let to: Vec<usize> = places.iter().copied().filter(|&m| p.modules[m].steps.contains(&(k + 1))).collect();
+                let to: Vec<usize> =
+                    places.iter().copied().filter(|&m| p.modules[m].steps.contains(&(k + 1))).collect();
                 if !from.is_empty() && !to.is_empty() {
                     list.push(Transfer {
                         from_step: k,
@@ -462,13 +464,15 @@ impl Policy for Lookahead {
                     pa.command == Command::Pick && pa.target == Some(t as u32)
                 });
                 let w = ms.slot.step as usize;
-                let deliverable = self.greedy.places[r].get(w + 1).is_some_and(|d| d.iter().any(|&n| free_for(env, n, r)));
+                let deliverable =
+                    self.greedy.places[r].get(w + 1).is_some_and(|d| d.iter().any(|&n| free_for(env, n, r)));
                 can_pick && (held + 1 < arms || deliverable) && held < arms
             } else {
                 // An airlock pumping back that a held wafer is waiting for.
                 held > 0
                     && rs.arms[..arms].iter().any(|x| x.full() && p.modules[t].steps.contains(&(x.step + 1)))
-                    && p.robot_actions(r).any(|x| p.actions[x].command == Command::Place && p.actions[x].target == Some(t as u32))
+                    && p.robot_actions(r)
+                        .any(|x| p.actions[x].command == Command::Place && p.actions[x].target == Some(t as u32))
             };
             if useful && best.is_none_or(|(b, _)| ms.remaining < b) {
                 best = Some((ms.remaining, m_act));

@@ -141,7 +141,10 @@ impl Trace {
                 done: f(&v, "done")? as u32,
                 dist: f(&v, "dist")? as u64,
                 term: v.get("term").and_then(Value::as_bool).ok_or("missing `term`")?,
-                obs: v.get("obs").and_then(Value::as_array).map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect()),
+                obs: v
+                    .get("obs")
+                    .and_then(Value::as_array)
+                    .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect()),
             });
         }
         Ok(Trace {
@@ -225,8 +228,14 @@ pub fn replay(program: Arc<Program>, trace: &Trace, tol: Tolerance) -> Result<u6
         })
         .collect();
     if ours != trace.actions {
-        let i = ours.iter().zip(&trace.actions).position(|(a, b)| a != b).unwrap_or(ours.len().min(trace.actions.len()));
-        return Err(mm(None, format!("action table (first difference at action {i})"), trace.actions.get(i), ours.get(i)));
+        let i =
+            ours.iter().zip(&trace.actions).position(|(a, b)| a != b).unwrap_or(ours.len().min(trace.actions.len()));
+        return Err(mm(
+            None,
+            format!("action table (first difference at action {i})"),
+            trace.actions.get(i),
+            ours.get(i),
+        ));
     }
     let cfg = trace.env_config(&program);
     let mut env = Env::new(program, cfg).map_err(|e| mm(None, "environment", "", e.to_string()))?;
@@ -245,7 +254,12 @@ pub fn replay(program: Arc<Program>, trace: &Trace, tol: Tolerance) -> Result<u6
         }
         if env.mask() != rec.mask.as_slice() {
             let k = env.mask().iter().zip(&rec.mask).position(|(a, b)| a != b).unwrap_or(0);
-            return Err(mm(i, format!("mask (action {k}: {})", trace.actions[k]), encode_mask(&rec.mask), encode_mask(env.mask())));
+            return Err(mm(
+                i,
+                format!("mask (action {k}: {})", trace.actions[k]),
+                encode_mask(&rec.mask),
+                encode_mask(env.mask()),
+            ));
         }
         let res = env.step(rec.a);
         sum += res.reward;
@@ -292,6 +306,10 @@ fn first_diff(a: &[f64], b: &[f64]) -> Option<usize> {
 
 fn obs_mismatch(env: &Env, step: Option<u64>, k: usize, expected: &[f64]) -> Mismatch {
     let p = env.program();
-    let name = if k < p.observation.len as usize { p.observation.field_name(k, p) } else { format!("length {}", env.obs().len()) };
+    let name = if k < p.observation.len as usize {
+        p.observation.field_name(k, p)
+    } else {
+        format!("length {}", env.obs().len())
+    };
     mm(step, format!("observation[{k}] ({name})"), expected.get(k), env.obs().get(k))
 }

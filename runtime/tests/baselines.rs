@@ -79,13 +79,18 @@ fn assert_live(path: &str, pol: &mut dyn Policy, seeds: u64) {
         if st.wafers == p.wafers {
             continue; // every wafer of the supply finished
         }
-        assert!(st.wafers > done_at_1800.unwrap_or(0), "{path} seed {seed}: no wafer finished after 1800 s ({} in all)", st.wafers);
+        assert!(
+            st.wafers > done_at_1800.unwrap_or(0),
+            "{path} seed {seed}: no wafer finished after 1800 s ({} in all)",
+            st.wafers
+        );
     }
 }
 
 #[test]
 fn greedy_is_live_on_every_example_and_pass_fixture() {
-    let mut files = vec!["examples/radial.ctool".to_string(), "examples/track.ctool".into(), "examples/track-paper.ctool".into()];
+    let mut files =
+        vec!["examples/radial.ctool".to_string(), "examples/track.ctool".into(), "examples/track-paper.ctool".into()];
     let mut fixtures: Vec<String> = std::fs::read_dir(root("tests/fixtures/pass"))
         .unwrap()
         .map(|e| format!("tests/fixtures/pass/{}", e.unwrap().file_name().to_string_lossy()))

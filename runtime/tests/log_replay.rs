@@ -36,7 +36,9 @@ fn log_replays_exactly() {
     let mut i = 0u64;
     loop {
         let a = issued.get(&i).copied().unwrap_or_else(|| {
-            p.robot_actions(replay.current_robot()).find(|&a| p.actions[a].command == ctool_compiler::model::Command::NoOp).unwrap()
+            p.robot_actions(replay.current_robot())
+                .find(|&a| p.actions[a].command == ctool_compiler::model::Command::NoOp)
+                .unwrap()
         });
         let r = replay.step(a);
         assert!(!r.invalid, "sub-step {i}");

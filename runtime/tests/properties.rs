@@ -82,8 +82,13 @@ fn oracle(env: &Env, a: usize) -> bool {
             if !d.robots.contains(&(r as u32)) {
                 continue;
             }
-            let u = d.full.iter().all(|&f| if f as usize == lp { s.before > 0 } else { s.modules[f as usize].slot.full() });
-            let h = d.holding.iter().filter(|&&(_, arm_no)| arm_no != act.arm).all(|&(ro, arm_no)| s.robots[ro as usize].arms[(arm_no - 1) as usize].full());
+            let u =
+                d.full.iter().all(|&f| if f as usize == lp { s.before > 0 } else { s.modules[f as usize].slot.full() });
+            let h = d
+                .holding
+                .iter()
+                .filter(|&&(_, arm_no)| arm_no != act.arm)
+                .all(|&(ro, arm_no)| s.robots[ro as usize].arms[(arm_no - 1) as usize].full());
             if u && h && d.steps.contains(&w) {
                 return false;
             }
@@ -104,7 +109,8 @@ fn check_state(env: &Env, name: &str) -> Result<(), TestCaseError> {
     for a in 0..p.actions.len() {
         prop_assert_eq!(env.mask()[a], oracle(env, a), "{}: action {} at t = {}", name, a, s.time);
     }
-    let in_modules = s.modules.iter().enumerate().filter(|(m, ms)| *m != p.loadport as usize && ms.slot.full()).count() as u32;
+    let in_modules =
+        s.modules.iter().enumerate().filter(|(m, ms)| *m != p.loadport as usize && ms.slot.full()).count() as u32;
     let on_arms: u32 = s.robots.iter().map(|r| r.arms.iter().filter(|x| x.full()).count() as u32).sum();
     prop_assert_eq!(s.before + s.after + in_modules + on_arms, p.wafers, "{}: wafers not conserved", name);
     // Reservations: at most one robot in flight per module, and it holds it.
@@ -122,7 +128,13 @@ fn check_state(env: &Env, name: &str) -> Result<(), TestCaseError> {
         }
     }
     // Wafer IDs are unique.
-    let mut ids: Vec<u32> = s.modules.iter().map(|m| m.slot.wafer).chain(s.robots.iter().flat_map(|r| r.arms.iter().map(|a| a.wafer))).filter(|&w| w != 0).collect();
+    let mut ids: Vec<u32> = s
+        .modules
+        .iter()
+        .map(|m| m.slot.wafer)
+        .chain(s.robots.iter().flat_map(|r| r.arms.iter().map(|a| a.wafer)))
+        .filter(|&w| w != 0)
+        .collect();
     let n = ids.len();
     ids.sort_unstable();
     ids.dedup();

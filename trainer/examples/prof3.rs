@@ -1,6 +1,10 @@
 use candle_core::{Device, Tensor};
+use ctool_trainer::{
+    adam::Adam,
+    net::{self, ActorCritic},
+    rng::Rng,
+};
 use std::time::Instant;
-use ctool_trainer::{net::{self, ActorCritic}, adam::Adam, rng::Rng};
 fn main() {
     let dev = Device::Cpu;
     let mut rng = Rng::new(0, 0);
@@ -24,11 +28,20 @@ fn main() {
         let t2 = Instant::now();
         opt.step(&g, Some(0.5)).unwrap();
         let t3 = Instant::now();
-        tf += (t1 - t0).as_secs_f64(); tb += (t2 - t1).as_secs_f64(); ta += (t3 - t2).as_secs_f64();
+        tf += (t1 - t0).as_secs_f64();
+        tb += (t2 - t1).as_secs_f64();
+        ta += (t3 - t2).as_secs_f64();
     }
-    println!("fwd {:.2} ms  bwd {:.2} ms  adam {:.2} ms", tf * 1e3 / n as f64, tb * 1e3 / n as f64, ta * 1e3 / n as f64);
+    println!(
+        "fwd {:.2} ms  bwd {:.2} ms  adam {:.2} ms",
+        tf * 1e3 / n as f64,
+        tb * 1e3 / n as f64,
+        ta * 1e3 / n as f64
+    );
     let a = Tensor::randn(0f32, 1.0, (256, 256), &dev).unwrap();
     let t0 = Instant::now();
-    for _ in 0..100 { let _ = x.matmul(&Tensor::randn(0f32,1.0,(97,256),&dev).unwrap()).unwrap().matmul(&a).unwrap(); }
+    for _ in 0..100 {
+        let _ = x.matmul(&Tensor::randn(0f32, 1.0, (97, 256), &dev).unwrap()).unwrap().matmul(&a).unwrap();
+    }
     println!("2 matmuls 256x97x256 + 256x256x256: {:.3} ms", t0.elapsed().as_secs_f64() * 10.0);
 }

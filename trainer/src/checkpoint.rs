@@ -152,7 +152,11 @@ pub fn load_sidecar(dir: &Path, stem: &str, program: Option<&Program>) -> Result
 
 /// Loads the weights (and optimiser moments when `opt` is given) of a
 /// verified checkpoint into a network built from its sidecar's configuration.
-pub fn load_net(dir: &Path, stem: &str, sidecar: &Sidecar) -> Result<(ActorCritic, BTreeMap<String, Tensor>), TrainError> {
+pub fn load_net(
+    dir: &Path,
+    stem: &str,
+    sidecar: &Sidecar,
+) -> Result<(ActorCritic, BTreeMap<String, Tensor>), TrainError> {
     let weights = dir.join(format!("{stem}.safetensors"));
     let dev = Device::Cpu;
     let tensors = candle_core::safetensors::load(&weights, &dev)
@@ -171,7 +175,10 @@ pub fn load_net(dir: &Path, stem: &str, sidecar: &Sidecar) -> Result<(ActorCriti
             .get(&name)
             .ok_or_else(|| TrainError::Checkpoint(format!("`{}` has no tensor `{name}`", weights.display())))?;
         if t.dims() != var.as_tensor().dims() {
-            return Err(TrainError::Checkpoint(format!("`{}`: tensor `{name}` has the wrong shape", weights.display())));
+            return Err(TrainError::Checkpoint(format!(
+                "`{}`: tensor `{name}` has the wrong shape",
+                weights.display()
+            )));
         }
         var.set(t)?;
     }

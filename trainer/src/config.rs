@@ -107,7 +107,14 @@ pub struct RewardOverride {
 
 impl Default for RewardOverride {
     fn default() -> Self {
-        RewardOverride { completion: 1.0, progress: 0.01, idle_move: 0.0, prediction_move: 0.0, parallel_processing: 0.0, pending_time: 0.0 }
+        RewardOverride {
+            completion: 1.0,
+            progress: 0.01,
+            idle_move: 0.0,
+            prediction_move: 0.0,
+            parallel_processing: 0.0,
+            pending_time: 0.0,
+        }
     }
 }
 
@@ -159,7 +166,8 @@ impl TrainConfig {
 
     /// Checks the values.
     pub fn validate(&self) -> Result<(), String> {
-        let pos = |x: f64, what: &str| if x > 0.0 && x.is_finite() { Ok(()) } else { Err(format!("{what} must be > 0")) };
+        let pos =
+            |x: f64, what: &str| if x > 0.0 && x.is_finite() { Ok(()) } else { Err(format!("{what} must be > 0")) };
         if self.n_envs == 0 || self.n_steps == 0 || self.batch_size == 0 || self.n_epochs == 0 {
             return Err("n_envs, n_steps, batch_size and n_epochs must be >= 1".into());
         }

@@ -105,7 +105,14 @@ pub struct Forward {
 
 impl ActorCritic {
     /// A new network for `obs` inputs and `actions` outputs.
-    pub fn new(obs: usize, actions: usize, hidden: &[usize], shared: bool, rng: &mut Rng, dev: &Device) -> Result<Self> {
+    pub fn new(
+        obs: usize,
+        actions: usize,
+        hidden: &[usize],
+        shared: bool,
+        rng: &mut Rng,
+        dev: &Device,
+    ) -> Result<Self> {
         let s2 = std::f64::consts::SQRT_2;
         if shared {
             let mut sizes = vec![obs];

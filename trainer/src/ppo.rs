@@ -459,9 +459,8 @@ impl Trainer {
         let dt = t0.elapsed().as_secs_f64();
         self.wall_before += dt;
         let eps = self.finished.len() as u64;
-        let mean = |f: &dyn Fn(&(f64, u32)) -> f64| {
-            (eps > 0).then(|| self.finished.iter().map(f).sum::<f64>() / eps as f64)
-        };
+        let mean =
+            |f: &dyn Fn(&(f64, u32)) -> f64| (eps > 0).then(|| self.finished.iter().map(f).sum::<f64>() / eps as f64);
         Ok(Some(UpdateStats {
             update: self.updates,
             step: self.steps,
@@ -585,7 +584,14 @@ impl NetPolicy {
     /// Wraps a network.
     pub fn new(net: ActorCritic, name: impl Into<String>) -> Self {
         let actor = net::FastActor::new(&net).expect("the actor's weights are f32 matrices");
-        NetPolicy { actor, obs: Vec::new(), scratch: Vec::new(), logits: Vec::new(), out: Vec::new(), name: name.into() }
+        NetPolicy {
+            actor,
+            obs: Vec::new(),
+            scratch: Vec::new(),
+            logits: Vec::new(),
+            out: Vec::new(),
+            name: name.into(),
+        }
     }
 
     fn choose(&mut self, env: &Env) -> usize {

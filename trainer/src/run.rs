@@ -116,8 +116,12 @@ pub fn train(
         on(Progress::Warning(&format!("resuming from {stem} ({} transitions)", t.steps)));
         let updates = t.updates;
         let steps = t.steps;
-        truncate_csv(&out.join("metrics.csv"), |c| c.last().and_then(|u| u.parse::<u64>().ok()).is_some_and(|u| u <= updates))?;
-        truncate_csv(&out.join("eval.csv"), |c| c.first().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s <= steps))?;
+        truncate_csv(&out.join("metrics.csv"), |c| {
+            c.last().and_then(|u| u.parse::<u64>().ok()).is_some_and(|u| u <= updates)
+        })?;
+        truncate_csv(&out.join("eval.csv"), |c| {
+            c.first().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s <= steps)
+        })?;
         if let Ok(text) = std::fs::read_to_string(out.join("metrics.jsonl")) {
             let kept: String = text
                 .lines()
@@ -163,7 +167,8 @@ pub fn train(
                 let eps = evaluate(&t.net, &t.program, &cfg, cfg.eval_dt, cfg.eval_horizon, cfg.eval_episodes.max(1))?;
                 let upeh = eps.iter().map(|e| e.upeh).sum::<f64>() / eps.len() as f64;
                 let wafers = eps.iter().map(|e| e.wafers as f64).sum::<f64>() / eps.len() as f64;
-                std::fs::write(out.join("eval.csv"), format!("step,upeh,wafers\n0,{upeh},{wafers}\n")).map_err(|e| io(e, out))?;
+                std::fs::write(out.join("eval.csv"), format!("step,upeh,wafers\n0,{upeh},{wafers}\n"))
+                    .map_err(|e| io(e, out))?;
                 t.best_upeh = Some(upeh);
                 checkpoint::save(out, "best", &t.net, None, &t.program, &cfg, None, Some(upeh))?;
                 on(Progress::Eval { step: 0, upeh, best: true });
@@ -204,7 +209,14 @@ pub fn train(
         on(Progress::Update(&stats));
         let last = trainer.steps >= cfg.total_steps;
         if cfg.eval_every > 0 && (trainer.updates % cfg.eval_every as u64 == 0 || last) {
-            let eps = evaluate(&trainer.net, &trainer.program, &cfg, cfg.eval_dt, cfg.eval_horizon, cfg.eval_episodes.max(1))?;
+            let eps = evaluate(
+                &trainer.net,
+                &trainer.program,
+                &cfg,
+                cfg.eval_dt,
+                cfg.eval_horizon,
+                cfg.eval_episodes.max(1),
+            )?;
             let upeh = eps.iter().map(|e| e.upeh).sum::<f64>() / eps.len() as f64;
             let wafers = eps.iter().map(|e| e.wafers as f64).sum::<f64>() / eps.len() as f64;
             writeln!(evalcsv, "{},{},{}", trainer.steps, upeh, wafers).map_err(|e| io(e, out))?;

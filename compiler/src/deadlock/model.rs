@@ -1,0 +1,672 @@
+//! The untimed abstract model of a tool (docs/analysis.md §2).
+//!
+//! A state is a byte vector: one slot per module (0 = empty, `k` = a wafer
+//! at recipe step `k`), one slot per robot arm, and, when needed, one slot
+//! per robot for the pair rule's last command and one for a pick in flight.
+//! Bit 7 of a wafer slot marks one wafer (the stuck-wafer check follows it).
+//!
+//! Transitions are the picks and places that the compiled mask bytecode
+//! allows, evaluated on the abstract state: robots and modules are idle (a
+//! process, pump-back or travel always ends), nothing is reserved unless a
+//! pick is in flight, and the load port hands out and takes back wafers
+//! without limit. A pick whose deadlock guard reads state that another robot
+//! can change while the pick travels (an *unstable* guard) is split into an
+//! issue (guards evaluated) and a completion (the wafer moves), so that the
+//! other robots may act in between, as in the simulator.
+//!
+//! Modules that the tool cannot tell apart (same steps, same actions of the
+//! same robots and arms with the same mask programs, same deadlock patterns)
+//! form a symmetry class; states are kept canonical by sorting the contents
+//! of each class, so a class is counted, not enumerated.
+
+use crate::bytecode::{DeadlockGuard, Instr, Op, Reason};
+use crate::model::{Command, ModuleKind, StartState, Tool};
+use crate::program::Program;
+use std::collections::{BTreeMap, BTreeSet};
+
+/// The mark bit of a wafer slot.
+pub const MARK: u8 = 0x80;
+/// The step bits of a wafer slot.
+pub const STEP: u8 = 0x7f;
+
+/// What a transition does.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Label {
+    /// An atomic pick or place (action ID).
+    Act(u32),
+    /// A pick with an unstable guard is issued (the guards are evaluated).
+    Issue(u32),
+    /// That pick completes (the wafer moves onto the arm).
+    Complete(u32),
+    /// The environment of a local model (index into [`Model::env`]).
+    Env(u32),
+}
+
+impl Label {
+    /// The action ID, if any.
+    pub fn action(self) -> Option<u32> {
+        match self {
+            Label::Act(a) | Label::Issue(a) | Label::Complete(a) => Some(a),
+            Label::Env(_) => None,
+        }
+    }
+}
+
+/// One successor.
+#[derive(Clone, Debug)]
+pub struct Succ {
+    /// The transition.
+    pub label: Label,
+    /// The canonical successor state.
+    pub state: Box<[u8]>,
+    /// A wafer went back to the load port.
+    pub returned: bool,
+    /// The marked wafer went back to the load port.
+    pub marked_returned: bool,
+}
+
+/// A move of the environment of a local model: what the other robots may do
+/// to the modules and arms that the analysed robot sees.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum EnvMove {
+    /// Another robot places a wafer that is then at `step` into the empty `module`.
+    Fill {
+        /// Module index.
+        module: usize,
+        /// Step of the wafer after the place.
+        step: u8,
+    },
+    /// Another robot picks the wafer from `module`.
+    Empty {
+        /// Module index.
+        module: usize,
+    },
+    /// Another robot's arm (slot) changes to `content` (0 = empty).
+    Arm {
+        /// State slot of the arm.
+        slot: usize,
+        /// New content.
+        content: u8,
+    },
+}
+
+/// What the whole program looks like to the analysis, computed once.
+#[derive(Clone, Debug)]
+pub struct Setup {
+    /// Index of the load port.
+    pub lp: usize,
+    /// Number of module slots (the load port's slot is always 0).
+    pub n_mod: usize,
+    /// Number of robots.
+    pub n_rob: usize,
+    /// Symmetry classes with more than one module, each ascending.
+    pub classes: Vec<Vec<usize>>,
+    /// Class of each module (`usize::MAX`: alone).
+    pub class_of: Vec<usize>,
+    /// Deadlock pattern of each source location, if it is one.
+    pub src_pattern: Vec<Option<u32>>,
+    /// Possible contents (steps) of each arm slot.
+    pub arm_contents: Vec<Vec<u8>>,
+    /// Pick actions whose deadlock guards are unstable (see the module docs).
+    pub unstable: BTreeSet<u32>,
+    /// Pick and place actions of each robot, in ID order.
+    pub moves: Vec<Vec<u32>>,
+    /// Per robot: its unstable picks, in ID order (a pending slot holds the
+    /// index + 1 of one of them).
+    pub pending: Vec<Vec<u32>>,
+    /// The pair rule is on.
+    pub pair: bool,
+    /// Number of recipe steps.
+    pub k_max: u32,
+}
+
+impl Setup {
+    /// Slot of arm `arm` (1-based) of robot `r`.
+    pub fn arm_slot(&self, r: usize, arm: u32) -> usize {
+        self.n_mod + 2 * r + (arm as usize - 1)
+    }
+    /// Slot of robot `r`'s last pick/place command (pair rule).
+    pub fn pair_slot(&self, r: usize) -> usize {
+        self.n_mod + 2 * self.n_rob + r
+    }
+    /// Slot of robot `r`'s pick in flight (0 = none, else action ID index + 1
+    /// into [`Self::pending_actions`]).
+    pub fn pend_slot(&self, r: usize) -> usize {
+        self.n_mod + 3 * self.n_rob + r
+    }
+    /// Length of a state.
+    pub fn len(&self) -> usize {
+        self.n_mod + 4 * self.n_rob
+    }
+    /// True when the setup describes no slot at all.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+    /// The robot and arm of an arm slot.
+    pub fn arm_of_slot(&self, slot: usize) -> (usize, u32) {
+        let i = slot - self.n_mod;
+        (i / 2, (i % 2) as u32 + 1)
+    }
+
+    /// Builds the setup of a program.
+    pub fn new(tool: &Tool, p: &Program) -> Setup {
+        let lp = p.loadport as usize;
+        let n_mod = p.modules.len();
+        let n_rob = p.robots.len();
+        let k_max = p.recipe.len() as u32;
+        let src_pattern = p
+            .masks
+            .sources
+            .iter()
+            .map(|s| tool.deadlocks.iter().position(|d| (d.span.start, d.span.end) == s.span).map(|i| i as u32))
+            .collect();
+        let mut arm_contents = vec![Vec::new(); 2 * n_rob];
+        let mut moves = vec![Vec::new(); n_rob];
+        for a in &p.actions {
+            let (Some(t), r) = (a.target, a.robot as usize) else { continue };
+            match a.command {
+                Command::Pick => {
+                    moves[r].push(a.id);
+                    let e: &mut Vec<u8> = &mut arm_contents[2 * r + (a.arm as usize - 1)];
+                    for k in source_steps(p, t as usize, k_max) {
+                        if !e.contains(&(k as u8)) {
+                            e.push(k as u8);
+                        }
+                    }
+                }
+                Command::Place => moves[r].push(a.id),
+                _ => {}
+            }
+        }
+        for e in &mut arm_contents {
+            e.sort_unstable();
+        }
+        let mut s = Setup {
+            lp,
+            n_mod,
+            n_rob,
+            classes: Vec::new(),
+            class_of: vec![usize::MAX; n_mod],
+            src_pattern,
+            arm_contents,
+            unstable: BTreeSet::new(),
+            moves,
+            pending: vec![Vec::new(); n_rob],
+            pair: p.options.pair_actions,
+            k_max,
+        };
+        s.unstable = unstable_picks(p, &s);
+        for &a in &s.unstable {
+            s.pending[p.actions[a as usize].robot as usize].push(a);
+        }
+        s.classes = symmetry_classes(p, lp);
+        for (i, c) in s.classes.iter().enumerate() {
+            for &m in c {
+                s.class_of[m] = i;
+            }
+        }
+        s
+    }
+}
+
+/// The steps a wafer picked from `m` can be at (the load port hands out
+/// step-1 wafers only; no module holds a finished wafer).
+pub fn source_steps(p: &Program, m: usize, k_max: u32) -> Vec<u32> {
+    if m == p.loadport as usize {
+        return if p.modules[m].steps.contains(&1) { vec![1] } else { Vec::new() };
+    }
+    p.modules[m].steps.iter().copied().filter(|&k| k < k_max).collect()
+}
+
+/// Picks whose deadlock guards read a module that another robot places
+/// into, or an arm of another robot: the guard may change while the pick
+/// travels.
+fn unstable_picks(p: &Program, s: &Setup) -> BTreeSet<u32> {
+    let mut placers: BTreeMap<usize, BTreeSet<u32>> = BTreeMap::new();
+    for a in &p.actions {
+        if let (Command::Place, Some(t)) = (a.command, a.target) {
+            placers.entry(t as usize).or_default().insert(a.robot);
+        }
+    }
+    let mut out = BTreeSet::new();
+    for a in &p.actions {
+        if a.command != Command::Pick {
+            continue;
+        }
+        for ins in p.masks.program(a.id as usize) {
+            if let Op::NotDeadlock { guard } = ins.op {
+                let g = &p.masks.guards[guard as usize];
+                let others_place = g.full.iter().any(|&m| {
+                    m as usize != s.lp && placers.get(&(m as usize)).is_some_and(|rs| rs.iter().any(|&r| r != a.robot))
+                });
+                let others_arm = g.holding.iter().any(|&(r, _)| r != a.robot);
+                if others_place || others_arm {
+                    out.insert(a.id);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Maps an op through the module permutation `sigma`.
+fn map_op(op: &Op, sigma: &dyn Fn(u32) -> u32) -> Op {
+    match *op {
+        Op::ModuleIdle { module } => Op::ModuleIdle { module: sigma(module) },
+        Op::Unreserved { module } => Op::Unreserved { module: sigma(module) },
+        Op::ReadyToPick { module } => Op::ReadyToPick { module: sigma(module) },
+        Op::ReadyToPlace { module } => Op::ReadyToPlace { module: sigma(module) },
+        ref o => o.clone(),
+    }
+}
+
+fn guards_match(a: &DeadlockGuard, b: &DeadlockGuard, sigma: &dyn Fn(u32) -> u32) -> bool {
+    let mut fa: Vec<u32> = a.full.iter().map(|&m| sigma(m)).collect();
+    fa.sort_unstable();
+    let mut fb = b.full.clone();
+    fb.sort_unstable();
+    a.pattern == b.pattern && fa == fb && a.holding == b.holding && a.steps == b.steps && sigma(a.module) == b.module
+}
+
+fn programs_match(p: &Program, x: &[Instr], y: &[Instr], sigma: &dyn Fn(u32) -> u32) -> bool {
+    x.len() == y.len()
+        && x.iter().zip(y).all(|(i, j)| match (&i.op, &j.op) {
+            (Op::NotDeadlock { guard: g }, Op::NotDeadlock { guard: h }) => {
+                guards_match(&p.masks.guards[*g as usize], &p.masks.guards[*h as usize], sigma)
+            }
+            (a, b) => map_op(a, sigma) == *b,
+        })
+}
+
+/// True when swapping modules `m1` and `m2` maps the tool onto itself: every
+/// action onto an action of the same robot, command and arm whose mask
+/// program is the image of the original (deadlock guards included).
+fn swappable(p: &Program, m1: usize, m2: usize, by_key: &BTreeMap<(u32, Command, u32, u32), Vec<u32>>) -> bool {
+    if p.modules[m1].steps != p.modules[m2].steps || p.modules[m1].steps.is_empty() {
+        return false;
+    }
+    let (a1, a2) = (m1 as u32, m2 as u32);
+    let sigma = move |m: u32| {
+        if m == a1 {
+            a2
+        } else if m == a2 {
+            a1
+        } else {
+            m
+        }
+    };
+    for (&(r, c, arm, t), ids) in by_key {
+        let Some(images) = by_key.get(&(r, c, arm, sigma(t))) else { return false };
+        if images.len() != ids.len() {
+            return false;
+        }
+        for (&a, &b) in ids.iter().zip(images) {
+            if !programs_match(p, p.masks.program(a as usize), p.masks.program(b as usize), &sigma) {
+                return false;
+            }
+        }
+    }
+    // Guards of actions that target neither module: their full sets must be
+    // invariant; they are covered above, since every action is compared with
+    // its image (itself, for those).
+    true
+}
+
+/// The symmetry classes (more than one module), in declaration order of
+/// their first module.
+fn symmetry_classes(p: &Program, lp: usize) -> Vec<Vec<usize>> {
+    let mut by_key: BTreeMap<(u32, Command, u32, u32), Vec<u32>> = BTreeMap::new();
+    for a in &p.actions {
+        if let Some(t) = a.target {
+            by_key.entry((a.robot, a.command, a.arm, t)).or_default().push(a.id);
+        }
+    }
+    let mut classes: Vec<Vec<usize>> = Vec::new();
+    for m in 0..p.modules.len() {
+        if m == lp || p.modules[m].steps.is_empty() || p.modules[m].kind == ModuleKind::LoadPort {
+            continue;
+        }
+        match classes.iter_mut().find(|c| swappable(p, c[0], m, &by_key)) {
+            Some(c) => c.push(m),
+            None => classes.push(vec![m]),
+        }
+    }
+    classes.retain(|c| c.len() > 1);
+    classes
+}
+
+/// The abstract model: which robots act, which environment moves exist,
+/// which deadlock patterns are switched off.
+#[derive(Clone, Debug)]
+pub struct Model<'a> {
+    /// The program.
+    pub p: &'a Program,
+    /// Shared setup.
+    pub s: &'a Setup,
+    /// Robots whose actions are transitions.
+    pub active: Vec<bool>,
+    /// Use the issue/complete split for unstable picks.
+    pub two_phase: bool,
+    /// Deadlock patterns whose guards are ignored (by index).
+    pub disabled: BTreeSet<u32>,
+    /// Environment moves (local models only).
+    pub env: Vec<EnvMove>,
+    /// Pending-pick table: per robot, its unstable picks (slot value i + 1).
+    pub pending: Vec<Vec<u32>>,
+}
+
+impl<'a> Model<'a> {
+    /// The model of the whole tool: every robot acts, no environment.
+    pub fn global(p: &'a Program, s: &'a Setup, two_phase: bool) -> Self {
+        let pending = if two_phase { s.pending.clone() } else { vec![Vec::new(); s.n_rob] };
+        Model { p, s, active: vec![true; s.n_rob], two_phase, disabled: BTreeSet::new(), env: Vec::new(), pending }
+    }
+
+    /// The initial state (canonical).
+    pub fn initial(&self) -> Box<[u8]> {
+        let mut v = vec![0u8; self.s.len()];
+        if self.p.start == StartState::Full {
+            for (m, md) in self.p.modules.iter().enumerate() {
+                if m != self.s.lp {
+                    if let Some(&k) = md.steps.first() {
+                        v[m] = k as u8;
+                    }
+                }
+            }
+        }
+        self.canonical(&mut v);
+        v.into_boxed_slice()
+    }
+
+    /// Modules targeted by a pick in flight: they keep their identity.
+    fn pinned(&self, s: &[u8]) -> Vec<usize> {
+        let mut out = Vec::new();
+        if !self.two_phase {
+            return out;
+        }
+        for r in 0..self.s.n_rob {
+            let v = s[self.s.pend_slot(r)];
+            if v > 0 {
+                let a = self.pending[r][v as usize - 1];
+                if let Some(t) = self.p.actions[a as usize].target {
+                    out.push(t as usize);
+                }
+            }
+        }
+        out
+    }
+
+    /// Sorts the contents of every symmetry class (pinned modules stay).
+    pub fn canonical(&self, v: &mut [u8]) {
+        let pinned = self.pinned(v);
+        for c in &self.s.classes {
+            let free: Vec<usize> = c.iter().copied().filter(|m| !pinned.contains(m)).collect();
+            let mut vals: Vec<u8> = free.iter().map(|&m| v[m]).collect();
+            vals.sort_unstable_by(|a, b| b.cmp(a));
+            for (&m, x) in free.iter().zip(vals) {
+                v[m] = x;
+            }
+        }
+    }
+
+    /// True when `m` is the first module of its class with its content (the
+    /// representative that transitions use).
+    fn representative(&self, s: &[u8], m: usize, pinned: &[usize]) -> bool {
+        let c = self.s.class_of[m];
+        if c == usize::MAX || pinned.contains(&m) {
+            return true;
+        }
+        for &o in &self.s.classes[c] {
+            if o == m {
+                return true;
+            }
+            if s[o] == s[m] && !pinned.contains(&o) {
+                return false;
+            }
+        }
+        true
+    }
+
+    fn pattern_of(&self, ins: &Instr) -> Option<u32> {
+        match ins.op {
+            Op::NotDeadlock { guard } => Some(self.p.masks.guards[guard as usize].pattern),
+            Op::Reject { reason: Reason::Deadlock } => self.s.src_pattern[ins.src as usize],
+            _ => None,
+        }
+    }
+
+    /// Evaluates one guard; `true` = passes.
+    fn guard(&self, s: &[u8], a: usize, ins: &Instr) -> bool {
+        let st = self.s;
+        let lp = st.lp;
+        let acting = self.p.actions[a].robot as usize;
+        match ins.op {
+            Op::RobotIdle { robot } => !self.two_phase || s[st.pend_slot(robot as usize)] == 0,
+            Op::PairRule { robot, command } => {
+                let r = robot as usize;
+                let held = (s[st.arm_slot(r, 1)] != 0) as u32 + (s[st.arm_slot(r, 2)] != 0) as u32;
+                let last = s[st.pair_slot(r)];
+                held != 1 || (command != 0 && last == command)
+            }
+            Op::ModuleIdle { .. } => true,
+            Op::Unreserved { module } => {
+                if !self.two_phase {
+                    return true;
+                }
+                (0..st.n_rob).all(|r| {
+                    let v = s[st.pend_slot(r)];
+                    r == acting
+                        || v == 0
+                        || self.p.actions[self.pending[r][v as usize - 1] as usize].target != Some(module)
+                })
+            }
+            Op::ArmEmpty { robot, arm } => s[st.arm_slot(robot as usize, arm)] == 0,
+            Op::ArmHolding { robot, arm } => s[st.arm_slot(robot as usize, arm)] != 0,
+            Op::ReadyToPick { module } => module as usize == lp || s[module as usize] != 0,
+            Op::ReadyToPlace { module } => module as usize == lp || s[module as usize] == 0,
+            Op::NextStepIn { robot, arm, steps } => {
+                let w = (s[st.arm_slot(robot as usize, arm)] & STEP) as u32 + 1;
+                w < 64 && steps >> w & 1 == 1
+            }
+            Op::NotDeadlock { guard } => {
+                let g = &self.p.masks.guards[guard as usize];
+                if self.disabled.contains(&g.pattern) {
+                    return true;
+                }
+                !guard_matches(g, s, st)
+            }
+            Op::Reject { reason } => {
+                reason == Reason::Deadlock
+                    && self.s.src_pattern[ins.src as usize].is_some_and(|pi| self.disabled.contains(&pi))
+            }
+        }
+    }
+
+    /// Runs action `a`'s program on `s`: `None` when it passes, else the
+    /// index (in the action's program) of the first failing guard.
+    pub fn eval(&self, s: &[u8], a: usize) -> Option<usize> {
+        self.p.masks.program(a).iter().position(|ins| !self.guard(s, a, ins))
+    }
+
+    /// The deadlock patterns whose guards forbid action `a` in `s` although
+    /// every other guard passes (empty when the action is valid or fails for
+    /// another reason).
+    pub fn forbidding_patterns(&self, s: &[u8], a: usize) -> Vec<u32> {
+        let mut pats = Vec::new();
+        for ins in self.p.masks.program(a) {
+            let pat = self.pattern_of(ins);
+            if self.guard(s, a, ins) {
+                continue;
+            }
+            match pat {
+                Some(pi) => {
+                    if !pats.contains(&pi) {
+                        pats.push(pi);
+                    }
+                }
+                None => return Vec::new(),
+            }
+        }
+        pats
+    }
+
+    /// Applies the effect of action `a` (pick or place) to `v`; returns
+    /// `(returned, marked_returned)`.
+    fn apply(&self, v: &mut [u8], a: usize) -> (bool, bool) {
+        let act = &self.p.actions[a];
+        let r = act.robot as usize;
+        let t = act.target.expect("picks and places have targets") as usize;
+        let arm = self.s.arm_slot(r, act.arm);
+        let mut ret = (false, false);
+        match act.command {
+            Command::Pick => {
+                v[arm] = if t == self.s.lp { 1 } else { v[t] };
+                if t != self.s.lp {
+                    v[t] = 0;
+                }
+                if self.s.pair {
+                    v[self.s.pair_slot(r)] = 1;
+                }
+            }
+            Command::Place => {
+                let w = v[arm];
+                if t == self.s.lp {
+                    ret = (true, w & MARK != 0);
+                } else {
+                    v[t] = ((w & STEP) + 1) | (w & MARK);
+                }
+                v[arm] = 0;
+                if self.s.pair {
+                    v[self.s.pair_slot(r)] = 2;
+                }
+            }
+            _ => {}
+        }
+        ret
+    }
+
+    /// Every successor of `s` (canonical), in a fixed order: robots in
+    /// order, their actions in ID order, then completions, then the
+    /// environment.
+    pub fn successors(&self, s: &[u8], out: &mut Vec<Succ>) {
+        out.clear();
+        let pinned = self.pinned(s);
+        for r in 0..self.s.n_rob {
+            if !self.active[r] {
+                continue;
+            }
+            let pend = if self.two_phase { s[self.s.pend_slot(r)] } else { 0 };
+            if pend > 0 {
+                let a = self.pending[r][pend as usize - 1];
+                let mut v = s.to_vec();
+                v[self.s.pend_slot(r)] = 0;
+                let (returned, marked_returned) = self.apply(&mut v, a as usize);
+                self.canonical(&mut v);
+                out.push(Succ { label: Label::Complete(a), state: v.into_boxed_slice(), returned, marked_returned });
+                continue;
+            }
+            for &a in &self.s.moves[r] {
+                let act = &self.p.actions[a as usize];
+                let t = act.target.expect("target") as usize;
+                if t != self.s.lp && !self.representative(s, t, &pinned) {
+                    continue;
+                }
+                if self.eval(s, a as usize).is_some() {
+                    continue;
+                }
+                let mut v = s.to_vec();
+                if let Some(i) = self.pending[r].iter().position(|&x| x == a) {
+                    v[self.s.pend_slot(r)] = i as u8 + 1;
+                    self.canonical(&mut v);
+                    out.push(Succ {
+                        label: Label::Issue(a),
+                        state: v.into_boxed_slice(),
+                        returned: false,
+                        marked_returned: false,
+                    });
+                    continue;
+                }
+                let (returned, marked_returned) = self.apply(&mut v, a as usize);
+                self.canonical(&mut v);
+                out.push(Succ { label: Label::Act(a), state: v.into_boxed_slice(), returned, marked_returned });
+            }
+        }
+        for (i, e) in self.env.iter().enumerate() {
+            let mut v = s.to_vec();
+            match *e {
+                EnvMove::Fill { module, step } => {
+                    if v[module] != 0 || pinned.contains(&module) || !self.representative(s, module, &pinned) {
+                        continue;
+                    }
+                    v[module] = step;
+                }
+                EnvMove::Empty { module } => {
+                    if v[module] == 0 || pinned.contains(&module) || !self.representative(s, module, &pinned) {
+                        continue;
+                    }
+                    v[module] = 0;
+                }
+                EnvMove::Arm { slot, content } => {
+                    if v[slot] == content {
+                        continue;
+                    }
+                    v[slot] = content;
+                }
+            }
+            self.canonical(&mut v);
+            out.push(Succ {
+                label: Label::Env(i as u32),
+                state: v.into_boxed_slice(),
+                returned: false,
+                marked_returned: false,
+            });
+        }
+    }
+
+    /// True when robot `r` has a pick in flight.
+    pub fn busy(&self, s: &[u8], r: usize) -> bool {
+        self.two_phase && s[self.s.pend_slot(r)] != 0
+    }
+
+    /// Robot `r` can do nothing that moves a wafer already in the tool: no
+    /// pick in flight, no place and no pick from a module other than the
+    /// load port is valid (the drain of docs/analysis.md §3).
+    pub fn stuck(&self, s: &[u8], r: usize) -> bool {
+        if self.busy(s, r) {
+            return false;
+        }
+        self.s.moves[r].iter().all(|&a| {
+            let act = &self.p.actions[a as usize];
+            (act.command == Command::Pick && act.target == Some(self.s.lp as u32)) || self.eval(s, a as usize).is_some()
+        })
+    }
+
+    /// Robot `r` can do nothing at all (not even take a new wafer).
+    pub fn terminal(&self, s: &[u8], r: usize) -> bool {
+        !self.busy(s, r) && self.s.moves[r].iter().all(|&a| self.eval(s, a as usize).is_some())
+    }
+
+    /// Number of wafers in the tool (modules and arms).
+    pub fn wafers(&self, s: &[u8]) -> usize {
+        s[..self.s.n_mod + 2 * self.s.n_rob].iter().filter(|&&x| x != 0).count()
+    }
+}
+
+/// True when guard `g` matches (forbids) in state `s`.
+pub fn guard_matches(g: &DeadlockGuard, s: &[u8], st: &Setup) -> bool {
+    let full = g.full.iter().all(|&m| m as usize == st.lp || s[m as usize] != 0);
+    if !full {
+        return false;
+    }
+    if !g.holding.iter().all(|&(r, a)| s[st.arm_slot(r as usize, a)] != 0) {
+        return false;
+    }
+    match g.steps {
+        None => true,
+        Some(bits) => {
+            let m = g.module as usize;
+            let w = if m == st.lp { 1 } else { (s[m] & STEP) as u32 };
+            w < 64 && bits >> w & 1 == 1
+        }
+    }
+}
