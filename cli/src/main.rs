@@ -51,7 +51,7 @@ enum Emit {
 
 #[derive(Subcommand)]
 enum Cmd {
-    /// Check specs: syntax, names, units, wildcards; print a summary.
+    /// Check specs: syntax, names, units, graph checks, deadlock analysis; print a summary and the throughput ceiling.
     ///
     /// Exit status: 0 when every file is valid, 1 when one is invalid,
     /// 2 on usage errors (missing or unreadable file).
@@ -108,7 +108,8 @@ enum Cmd {
     Simulate {
         /// The spec (`.ctool`, or a reference `.json` imported on the fly).
         spec: PathBuf,
-        /// Scheduler: random, greedy or paper-track.
+        /// Scheduler: random, greedy, lookahead, paper-track, or a run folder
+        /// with a trained policy (e.g. examples/policies/radial).
         #[arg(long, default_value = "greedy")]
         policy: String,
         /// Time step, s (0 = event-driven).

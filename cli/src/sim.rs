@@ -135,9 +135,40 @@ pub fn simulate(c: &Compiled, file: &str, o: &SimOptions) -> i32 {
         Ok(e) => e,
         Err(code) => return code,
     };
-    let Some(mut pol) = policy::by_name(&o.policy, &program, o.seed) else {
-        eprintln!("error: unknown policy `{}`; baselines: {}", o.policy, policy::BASELINES.join(", "));
-        return exit::USAGE;
+    let run_dir = Path::new(&o.policy);
+    let mut pol: Box<dyn Policy> = if run_dir.join("spec.ctool").exists() {
+        // A trained policy; it must have been trained on this very program.
+        match ctool_trainer::run::load_policy(run_dir, Some(&program)) {
+            Ok(l) => {
+                // Observe as the policy was trained (layout, reward weights).
+                let mut c = ctool_trainer::ppo::env_config(&l.sidecar.config, &program, o.dt, o.horizon);
+                c.rng = o.rng;
+                env = match Env::new(program.clone(), c) {
+                    Ok(e) => e,
+                    Err(e) => {
+                        eprintln!("error: {e}");
+                        return exit::INVALID;
+                    }
+                };
+                Box::new(ctool_trainer::ppo::NetPolicy::new(l.net, "ppo"))
+            }
+            Err(e) => {
+                eprintln!("error: {e}");
+                return exit::INVALID;
+            }
+        }
+    } else {
+        match policy::by_name(&o.policy, &program, o.seed) {
+            Some(p) => p,
+            None => {
+                eprintln!(
+                    "error: unknown policy `{}`; baselines: {}, or a run folder",
+                    o.policy,
+                    policy::BASELINES.join(", ")
+                );
+                return exit::USAGE;
+            }
+        }
     };
     let rounds = if o.dt > 0.0 { (o.horizon / o.dt).ceil() as u64 + 1 } else { 0 };
     let per_episode = rounds * program.robots.len() as u64;

@@ -94,6 +94,18 @@ fn interrupted_run_resumes_to_the_same_weights() {
     let out = String::from_utf8_lossy(&st.stdout);
     assert!(out.contains("ppo") && out.contains("greedy") && out.contains("ceiling"), "{out}");
 
+    // simulate takes the run folder as a policy.
+    let st = ctoolc()
+        .args(["simulate"])
+        .arg(&spec)
+        .arg("--policy")
+        .arg(&a)
+        .args(["--dt", "1", "--horizon", "200"])
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(String::from_utf8_lossy(&st.stdout).contains("UPEH"));
+
     // A run folder whose spec changed is refused.
     std::fs::write(a.join("spec.ctool"), SPEC.replace("process 5 s", "process 7 s")).unwrap();
     let st = ctoolc().args(["eval"]).arg(&a).output().unwrap();
