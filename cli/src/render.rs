@@ -35,14 +35,7 @@ pub fn render_all(diags: &Diagnostics, file_name: &str, src: &str, style: Style)
     diags.iter().map(|d| render(d, file_name, src, style)).collect::<Vec<_>>().join("\n")
 }
 
-/// 1-based line and column of a byte offset.
-pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
-    let offset = offset.min(src.len());
-    let before = &src[..offset];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, col)
-}
+pub use ctool_grammar::ast::line_col;
 
 /// A diagnostic as JSON for `--format json`.
 #[derive(Serialize)]

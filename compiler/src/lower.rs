@@ -22,11 +22,8 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 
 fn line_col(src: &str, offset: usize) -> (u32, u32) {
-    let offset = offset.min(src.len());
-    let before = &src[..offset];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line as u32, col as u32)
+    let (l, c) = ctool_grammar::ast::line_col(src, offset);
+    (l as u32, c as u32)
 }
 
 fn bits(steps: &[u32]) -> u64 {

@@ -31,6 +31,15 @@ impl Span {
     }
 }
 
+/// 1-based line and column (in characters) of a byte offset in `src`.
+pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
+    let offset = offset.min(src.len());
+    let before = &src[..offset];
+    let line = before.matches('\n').count() + 1;
+    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
+    (line, col)
+}
+
 /// A name as written (`Chamber1.1`), or a wildcard pattern (`Chamber*`), or an
 /// arm reference (`VTM.1`).
 #[derive(Clone, Debug, PartialEq, Serialize)]

@@ -163,13 +163,7 @@ fn list(items: &[String]) -> String {
     }
 }
 
-fn line_col(src: &str, offset: usize) -> (usize, usize) {
-    let offset = offset.min(src.len());
-    let before = &src[..offset];
-    let line = before.matches('\n').count() + 1;
-    let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
-    (line, col)
-}
+use ctool_grammar::ast::line_col;
 
 /// One step of a path for people: `VTM pick arm 2 Chamber2.1 (step-4 wafer)`.
 pub fn step_text(tool: &Tool, step: &super::Step) -> String {
