@@ -207,12 +207,20 @@ enum Cmd {
         /// Behaviour cloning of a baseline before PPO (greedy, paper-track, none).
         #[arg(long)]
         pretrain: Option<String>,
+        /// Threads for the tensor kernels. One is fastest for these small
+        /// networks (candle's per-call thread hand-off costs more than it
+        /// saves) and lets two runs share a 2-core machine.
+        #[arg(long, default_value_t = 1)]
+        threads: usize,
     },
     /// Evaluate a trained policy (a run folder or a shipped policy folder)
     /// beside the baselines and the ceiling.
     Eval {
-        /// The run folder (e.g. runs/radial or examples/policies/radial).
-        run: PathBuf,
+        /// Run folders (e.g. runs/radial or examples/policies/radial); with
+        /// several runs of one program (training seeds), also their mean and
+        /// 95% CI over the runs.
+        #[arg(required = true)]
+        runs: Vec<PathBuf>,
         /// Time step, s.
         #[arg(long, default_value_t = 0.1)]
         dt: f64,
@@ -313,6 +321,24 @@ enum Cmd {
     },
 }
 
+/// Process settings for training: the kernel thread count (candle and rayon
+/// read `RAYON_NUM_THREADS`; the user's own setting wins) and glibc's
+/// allocator kept from returning every large tensor buffer to the kernel
+/// (by default each buffer above 128 KiB is an mmap/munmap pair, a third of
+/// the training time in system calls).
+fn tune_for_training(threads: usize) {
+    if std::env::var_os("RAYON_NUM_THREADS").is_none() {
+        std::env::set_var("RAYON_NUM_THREADS", threads.max(1).to_string());
+    }
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only changes allocator thresholds; it is called before
+    // any other thread exists.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 1 << 30);
+        libc::mallopt(libc::M_TRIM_THRESHOLD, 1 << 30);
+    }
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let color = match cli.color {
@@ -371,7 +397,9 @@ fn main() -> ExitCode {
             discount,
             ent_coef,
             pretrain,
+            threads,
         } => {
+            tune_for_training(threads);
             let ov = ctoolc::train::Overrides {
                 seed,
                 steps,
@@ -386,8 +414,8 @@ fn main() -> ExitCode {
             };
             ctoolc::train::train(&spec, &out, config.as_deref(), &ov, resume, style)
         }
-        Cmd::Eval { run, dt, horizon, episodes, log, format } => {
-            ctoolc::train::eval(&run, dt, horizon, episodes, log.as_deref(), format == Format::Json, style)
+        Cmd::Eval { runs, dt, horizon, episodes, log, format } => {
+            ctoolc::train::eval(&runs, dt, horizon, episodes, log.as_deref(), format == Format::Json, style)
         }
         Cmd::Gantt { log, output, from, to, width } => {
             let o = ctoolc::gantt::RenderOptions { from, to, width, ..Default::default() };

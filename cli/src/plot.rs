@@ -12,7 +12,7 @@
 //! `metrics.csv`: a header line, then one row per PPO update with the columns
 //! `step,episodes,return_mean,wafers_mean,policy_loss,value_loss,entropy,
 //! approx_kl,clip_frac,steps_per_s,wall_s` (found by name, in any order; empty
-//! fields are missing values). `eval.csv`: `step,upeh,wafers`.
+//! fields are missing values). `eval.csv`: `step,upeh,wafers,wall_s`.
 
 use crate::svg::{self, PathData, Svg};
 use std::path::{Path, PathBuf};

@@ -10,7 +10,7 @@ use ctool_trainer::config::TrainConfig;
 use ctool_trainer::ppo::{env_config, NetPolicy};
 use ctool_trainer::run::{self, Progress};
 use std::io::IsTerminal;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
@@ -196,61 +196,103 @@ pub fn train(spec: &Path, out: &Path, config: Option<&Path>, ov: &Overrides, res
 }
 
 /// Runs `eval`: the trained policy beside the baselines and the ceiling.
-pub fn eval(run_dir: &Path, dt: f64, horizon: f64, episodes: u64, log: Option<&Path>, json: bool, style: Style) -> i32 {
-    let spec = run_dir.join("spec.ctool");
-    let c = match sim::load(&spec, style) {
+pub fn eval(
+    runs: &[PathBuf],
+    dt: f64,
+    horizon: f64,
+    episodes: u64,
+    log: Option<&Path>,
+    json: bool,
+    style: Style,
+) -> i32 {
+    let Some(first) = runs.first() else {
+        eprintln!("error: no run folder given");
+        return exit::USAGE;
+    };
+    let c = match sim::load(&first.join("spec.ctool"), style) {
         Ok(c) => c,
         Err(code) => return code,
     };
     let program = Arc::new(c.program.clone());
-    let loaded = match run::load_policy(run_dir, Some(&program)) {
-        Ok(l) => l,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return exit::INVALID;
-        }
-    };
-    let cfg = loaded.sidecar.config.clone();
-    let ecfg = env_config(&cfg, &program, dt, horizon);
-    let mut env = match ctool_runtime::Env::new(program.clone(), ecfg.clone()) {
-        Ok(e) => e,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return exit::INVALID;
-        }
-    };
-    let start = std::time::Instant::now();
-    let mut pol = NetPolicy::new(loaded.net.clone(), "ppo");
-    let mut rows: Vec<(String, Vec<f64>)> = Vec::new();
-    let mut ppo = Vec::new();
-    for s in 0..episodes {
-        let stats = if s == 0 && log.is_some() {
-            let path = log.expect("checked");
-            env.set_recording(true);
-            env.reset(s);
-            let f = match std::fs::File::create(path) {
-                Ok(f) => f,
-                Err(e) => {
-                    eprintln!("error: cannot write `{}`: {e}", path.display());
-                    return exit::USAGE;
+    let hash = program.content_hash();
+    let mut loaded = Vec::new();
+    for run_dir in runs {
+        if run_dir != first {
+            match sim::load(&run_dir.join("spec.ctool"), style) {
+                Ok(other) if other.program.content_hash() == hash => {}
+                Ok(_) => {
+                    eprintln!(
+                        "error: `{}` was trained on another program than `{}`; evaluate them separately",
+                        run_dir.display(),
+                        first.display()
+                    );
+                    return exit::INVALID;
                 }
-            };
-            let mut l = EventLog::new(std::io::BufWriter::new(f), &env, "ppo", s).expect("log header");
-            let mut t_before = 0.0;
-            let st = run_episode(&mut env, &mut pol, s, |e, _| {
-                let _ = l.record(e, t_before);
-                t_before = e.time();
-            });
-            let _ = l.finish(&st);
-            env.set_recording(false);
-            st
-        } else {
-            run_episode(&mut env, &mut pol, s, |_, _| {})
+                Err(code) => return code,
+            }
+        }
+        match run::load_policy(run_dir, Some(&program)) {
+            Ok(l) => loaded.push((run_dir.clone(), l)),
+            Err(e) => {
+                eprintln!("error: {e}");
+                return exit::INVALID;
+            }
+        }
+    }
+    let env_of = |cfg: &TrainConfig| ctool_runtime::Env::new(program.clone(), env_config(cfg, &program, dt, horizon));
+    let start = std::time::Instant::now();
+    let mut rows: Vec<(String, Vec<f64>)> = Vec::new();
+    for (k, (run_dir, l)) in loaded.iter().enumerate() {
+        let mut env = match env_of(&l.sidecar.config) {
+            Ok(e) => e,
+            Err(e) => {
+                eprintln!("error: {e}");
+                return exit::INVALID;
+            }
         };
-        ppo.push(stats.upeh);
+        let mut pol = NetPolicy::new(l.net.clone(), "ppo");
+        let mut ppo = Vec::new();
+        for s in 0..episodes {
+            let stats = match log.filter(|_| s == 0 && k == 0) {
+                Some(path) => {
+                    env.set_recording(true);
+                    env.reset(s);
+                    let f = match std::fs::File::create(path) {
+                        Ok(f) => f,
+                        Err(e) => {
+                            eprintln!("error: cannot write `{}`: {e}", path.display());
+                            return exit::USAGE;
+                        }
+                    };
+                    let mut lg = EventLog::new(std::io::BufWriter::new(f), &env, "ppo", s).expect("log header");
+                    let mut t_before = 0.0;
+                    let st = run_episode(&mut env, &mut pol, s, |e, _| {
+                        let _ = lg.record(e, t_before);
+                        t_before = e.time();
+                    });
+                    let _ = lg.finish(&st);
+                    env.set_recording(false);
+                    st
+                }
+                None => run_episode(&mut env, &mut pol, s, |_, _| {}),
+            };
+            ppo.push(stats.upeh);
+        }
+        let name = if loaded.len() == 1 {
+            format!("ppo ({})", l.stem)
+        } else {
+            format!("ppo {} ({})", run_dir.display(), l.stem)
+        };
+        rows.push((name, ppo));
     }
     let wall = start.elapsed().as_secs_f64();
-    rows.push((format!("ppo ({})", loaded.stem), ppo));
+    // Over training seeds: one value per run (its mean over the episodes).
+    let across = (loaded.len() > 1).then(|| {
+        let means: Vec<f64> = rows.iter().map(|(_, v)| mean_ci95(v).0).collect();
+        (format!("ppo, {} runs", loaded.len()), means)
+    });
+    let ecfg = env_config(&loaded[0].1.sidecar.config, &program, dt, horizon);
+    let mut baselines: Vec<(String, Vec<f64>)> = Vec::new();
     for name in ["greedy", "lookahead", "paper-track"] {
         let Some(mut b) = policy::by_name(name, &program, 0) else { continue };
         if name == "paper-track" && program.robots.len() < 3 {
@@ -258,16 +300,18 @@ pub fn eval(run_dir: &Path, dt: f64, horizon: f64, episodes: u64, log: Option<&P
         }
         let mut benv = ctool_runtime::Env::new(program.clone(), ecfg.clone()).expect("same config");
         let v: Vec<f64> = (0..episodes).map(|s| run_episode(&mut benv, b.as_mut(), s, |_, _| {}).upeh).collect();
-        rows.push((name.to_string(), v));
+        baselines.push((name.to_string(), v));
     }
     if json {
-        let out: Vec<serde_json::Value> = rows
-            .iter()
-            .map(|(n, v)| {
-                let (m, ci) = mean_ci95(v);
-                serde_json::json!({"policy": n, "upeh_mean": m, "upeh_ci95": ci, "episodes": v})
-            })
-            .collect();
+        let row = |(n, v): &(String, Vec<f64>)| {
+            let (m, ci) = mean_ci95(v);
+            serde_json::json!({"policy": n, "upeh_mean": m, "upeh_ci95": ci, "episodes": v})
+        };
+        let mut out: Vec<serde_json::Value> = rows.iter().chain(&baselines).map(row).collect();
+        if let Some((n, v)) = &across {
+            let (m, ci) = mean_ci95(v);
+            out.insert(rows.len(), serde_json::json!({"policy": n, "upeh_mean": m, "upeh_ci95": ci, "runs": v}));
+        }
         println!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({"tool": program.tool, "dt": dt, "horizon": horizon,
@@ -275,24 +319,33 @@ pub fn eval(run_dir: &Path, dt: f64, horizon: f64, episodes: u64, log: Option<&P
             .expect("serialisable")
         );
     } else {
+        let what = if loaded.len() == 1 { first.display().to_string() } else { format!("{} runs", loaded.len()) };
         println!(
-            "{}: `{}`, dt {dt} s, horizon {horizon} s, {episodes} episode{} (seeds 0..{}), deterministic policy",
-            run_dir.display(),
+            "{what}: `{}`, dt {dt} s, horizon {horizon} s, {episodes} episode{} (seeds 0..{}), deterministic policy",
             program.tool,
             if episodes == 1 { "" } else { "s" },
             episodes.saturating_sub(1)
         );
+        let width = rows.iter().chain(&baselines).map(|(n, _)| n.chars().count()).max().unwrap_or(20).max(20);
         for (n, v) in &rows {
             let (m, ci) = mean_ci95(v);
-            println!("  {n:<20} {m:6.1} ± {ci:4.1} UPEH");
+            println!("  {n:<width$} {m:6.1} ± {ci:4.1} UPEH");
+        }
+        if let Some((n, v)) = &across {
+            let (m, ci) = mean_ci95(v);
+            println!("  {n:<width$} {m:6.1} ± {ci:4.1} UPEH (95% CI over the runs' means)");
+        }
+        for (n, v) in &baselines {
+            let (m, ci) = mean_ci95(v);
+            println!("  {n:<width$} {m:6.1} ± {ci:4.1} UPEH");
         }
         println!(
-            "  {:<20} {:6.1} wafers/h (bottleneck {})",
+            "  {:<width$} {:6.1} wafers/h (bottleneck {})",
             "ceiling",
             c.ceiling.wafers_per_hour,
             c.ceiling.bottleneck.join(", ")
         );
-        println!("  policy evaluated in {wall:.2} s");
+        println!("  policies evaluated in {wall:.2} s");
     }
     exit::OK
 }

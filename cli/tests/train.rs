@@ -94,6 +94,18 @@ fn interrupted_run_resumes_to_the_same_weights() {
     let out = String::from_utf8_lossy(&st.stdout);
     assert!(out.contains("ppo") && out.contains("greedy") && out.contains("ceiling"), "{out}");
 
+    // Several runs of one program: each, then the mean over the runs.
+    let st = ctoolc()
+        .args(["eval"])
+        .arg(&a)
+        .arg(&b)
+        .args(["--dt", "1", "--horizon", "200", "--episodes", "2"])
+        .output()
+        .unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    let out = String::from_utf8_lossy(&st.stdout);
+    assert!(out.contains("ppo, 2 runs") && out.contains("CI over the runs"), "{out}");
+
     // simulate takes the run folder as a policy.
     let st = ctoolc()
         .args(["simulate"])
@@ -111,5 +123,9 @@ fn interrupted_run_resumes_to_the_same_weights() {
     let st = ctoolc().args(["eval"]).arg(&a).output().unwrap();
     assert!(!st.status.success());
     assert!(String::from_utf8_lossy(&st.stderr).contains("was trained on program"));
+    // ... and so is a mix of runs of different programs.
+    let st = ctoolc().args(["eval"]).arg(&b).arg(&a).output().unwrap();
+    assert!(!st.status.success());
+    assert!(String::from_utf8_lossy(&st.stderr).contains("trained on another program"), "{st:?}");
     let _ = std::fs::remove_dir_all(&d);
 }

@@ -52,17 +52,22 @@ impl Adam {
     /// most `max_norm` (when given). Returns the norm before clipping.
     pub fn step(&mut self, grads: &GradStore, max_norm: Option<f64>) -> Result<f64> {
         let mut gs: Vec<Option<Vec<f32>>> = Vec::with_capacity(self.vars.len());
-        let mut sq = 0.0f64;
         for (_, v) in &self.vars {
             match grads.get(v.as_tensor()) {
-                Some(g) => {
-                    let g = g.flatten_all()?.to_vec1::<f32>()?;
-                    sq += g.iter().map(|&x| (x as f64) * (x as f64)).sum::<f64>();
-                    gs.push(Some(g));
-                }
+                Some(g) => gs.push(Some(g.flatten_all()?.to_vec1::<f32>()?)),
                 None => gs.push(None),
             }
         }
+        self.step_flat(gs, max_norm)
+    }
+
+    /// [`Adam::step`] on flat gradients in the order of `vars` (`None`:
+    /// the parameter has no gradient and is left alone).
+    pub fn step_flat(&mut self, gs: Vec<Option<Vec<f32>>>, max_norm: Option<f64>) -> Result<f64> {
+        if gs.len() != self.vars.len() {
+            candle_core::bail!("{} gradients for {} parameters", gs.len(), self.vars.len())
+        }
+        let sq: f64 = gs.iter().flatten().map(|g| g.iter().map(|&x| (x as f64) * (x as f64)).sum::<f64>()).sum();
         let norm = sq.sqrt();
         let scale = match max_norm {
             Some(mx) if norm > mx => (mx / (norm + 1e-6)) as f32,
@@ -72,18 +77,20 @@ impl Adam {
         let bc1 = (1.0 - self.beta1.powi(self.t as i32)) as f32;
         let bc2 = (1.0 - self.beta2.powi(self.t as i32)) as f32;
         let (b1, b2, eps, lr) = (self.beta1 as f32, self.beta2 as f32, self.eps as f32, self.lr as f32);
+        // Bias corrections folded into the step size and ε (the same update
+        // up to rounding, one division fewer per element).
+        let step = lr * bc2.sqrt() / bc1;
+        let eps_hat = eps * bc2.sqrt();
         for (i, g) in gs.into_iter().enumerate() {
             let Some(g) = g else { continue };
             let var = &self.vars[i].1;
             let mut w = var.as_tensor().flatten_all()?.to_vec1::<f32>()?;
             let (m, v) = (&mut self.m[i], &mut self.v[i]);
-            for k in 0..w.len() {
-                let gk = g[k] * scale;
-                m[k] = b1 * m[k] + (1.0 - b1) * gk;
-                v[k] = b2 * v[k] + (1.0 - b2) * gk * gk;
-                let mhat = m[k] / bc1;
-                let vhat = v[k] / bc2;
-                w[k] -= lr * mhat / (vhat.sqrt() + eps);
+            for (((w, m), v), &g) in w.iter_mut().zip(m.iter_mut()).zip(v.iter_mut()).zip(&g) {
+                let gk = g * scale;
+                *m = b1 * *m + (1.0 - b1) * gk;
+                *v = b2 * *v + (1.0 - b2) * gk * gk;
+                *w -= step * *m / (v.sqrt() + eps_hat);
             }
             let t = Tensor::from_vec(w, var.as_tensor().shape().clone(), var.as_tensor().device())?;
             var.set(&t)?;

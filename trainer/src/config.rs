@@ -27,6 +27,9 @@ pub struct TrainConfig {
     pub n_epochs: usize,
     /// Adam learning rate.
     pub lr: f64,
+    /// Learning-rate schedule: `constant`, or `linear` (from `lr` down to 0
+    /// at `total_steps`, set at the start of every update).
+    pub lr_schedule: String,
     /// Adam ε.
     pub adam_eps: f64,
     /// Discount factor.
@@ -68,8 +71,12 @@ pub struct TrainConfig {
     pub eval_dt: f64,
     /// Evaluation length, s.
     pub eval_horizon: f64,
-    /// Evaluation episodes (seeds 0, 1, ...).
+    /// Evaluation episodes during training (seeds `eval_seed`, `eval_seed + 1`, ...).
     pub eval_episodes: usize,
+    /// First seed of the evaluations during training: apart from the seeds
+    /// 0, 1, ... that `ctoolc eval` reports, so that picking the best
+    /// checkpoint does not select on the reported episodes.
+    pub eval_seed: u64,
     /// Write a checkpoint every this many updates.
     pub checkpoint_every: usize,
     /// Keep this many periodic checkpoints (the best one is kept apart).
@@ -126,6 +133,7 @@ impl Default for TrainConfig {
             batch_size: 256,
             n_epochs: 10,
             lr: 5e-5,
+            lr_schedule: "constant".into(),
             adam_eps: 1e-5,
             gamma: 0.995,
             discount: Discount::Substep,
@@ -147,6 +155,7 @@ impl Default for TrainConfig {
             eval_dt: 0.1,
             eval_horizon: 3600.0,
             eval_episodes: 1,
+            eval_seed: 1000,
             checkpoint_every: 10,
             keep_checkpoints: 3,
             seed: 0,
@@ -159,6 +168,14 @@ impl Default for TrainConfig {
 }
 
 impl TrainConfig {
+    /// The learning rate of the update that starts after `steps` transitions.
+    pub fn lr_at(&self, steps: u64) -> f64 {
+        match self.lr_schedule.as_str() {
+            "linear" => self.lr * (1.0 - steps as f64 / self.total_steps.max(1) as f64).max(0.0),
+            _ => self.lr,
+        }
+    }
+
     /// Reads a TOML file's text (every key optional).
     pub fn from_toml(text: &str) -> Result<Self, String> {
         toml::from_str(text).map_err(|e| e.to_string())
@@ -172,6 +189,9 @@ impl TrainConfig {
             return Err("n_envs, n_steps, batch_size and n_epochs must be >= 1".into());
         }
         pos(self.lr, "lr")?;
+        if !matches!(self.lr_schedule.as_str(), "constant" | "linear") {
+            return Err(format!("lr_schedule must be `constant` or `linear`, not `{}`", self.lr_schedule));
+        }
         pos(self.horizon, "horizon")?;
         if !(0.0..=1.0).contains(&self.gamma) || !(0.0..=1.0).contains(&self.gae_lambda) {
             return Err("gamma and gae_lambda must be in [0, 1]".into());
@@ -186,5 +206,26 @@ impl TrainConfig {
             return Err("hidden needs at least one layer".into());
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::TrainConfig;
+
+    #[test]
+    fn learning_rate_schedules() {
+        let mut c = TrainConfig { lr: 3e-4, total_steps: 1000, ..TrainConfig::default() };
+        assert_eq!(c.lr_at(0), 3e-4);
+        assert_eq!(c.lr_at(999), 3e-4);
+        c.lr_schedule = "linear".into();
+        assert_eq!(c.lr_at(0), 3e-4);
+        assert!((c.lr_at(250) - 2.25e-4).abs() < 1e-12);
+        assert_eq!(c.lr_at(1000), 0.0);
+        assert_eq!(c.lr_at(5000), 0.0);
+        c.lr_schedule = "cosine".into();
+        assert!(c.validate().unwrap_err().contains("lr_schedule"));
+        let t: TrainConfig = TrainConfig::from_toml("lr_schedule = \"linear\"").unwrap();
+        assert_eq!(t.lr_schedule, "linear");
     }
 }

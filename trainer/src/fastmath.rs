@@ -3,14 +3,17 @@
 //! element here and dominated the forward pass; this branch-free version
 //! vectorises and stays within 2e-7 of the exact value.
 
-use candle_core::{bail, CpuStorage, CustomOp1, Layout, Result, Shape, Tensor};
+use candle_core::{bail, CpuStorage, CustomOp1, CustomOp2, Layout, Result, Shape, Tensor};
 
 /// e^x for x in [-87, 88], by range reduction to 2^n · e^r with
 /// |r| <= ln 2 / 2 and a degree-7 Taylor polynomial for e^r.
 #[inline(always)]
 fn exp_approx(x: f32) -> f32 {
     let x = x.clamp(-87.0, 88.0);
-    let n = (x * std::f32::consts::LOG2_E).round();
+    // Round to nearest by the 1.5 * 2^23 trick: `f32::round` calls libm's
+    // `roundf`, which keeps the loop from vectorising.
+    const MAGIC: f32 = 12_582_912.0;
+    let n = (x * std::f32::consts::LOG2_E + MAGIC) - MAGIC;
     // ln 2 split in two parts so that n * ln2_hi is exact.
     let r = (x - n * 0.693_145_75) - n * 1.428_606_8e-6;
     let p = 1.0
@@ -52,9 +55,37 @@ impl CustomOp1 for FastTanh {
     }
 
     fn bwd(&self, _arg: &Tensor, res: &Tensor, grad_res: &Tensor) -> Result<Option<Tensor>> {
-        let d = res.sqr()?.affine(-1.0, 1.0)?;
-        Ok(Some(grad_res.mul(&d)?))
+        // One fused pass instead of sqr, affine and mul (three buffers).
+        Ok(Some(res.contiguous()?.apply_op2_no_bwd(&grad_res.contiguous()?, &TanhGrad)?))
     }
+}
+
+/// `grad * (1 - y²)` for `y = tanh(x)`, in one pass.
+struct TanhGrad;
+
+impl CustomOp2 for TanhGrad {
+    fn name(&self) -> &'static str {
+        "fast-tanh-grad"
+    }
+
+    fn cpu_fwd(&self, y: &CpuStorage, ly: &Layout, g: &CpuStorage, lg: &Layout) -> Result<(CpuStorage, Shape)> {
+        let (CpuStorage::F32(y), CpuStorage::F32(g)) = (y, g) else {
+            bail!("fast-tanh-grad is only implemented for f32")
+        };
+        let (Some((ya, yb)), Some((ga, gb))) = (ly.contiguous_offsets(), lg.contiguous_offsets()) else {
+            bail!("fast-tanh-grad needs contiguous tensors")
+        };
+        if ly.shape() != lg.shape() {
+            bail!("fast-tanh-grad: shapes {:?} and {:?} differ", ly.shape(), lg.shape())
+        }
+        let out: Vec<f32> = y[ya..yb].iter().zip(&g[ga..gb]).map(|(&y, &g)| g * (1.0 - y * y)).collect();
+        Ok((CpuStorage::F32(out), ly.shape().clone()))
+    }
+}
+
+/// `g * (1 - y²)`: the gradient through `y = tanh(x)`, one pass, not differentiable.
+pub fn tanh_grad(y: &Tensor, g: &Tensor) -> Result<Tensor> {
+    y.contiguous()?.apply_op2_no_bwd(&g.contiguous()?, &TanhGrad)
 }
 
 /// Fast tanh of a tensor (f32, CPU), differentiable.
@@ -77,5 +108,25 @@ mod tests {
         assert_eq!(super::tanh(0.0), 0.0);
         assert_eq!(super::tanh(100.0), 1.0);
         assert_eq!(super::tanh(-100.0), -1.0);
+    }
+
+    #[test]
+    fn gradient_matches_candle_tanh() {
+        use candle_core::{Device, Tensor, Var};
+        let dev = Device::Cpu;
+        let xs: Vec<f32> = (0..64).map(|i| (i as f32 - 32.0) * 0.11).collect();
+        let w: Vec<f32> = (0..64).map(|i| ((i * 7) % 13) as f32 * 0.3 - 1.5).collect();
+        let w = Tensor::from_vec(w, (8, 8), &dev).unwrap();
+        let grad_of = |fast: bool| {
+            let x = Var::from_tensor(&Tensor::from_vec(xs.clone(), (8, 8), &dev).unwrap()).unwrap();
+            let y = if fast { super::tanh_tensor(x.as_tensor()).unwrap() } else { x.as_tensor().tanh().unwrap() };
+            // A non-uniform upstream gradient through a matmul.
+            let loss = y.matmul(&w).unwrap().sqr().unwrap().sum_all().unwrap();
+            let g = loss.backward().unwrap();
+            g.get(x.as_tensor()).unwrap().flatten_all().unwrap().to_vec1::<f32>().unwrap()
+        };
+        for (a, b) in grad_of(true).iter().zip(grad_of(false)) {
+            assert!((a - b).abs() < 1e-5 * (1.0 + b.abs()), "{a} vs {b}");
+        }
     }
 }

@@ -27,6 +27,7 @@ pub mod buffer;
 pub mod checkpoint;
 pub mod config;
 pub mod fastmath;
+pub mod grad;
 pub mod net;
 pub mod ppo;
 pub mod rng;

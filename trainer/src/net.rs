@@ -183,6 +183,26 @@ impl ActorCritic {
     }
 }
 
+impl ActorCritic {
+    /// Masked log-probabilities (`[batch * actions]`, −∞ where masked) and
+    /// values of a batch of observations, without autograd: what rollouts
+    /// use, computed exactly as the update recomputes them.
+    pub fn infer(&self, obs: &Tensor, masks: &[bool]) -> Result<(Vec<f32>, Vec<f32>)> {
+        let cache = self.forward_cached(obs)?;
+        let mut logp = cache.logits()?;
+        let values = cache.values()?;
+        let b = values.len();
+        let na = logp.len() / b.max(1);
+        let mut p = vec![0.0f32; na];
+        let mut row = vec![0.0f32; na];
+        for (z, m) in logp.chunks_exact_mut(na).zip(masks.chunks_exact(na)) {
+            crate::grad::masked_log_softmax_row(z, m, &mut row, &mut p);
+            z.copy_from_slice(&row);
+        }
+        Ok((logp, values))
+    }
+}
+
 /// Log-softmax of `logits + mask_bias` over the last dimension.
 pub fn masked_log_softmax(logits: &Tensor, mask_bias: &Tensor) -> Result<Tensor> {
     candle_nn::ops::log_softmax(&logits.broadcast_add(mask_bias)?, D::Minus1)

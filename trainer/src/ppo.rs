@@ -4,9 +4,10 @@
 use crate::adam::Adam;
 use crate::buffer::{gae, Buffer};
 use crate::config::{Discount, TrainConfig};
+use crate::grad::{self, Minibatch};
 use crate::net::{self, ActorCritic};
 use crate::rng::Rng;
-use candle_core::{DType, Device, Tensor};
+use candle_core::{Device, Tensor};
 use ctool_compiler::model::{Command, RewardWeights};
 use ctool_compiler::Program;
 use ctool_runtime::{Env, EnvConfig, EnvSnapshot, ObsKind, RngMode};
@@ -101,6 +102,59 @@ pub struct TrainerState {
     pub best_upeh: Option<f64>,
     /// Wall seconds of earlier sessions.
     pub wall_s: f64,
+}
+
+/// The rows of one minibatch, gathered from the rollout buffer into
+/// reused vectors.
+struct MinibatchRows {
+    obs: Vec<f32>,
+    masks: Vec<bool>,
+    actions: Vec<u32>,
+    old_logp: Vec<f32>,
+    adv: Vec<f32>,
+    returns: Vec<f32>,
+}
+
+impl MinibatchRows {
+    fn with_capacity(b: usize, l: usize, na: usize) -> Self {
+        MinibatchRows {
+            obs: Vec::with_capacity(b * l),
+            masks: Vec::with_capacity(b * na),
+            actions: Vec::with_capacity(b),
+            old_logp: Vec::with_capacity(b),
+            adv: Vec::with_capacity(b),
+            returns: Vec::with_capacity(b),
+        }
+    }
+
+    fn gather(&mut self, buf: &Buffer, adv: &[f32], ret: &[f32], rows: &[u32], l: usize, na: usize) {
+        self.obs.clear();
+        self.masks.clear();
+        self.actions.clear();
+        self.old_logp.clear();
+        self.adv.clear();
+        self.returns.clear();
+        for &k in rows {
+            let k = k as usize;
+            self.obs.extend_from_slice(&buf.obs[k * l..(k + 1) * l]);
+            self.masks.extend_from_slice(&buf.masks[k * na..(k + 1) * na]);
+            self.actions.push(buf.actions[k]);
+            self.old_logp.push(buf.logp[k]);
+            self.adv.push(adv[k]);
+            self.returns.push(ret[k]);
+        }
+    }
+}
+
+/// Normalises advantages to mean 0 and (sample) standard deviation 1.
+pub fn normalise(a: &mut [f32]) {
+    let n = a.len() as f32;
+    let mean = a.iter().sum::<f32>() / n;
+    let var = a.iter().map(|x| (x - mean) * (x - mean)).sum::<f32>() / (n - 1.0);
+    let sd = var.sqrt() + 1e-8;
+    for x in a.iter_mut() {
+        *x = (*x - mean) / sd;
+    }
 }
 
 /// The seed of episode `k` of env `i`.
@@ -211,6 +265,12 @@ impl Trainer {
             t.skip_forced_at_start(i);
         }
         Ok(t)
+    }
+
+    /// Wall seconds spent in rollouts and updates so far (earlier sessions
+    /// of a resumed run included; evaluations and checkpoints excluded).
+    pub fn wall_s(&self) -> f64 {
+        self.wall_before
     }
 
     /// The device (CPU).
@@ -330,11 +390,7 @@ impl Trainer {
                 }
                 masks[i * na..(i + 1) * na].copy_from_slice(e.mask());
             }
-            let x = self.obs_tensor(&obs)?;
-            let bias = net::mask_bias(&masks, na, &self.dev)?;
-            let f = self.net.forward(&x, &bias)?;
-            let logp = f.logp.flatten_all()?.to_vec1::<f32>()?;
-            let values = f.value.to_vec1::<f32>()?;
+            let (logp, values) = self.net.infer(&self.obs_tensor(&obs)?, &masks)?;
             net::sample(&logp, &masks, na, &mut self.rng, &mut actions);
             for i in 0..n {
                 let a = actions[i];
@@ -404,54 +460,36 @@ impl Trainer {
         }
         let (adv, ret) = gae(&self.buf, n, &last_values, self.cfg.gae_lambda as f32);
 
+        self.opt.lr = self.cfg.lr_at(steps0);
         let total = self.buf.len();
-        let all_obs = Tensor::from_slice(&self.buf.obs, (total, l), &self.dev)?;
-        let all_bias = net::mask_bias(&self.buf.masks, na, &self.dev)?;
-        let all_act = Tensor::from_vec(self.buf.actions.clone(), total, &self.dev)?;
-        let all_logp = Tensor::from_slice(&self.buf.logp, total, &self.dev)?;
-        let all_adv = Tensor::from_slice(&adv, total, &self.dev)?;
-        let all_ret = Tensor::from_slice(&ret, total, &self.dev)?;
         let mut idx: Vec<u32> = (0..total as u32).collect();
         let (mut pl, mut vl, mut ent, mut kl, mut cf, mut nb) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
-        let clip = self.cfg.clip;
+        let clip = self.cfg.clip as f32;
+        let bs = self.cfg.batch_size;
+        let mut mb = MinibatchRows::with_capacity(bs, l, na);
         for _ in 0..self.cfg.n_epochs {
             self.rng.shuffle(&mut idx);
-            for chunk in idx.chunks(self.cfg.batch_size) {
-                let ix = Tensor::from_slice(chunk, chunk.len(), &self.dev)?;
-                let obs = all_obs.index_select(&ix, 0)?;
-                let bias = all_bias.index_select(&ix, 0)?;
-                let act = all_act.index_select(&ix, 0)?;
-                let old = all_logp.index_select(&ix, 0)?;
-                let mut a = all_adv.index_select(&ix, 0)?;
-                let r = all_ret.index_select(&ix, 0)?;
+            for chunk in idx.chunks(bs) {
+                mb.gather(&self.buf, &adv, &ret, chunk, l, na);
                 if self.cfg.norm_adv && chunk.len() > 1 {
-                    let mean = a.mean_all()?;
-                    let c = a.broadcast_sub(&mean)?;
-                    let std = (c.sqr()?.sum_all()? / (chunk.len() - 1) as f64)?.sqrt()?;
-                    a = c.broadcast_div(&(std + 1e-8)?)?;
+                    normalise(&mut mb.adv);
                 }
-                let f = self.net.forward(&obs, &bias)?;
-                let logp_a = f.logp.gather(&act.unsqueeze(1)?, 1)?.squeeze(1)?;
-                let log_ratio = (&logp_a - &old)?;
-                let ratio = log_ratio.exp()?;
-                let s1 = (&ratio * &a)?;
-                let s2 = (ratio.clamp(1.0 - clip, 1.0 + clip)? * &a)?;
-                let policy_loss = s1.minimum(&s2)?.mean_all()?.neg()?;
-                let value_loss = (&f.value - &r)?.sqr()?.mean_all()?;
-                let entropy = net::entropy(&f.logp)?.mean_all()?;
-                let mut loss = (&policy_loss + (&value_loss * self.cfg.vf_coef)?)?;
-                if self.cfg.ent_coef != 0.0 {
-                    loss = (loss - (&entropy * self.cfg.ent_coef)?)?;
-                }
-                let grads = loss.backward()?;
-                self.opt.step(&grads, Some(self.cfg.max_grad_norm))?;
-                let approx_kl = ((&ratio - 1.0)? - &log_ratio)?.mean_all()?;
-                let clipped = (ratio - 1.0)?.abs()?.gt(clip)?.to_dtype(DType::F32)?.mean_all()?;
-                pl += policy_loss.to_scalar::<f32>()? as f64;
-                vl += value_loss.to_scalar::<f32>()? as f64;
-                ent += entropy.to_scalar::<f32>()? as f64;
-                kl += approx_kl.to_scalar::<f32>()? as f64;
-                cf += clipped.to_scalar::<f32>()? as f64;
+                let batch = Minibatch {
+                    obs: &mb.obs,
+                    masks: &mb.masks,
+                    actions: &mb.actions,
+                    old_logp: &mb.old_logp,
+                    adv: &mb.adv,
+                    returns: &mb.returns,
+                };
+                let (grads, st) =
+                    grad::ppo_grads(&self.net, &batch, clip, self.cfg.ent_coef as f32, self.cfg.vf_coef as f32)?;
+                self.opt.step_flat(grads.into_iter().map(Some).collect(), Some(self.cfg.max_grad_norm))?;
+                pl += st.policy_loss;
+                vl += st.value_loss;
+                ent += st.entropy;
+                kl += st.approx_kl;
+                cf += st.clip_frac;
                 nb += 1.0;
             }
         }
@@ -532,34 +570,32 @@ impl Trainer {
             rets.extend(ep_rets);
         }
         let n = acts.len();
-        let all_obs = Tensor::from_slice(&obs, (n, l), &self.dev)?;
-        let all_bias = net::mask_bias(&masks, na, &self.dev)?;
-        let all_act = Tensor::from_vec(acts, n, &self.dev)?;
-        let all_ret = Tensor::from_vec(rets, n, &self.dev)?;
         let saved_lr = self.opt.lr;
         self.opt.lr = lr;
         let mut idx: Vec<u32> = (0..n as u32).collect();
         let mut acc = 0.0;
+        let (mut o, mut m, mut a, mut r) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
         for _ in 0..epochs {
             self.rng.shuffle(&mut idx);
-            let (mut hits, mut seen) = (0.0, 0.0);
+            let (mut hits, mut seen) = (0usize, 0usize);
             for chunk in idx.chunks(self.cfg.batch_size) {
-                let ix = Tensor::from_slice(chunk, chunk.len(), &self.dev)?;
-                let obs = all_obs.index_select(&ix, 0)?;
-                let bias = all_bias.index_select(&ix, 0)?;
-                let act = all_act.index_select(&ix, 0)?;
-                let ret = all_ret.index_select(&ix, 0)?;
-                let f = self.net.forward(&obs, &bias)?;
-                let nll = f.logp.gather(&act.unsqueeze(1)?, 1)?.squeeze(1)?.mean_all()?.neg()?;
-                let vl = (&f.value - &ret)?.sqr()?.mean_all()?;
-                let loss = (&nll + (&vl * self.cfg.vf_coef)?)?;
-                let grads = loss.backward()?;
-                self.opt.step(&grads, Some(self.cfg.max_grad_norm))?;
-                let pred = f.logp.argmax(1)?.to_dtype(DType::U32)?;
-                hits += pred.eq(&act)?.to_dtype(DType::F32)?.sum_all()?.to_scalar::<f32>()? as f64;
-                seen += chunk.len() as f64;
+                o.clear();
+                m.clear();
+                a.clear();
+                r.clear();
+                for &k in chunk {
+                    let k = k as usize;
+                    o.extend_from_slice(&obs[k * l..(k + 1) * l]);
+                    m.extend_from_slice(&masks[k * na..(k + 1) * na]);
+                    a.push(acts[k]);
+                    r.push(rets[k]);
+                }
+                let (grads, h) = grad::clone_grads(&self.net, &o, &m, &a, &r, self.cfg.vf_coef as f32)?;
+                self.opt.step_flat(grads.into_iter().map(Some).collect(), Some(self.cfg.max_grad_norm))?;
+                hits += h;
+                seen += chunk.len();
             }
-            acc = hits / seen;
+            acc = hits as f64 / seen.max(1) as f64;
         }
         self.opt.lr = saved_lr;
         // Fresh moments for PPO: the cloning steps used another learning rate.
@@ -618,7 +654,7 @@ impl ctool_runtime::Policy for NetPolicy {
 }
 
 /// Evaluates a network deterministically: `episodes` episodes at `dt` and
-/// `horizon`, seeds 0, 1, ...
+/// `horizon`, seeds `first_seed`, `first_seed + 1`, ...
 pub fn evaluate(
     net: &ActorCritic,
     program: &Arc<Program>,
@@ -626,11 +662,14 @@ pub fn evaluate(
     dt: f64,
     horizon: f64,
     episodes: usize,
+    first_seed: u64,
 ) -> Result<Vec<ctool_runtime::eval::EpisodeStats>, TrainError> {
     let ecfg = env_config(cfg, program, dt, horizon);
     let mut env = Env::new(program.clone(), ecfg).map_err(|e| TrainError::Config(e.to_string()))?;
     let mut pol = NetPolicy::new(net.clone(), "ppo");
-    Ok((0..episodes as u64).map(|s| ctool_runtime::eval::run_episode(&mut env, &mut pol, s, |_, _| {})).collect())
+    Ok((0..episodes as u64)
+        .map(|k| ctool_runtime::eval::run_episode(&mut env, &mut pol, first_seed + k, |_, _| {}))
+        .collect())
 }
 
 /// The softmax probabilities of the masked distribution for one observation

@@ -152,7 +152,7 @@ pub fn train(
             .map_err(|e| io(e, out))?;
         std::fs::write(out.join("metrics.csv"), format!("{METRICS_HEADER}\n")).map_err(|e| io(e, out))?;
         std::fs::write(out.join("metrics.jsonl"), "").map_err(|e| io(e, out))?;
-        std::fs::write(out.join("eval.csv"), "step,upeh,wafers\n").map_err(|e| io(e, out))?;
+        std::fs::write(out.join("eval.csv"), "step,upeh,wafers,wall_s\n").map_err(|e| io(e, out))?;
         let mut t = Trainer::new(program.clone(), cfg.clone())?;
         if !cfg.pretrain.is_empty() {
             let acc = t.pretrain(&cfg.pretrain, cfg.pretrain_decisions, cfg.pretrain_epochs, cfg.pretrain_lr)?;
@@ -164,10 +164,18 @@ pub fn train(
                 100.0 * acc
             )));
             if cfg.eval_every > 0 {
-                let eps = evaluate(&t.net, &t.program, &cfg, cfg.eval_dt, cfg.eval_horizon, cfg.eval_episodes.max(1))?;
+                let eps = evaluate(
+                    &t.net,
+                    &t.program,
+                    &cfg,
+                    cfg.eval_dt,
+                    cfg.eval_horizon,
+                    cfg.eval_episodes.max(1),
+                    cfg.eval_seed,
+                )?;
                 let upeh = eps.iter().map(|e| e.upeh).sum::<f64>() / eps.len() as f64;
                 let wafers = eps.iter().map(|e| e.wafers as f64).sum::<f64>() / eps.len() as f64;
-                std::fs::write(out.join("eval.csv"), format!("step,upeh,wafers\n0,{upeh},{wafers}\n"))
+                std::fs::write(out.join("eval.csv"), format!("step,upeh,wafers,wall_s\n0,{upeh},{wafers},0\n"))
                     .map_err(|e| io(e, out))?;
                 t.best_upeh = Some(upeh);
                 checkpoint::save(out, "best", &t.net, None, &t.program, &cfg, None, Some(upeh))?;
@@ -216,10 +224,11 @@ pub fn train(
                 cfg.eval_dt,
                 cfg.eval_horizon,
                 cfg.eval_episodes.max(1),
+                cfg.eval_seed,
             )?;
             let upeh = eps.iter().map(|e| e.upeh).sum::<f64>() / eps.len() as f64;
             let wafers = eps.iter().map(|e| e.wafers as f64).sum::<f64>() / eps.len() as f64;
-            writeln!(evalcsv, "{},{},{}", trainer.steps, upeh, wafers).map_err(|e| io(e, out))?;
+            writeln!(evalcsv, "{},{},{},{}", trainer.steps, upeh, wafers, trainer.wall_s()).map_err(|e| io(e, out))?;
             evalcsv.flush().map_err(|e| io(e, out))?;
             let best = trainer.best_upeh.is_none_or(|b| upeh > b);
             if best {

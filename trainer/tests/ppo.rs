@@ -102,7 +102,7 @@ fn log_prob_and_entropy_by_hand() {
 fn ppo_learns_to_beat_random_on_a_tiny_tool() {
     let p = tiny();
     let cfg = TrainConfig { total_steps: 256 * 12, ..small_cfg() };
-    let before = evaluate(&Trainer::new(p.clone(), cfg.clone()).unwrap().net, &p, &cfg, 1.0, 200.0, 3).unwrap();
+    let before = evaluate(&Trainer::new(p.clone(), cfg.clone()).unwrap().net, &p, &cfg, 1.0, 200.0, 3, 0).unwrap();
     let mut random = 0.0;
     {
         let mut env = ctool_runtime::Env::new(p.clone(), ctool_trainer::ppo::env_config(&cfg, &p, 1.0, 200.0)).unwrap();
@@ -116,7 +116,7 @@ fn ppo_learns_to_beat_random_on_a_tiny_tool() {
     while t.steps < cfg.total_steps {
         t.update(&stop).unwrap().unwrap();
     }
-    let after = evaluate(&t.net, &p, &cfg, 1.0, 200.0, 3).unwrap();
+    let after = evaluate(&t.net, &p, &cfg, 1.0, 200.0, 3, 0).unwrap();
     let w = |v: &[ctool_runtime::eval::EpisodeStats]| v.iter().map(|e| e.wafers as f64).sum::<f64>() / v.len() as f64;
     assert!(w(&after) > random + 2.0, "trained {} vs random {random} (untrained {})", w(&after), w(&before));
 }
