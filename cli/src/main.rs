@@ -207,6 +207,12 @@ enum Cmd {
         /// Behaviour cloning of a baseline before PPO (greedy, paper-track, none).
         #[arg(long)]
         pretrain: Option<String>,
+        /// Start from the best policy of another run folder (fine-tuning).
+        #[arg(long)]
+        init: Option<PathBuf>,
+        /// Training time step, s (the paper trains at 1 s).
+        #[arg(long)]
+        dt: Option<f64>,
         /// Threads for the tensor kernels. One is fastest for these small
         /// networks (candle's per-call thread hand-off costs more than it
         /// saves) and lets two runs share a 2-core machine.
@@ -397,6 +403,8 @@ fn main() -> ExitCode {
             discount,
             ent_coef,
             pretrain,
+            init,
+            dt,
             threads,
         } => {
             tune_for_training(threads);
@@ -411,6 +419,8 @@ fn main() -> ExitCode {
                 discount,
                 ent_coef,
                 pretrain,
+                init: init.map(|p| p.display().to_string()),
+                dt,
             };
             ctoolc::train::train(&spec, &out, config.as_deref(), &ov, resume, style)
         }

@@ -37,6 +37,10 @@ pub struct Overrides {
     pub ent_coef: Option<f64>,
     /// Behaviour cloning teacher.
     pub pretrain: Option<String>,
+    /// A run folder to start from.
+    pub init: Option<String>,
+    /// Training time step, s.
+    pub dt: Option<f64>,
 }
 
 static STOP: AtomicBool = AtomicBool::new(false);
@@ -99,6 +103,12 @@ pub fn train(spec: &Path, out: &Path, config: Option<&Path>, ov: &Overrides, res
     }
     if let Some(t) = &ov.pretrain {
         cfg.pretrain = if t == "none" { String::new() } else { t.clone() };
+    }
+    if let Some(i) = &ov.init {
+        cfg.init = i.clone();
+    }
+    if let Some(d) = ov.dt {
+        cfg.dt = d;
     }
     if let Some(d) = &ov.discount {
         cfg.discount = match d.as_str() {

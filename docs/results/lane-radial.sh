@@ -1,15 +1,30 @@
 #!/usr/bin/env bash
-# The radial runs of docs/results.md, one after another (one core).
+# The radial training runs of docs/results.md, one after another (one core
+# each; run beside lane-track.sh on a 2-core machine). Every run folder goes
+# under runs/; a finished run (its log has a `done:` line) is not redone.
 set -u
 C=./target/release/ctoolc
-run() { local out=$1; shift; grep -q "^done:" "$out.log" 2>/dev/null && return; rm -rf "$out"; "$C" train "$@" --out "$out" > "$out.log" 2>&1; }
-mkdir -p runs/main runs/abl runs/cmp
-for s in 2 3 4 5; do run runs/main/radial-s$s examples/radial.ctool --config examples/train/ppo.toml --seed $s; done
+run() {
+  local out=$1; shift
+  grep -q "^done:" "$out.log" 2>/dev/null && return
+  rm -rf "$out"; mkdir -p "$(dirname "$out")"
+  "$C" train "$@" --out "$out" > "$out.log" 2>&1
+}
+R=examples/radial.ctool
+P=examples/train/ppo.toml
+# Table IX: ctool's recipe, five training seeds.
+for s in 1 2 3 4 5; do run runs/radial/ppo-s$s $R --config $P --seed $s; done
+# Table X: the reward terms, three seeds each (both terms = the runs above).
 for s in 1 2 3; do
-  run runs/abl/completion-s$s examples/radial.ctool --config docs/results/configs/completion-only.toml --seed $s
-  run runs/abl/progress-s$s examples/radial.ctool --config docs/results/configs/progress-only.toml --seed $s
+  run runs/radial/completion-s$s $R --config docs/results/configs/completion-only.toml --seed $s
+  run runs/radial/progress-s$s $R --config docs/results/configs/progress-only.toml --seed $s
 done
+# Design choices, two seeds each: forced decisions stored; the reference
+# observation layout; the paper's exact Table VIII (lr 5e-5, reference layout).
 for s in 1 2; do
-  run runs/cmp/noskip-s$s examples/radial.ctool --config examples/train/ppo.toml --skip-forced false --seed $s
-  run runs/cmp/refobs-s$s examples/radial.ctool --config examples/train/ppo.toml --obs reference --seed $s
+  run runs/radial/noskip-s$s $R --config $P --skip-forced false --seed $s
+  run runs/radial/refobs-s$s $R --config $P --obs reference --seed $s
+  run runs/radial/paper-s$s $R --steps 600000 --eval-every 5 --seed $s
 done
+# The reference's own deadlock patterns (the tool can deadlock: docs/analysis.md).
+run runs/radial/refpatterns-s1 tests/fixtures/deadlock/radial-reference.ctool --config $P --seed 1

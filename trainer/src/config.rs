@@ -83,6 +83,10 @@ pub struct TrainConfig {
     pub keep_checkpoints: usize,
     /// Seed of everything (initialisation, sampling, environments).
     pub seed: u64,
+    /// Start from the policy of another run folder (its best weights) instead
+    /// of a random initialisation: fine-tuning, e.g. at another time step.
+    /// The run must be of the same program, layout and network shape.
+    pub init: String,
     /// Behaviour cloning before PPO: the baseline to imitate (`greedy`,
     /// `paper-track`), or empty for none.
     pub pretrain: String,
@@ -159,6 +163,7 @@ impl Default for TrainConfig {
             checkpoint_every: 10,
             keep_checkpoints: 3,
             seed: 0,
+            init: String::new(),
             pretrain: String::new(),
             pretrain_decisions: 100_000,
             pretrain_epochs: 8,

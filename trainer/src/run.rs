@@ -154,6 +154,29 @@ pub fn train(
         std::fs::write(out.join("metrics.jsonl"), "").map_err(|e| io(e, out))?;
         std::fs::write(out.join("eval.csv"), "step,upeh,wafers,wall_s\n").map_err(|e| io(e, out))?;
         let mut t = Trainer::new(program.clone(), cfg.clone())?;
+        if !cfg.init.is_empty() {
+            let from = Path::new(&cfg.init);
+            let l = load_policy(from, Some(&program))?;
+            if l.sidecar.config.obs != cfg.obs
+                || l.sidecar.config.hidden != cfg.hidden
+                || l.sidecar.config.shared != cfg.shared
+            {
+                return Err(TrainError::Config(format!(
+                    "`init`: `{}` was trained with obs `{}`, hidden {:?}, shared {}; this run has obs `{}`, hidden {:?}, shared {}",
+                    from.display(),
+                    l.sidecar.config.obs,
+                    l.sidecar.config.hidden,
+                    l.sidecar.config.shared,
+                    cfg.obs,
+                    cfg.hidden,
+                    cfg.shared
+                )));
+            }
+            for ((_, dst), (_, src)) in t.net.named_vars().iter().zip(l.net.named_vars()) {
+                dst.set(src.as_tensor())?;
+            }
+            on(Progress::Warning(&format!("starting from the policy of `{}` ({})", from.display(), l.stem)));
+        }
         if !cfg.pretrain.is_empty() {
             let acc = t.pretrain(&cfg.pretrain, cfg.pretrain_decisions, cfg.pretrain_epochs, cfg.pretrain_lr)?;
             on(Progress::Warning(&format!(
