@@ -88,12 +88,10 @@ pub struct Trained {
     pub env: Option<EnvConfig>,
 }
 
-/// HOOK(trainer): the trained policy of a run directory.
-///
-/// Returns `Ok(None)` while no policy loader is plugged in. The trainer fills
-/// this in (e.g. `ctool_trainer::run::load_policy(run_dir, Some(program))`,
-/// wrapped in its deterministic `NetPolicy`, with the env config it trained
-/// under); the report then evaluates it with [`evaluate_with`] under the same
+/// The trained policy of a run folder: its best weights (or newest
+/// checkpoint) as the deterministic `NetPolicy`, with the environment
+/// configuration it was trained under; `Ok(None)` when the folder holds no
+/// policy. The report evaluates it with [`evaluate_with`] under the same
 /// seeds and settings as the baselines, adds it to the evaluation table and
 /// draws its Gantt chart next to `greedy`'s.
 pub fn trained_policy(run_dir: &Path, program: &Arc<Program>) -> Result<Option<Trained>, String> {
@@ -366,7 +364,7 @@ pub fn build_report(
     let _ = writeln!(body, "<tr><td>ceiling</td><td class=\"t\">compiler bound</td><td>–</td><td><b>{ceiling:.1}</b></td><td>100 %</td><td>–</td><td>–</td></tr>");
     body.push_str("</table>\n");
     if trained_eval.is_none() {
-        body.push_str("<p class=\"note\"><b>Trained policy: not evaluated here.</b> The trainer's policy loader is not plugged in yet (<code>ctoolc::report::trained_policy</code>, marked HOOK(trainer)); the table shows the trainer's own <code>eval.csv</code> when present.</p>\n");
+        body.push_str("<p class=\"note\"><b>Trained policy: not evaluated here.</b> The run folder holds no policy yet (no <code>best.json</code>, no checkpoint); the table shows the run's own <code>eval.csv</code> when present.</p>\n");
     }
 
     // Training curves.
@@ -406,8 +404,7 @@ pub fn build_report(
             ));
         }
         None => {
-            // HOOK(trainer): the trained policy's chart goes here.
-            body.push_str("<div style=\"border:2px dashed #999;padding:24px;color:#555\"><b>Trained policy</b>: its Gantt chart goes here once <code>ctoolc::report::trained_policy</code> returns a policy.</div>\n");
+            body.push_str("<div style=\"border:2px dashed #999;padding:24px;color:#555\"><b>Trained policy</b>: the run folder holds no policy yet, so there is no chart.</div>\n");
         }
     }
     body.push_str("</div>\n<div>\n");

@@ -241,7 +241,7 @@ fn report_of_a_run_folder() {
         "eval.csv, last evaluation",
         "Training curves: demo",
         "id=\"gantt-greedy\"",
-        "HOOK(trainer)",
+        "holds no policy yet",
     ] {
         assert!(page.contains(needle), "the report lacks {needle:?}");
     }

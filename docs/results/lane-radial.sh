@@ -19,12 +19,11 @@ for s in 1 2 3; do
   run runs/radial/completion-s$s $R --config docs/results/configs/completion-only.toml --seed $s
   run runs/radial/progress-s$s $R --config docs/results/configs/progress-only.toml --seed $s
 done
-# Design choices, two seeds each: forced decisions stored; the reference
-# observation layout; the paper's exact Table VIII (lr 5e-5, reference layout).
-for s in 1 2; do
-  run runs/radial/noskip-s$s $R --config $P --skip-forced false --seed $s
-  run runs/radial/refobs-s$s $R --config $P --obs reference --seed $s
-  run runs/radial/paper-s$s $R --steps 600000 --eval-every 5 --seed $s
-done
+# Design choices, one seed each: forced decisions stored; the reference
+# observation layout; the paper's Table VIII as it is (lr 5e-5 constant,
+# reference layout; 800,000 of its 3,000,000 transitions).
+run runs/radial/noskip-s1 $R --config $P --skip-forced false --seed 1
+run runs/radial/refobs-s1 $R --config $P --obs reference --seed 1
+run runs/radial/paper-s1 $R --steps 800000 --eval-every 5 --seed 1
 # The reference's own deadlock patterns (the tool can deadlock: docs/analysis.md).
 run runs/radial/refpatterns-s1 tests/fixtures/deadlock/radial-reference.ctool --config $P --seed 1

@@ -10,6 +10,6 @@ run() {
 }
 P=examples/train/ppo.toml
 for s in 1 2 3; do
-  run runs/track/ppo-s$s examples/track.ctool --config $P --steps 600000 --eval-every 10 --seed $s
-  run runs/track-paper/ppo-s$s examples/track-paper.ctool --config $P --steps 600000 --eval-every 10 --seed $s
+  run runs/track/ppo-s$s examples/track.ctool --config $P --steps 1000000 --eval-every 10 --seed $s
+  run runs/track-paper/ppo-s$s examples/track-paper.ctool --config $P --steps 1000000 --eval-every 10 --seed $s
 done
