@@ -3,13 +3,7 @@
 # each; run beside lane-track.sh on a 2-core machine). Every run folder goes
 # under runs/; a finished run (its log has a `done:` line) is not redone.
 set -u
-C=./target/release/ctoolc
-run() {
-  local out=$1; shift
-  grep -q "^done:" "$out.log" 2>/dev/null && return
-  rm -rf "$out"; mkdir -p "$(dirname "$out")"
-  "$C" train "$@" --out "$out" > "$out.log" 2>&1
-}
+. "$(dirname "$0")/lib.sh"
 R=examples/radial.ctool
 P=examples/train/ppo.toml
 # Table IX: ctool's recipe, five training seeds.

@@ -279,6 +279,40 @@ pub fn row_logit_grad(
     }
 }
 
+/// The forward pass of a minibatch and the buffers its loss head fills.
+struct Head {
+    cache: NetCache,
+    logits: Vec<f32>,
+    values: Vec<f32>,
+    na: usize,
+    inv_b: f32,
+    logp: Vec<f32>,
+    p: Vec<f32>,
+    d_logits: Vec<f32>,
+    d_values: Vec<f32>,
+}
+
+impl Head {
+    fn new(net: &ActorCritic, obs: &[f32], b: usize) -> Result<Head> {
+        let x = Tensor::from_slice(obs, (b, obs.len() / b.max(1)), &candle_core::Device::Cpu)?;
+        let cache = net.forward_cached(&x)?;
+        let logits = cache.logits()?;
+        let values = cache.values()?;
+        let na = logits.len() / b.max(1);
+        Ok(Head {
+            cache,
+            logits,
+            values,
+            na,
+            inv_b: 1.0 / b as f32,
+            logp: vec![0.0; na],
+            p: vec![0.0; na],
+            d_logits: vec![0.0; b * na],
+            d_values: vec![0.0; b],
+        })
+    }
+}
+
 /// One PPO minibatch, row-major.
 pub struct Minibatch<'a> {
     /// Observations `[batch, obs]`.
@@ -320,16 +354,8 @@ pub fn ppo_grads(
     vf_coef: f32,
 ) -> Result<(Vec<Vec<f32>>, LossStats)> {
     let b = mb.actions.len();
-    let dev = candle_core::Device::Cpu;
-    let obs = Tensor::from_slice(mb.obs, (b, mb.obs.len() / b.max(1)), &dev)?;
-    let cache = net.forward_cached(&obs)?;
-    let logits = cache.logits()?;
-    let values = cache.values()?;
-    let na = logits.len() / b.max(1);
-    let inv_b = 1.0 / b as f32;
-    let (mut logp, mut p) = (vec![0.0f32; na], vec![0.0f32; na]);
-    let mut d_logits = vec![0.0f32; b * na];
-    let mut d_values = vec![0.0f32; b];
+    let Head { cache, logits, values, na, inv_b, mut logp, mut p, mut d_logits, mut d_values } =
+        Head::new(net, mb.obs, b)?;
     let mut st = LossStats::default();
     for i in 0..b {
         let (z, m) = (&logits[i * na..(i + 1) * na], &mb.masks[i * na..(i + 1) * na]);
@@ -377,16 +403,8 @@ pub fn clone_grads(
     vf_coef: f32,
 ) -> Result<(Vec<Vec<f32>>, usize)> {
     let b = actions.len();
-    let dev = candle_core::Device::Cpu;
-    let x = Tensor::from_slice(obs, (b, obs.len() / b.max(1)), &dev)?;
-    let cache = net.forward_cached(&x)?;
-    let logits = cache.logits()?;
-    let values = cache.values()?;
-    let na = logits.len() / b.max(1);
-    let inv_b = 1.0 / b as f32;
-    let (mut logp, mut p) = (vec![0.0f32; na], vec![0.0f32; na]);
-    let mut d_logits = vec![0.0f32; b * na];
-    let mut d_values = vec![0.0f32; b];
+    let Head { cache, logits, values, na, inv_b, mut logp, mut p, mut d_logits, mut d_values } =
+        Head::new(net, obs, b)?;
     let mut hits = 0;
     for i in 0..b {
         let (z, m) = (&logits[i * na..(i + 1) * na], &masks[i * na..(i + 1) * na]);

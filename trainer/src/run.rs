@@ -88,6 +88,16 @@ impl RunDir {
     }
 }
 
+/// The training-time evaluation: mean UPEH and wafers of the deterministic
+/// policy over `eval_episodes` episodes from `eval_seed`.
+fn periodic_eval(t: &Trainer, cfg: &TrainConfig) -> Result<(f64, f64), TrainError> {
+    let n = cfg.eval_episodes.max(1);
+    let eps = evaluate(&t.net, &t.program, cfg, cfg.eval_dt, cfg.eval_horizon, n, cfg.eval_seed)?;
+    let upeh = eps.iter().map(|e| e.upeh).sum::<f64>() / eps.len() as f64;
+    let wafers = eps.iter().map(|e| e.wafers as f64).sum::<f64>() / eps.len() as f64;
+    Ok((upeh, wafers))
+}
+
 /// Trains (or resumes) a run. `stop` ends it cleanly: a final checkpoint is
 /// written and the metrics flushed.
 pub fn train(
@@ -187,17 +197,7 @@ pub fn train(
                 100.0 * acc
             )));
             if cfg.eval_every > 0 {
-                let eps = evaluate(
-                    &t.net,
-                    &t.program,
-                    &cfg,
-                    cfg.eval_dt,
-                    cfg.eval_horizon,
-                    cfg.eval_episodes.max(1),
-                    cfg.eval_seed,
-                )?;
-                let upeh = eps.iter().map(|e| e.upeh).sum::<f64>() / eps.len() as f64;
-                let wafers = eps.iter().map(|e| e.wafers as f64).sum::<f64>() / eps.len() as f64;
+                let (upeh, wafers) = periodic_eval(&t, &cfg)?;
                 std::fs::write(out.join("eval.csv"), format!("step,upeh,wafers,wall_s\n0,{upeh},{wafers},0\n"))
                     .map_err(|e| io(e, out))?;
                 t.best_upeh = Some(upeh);
@@ -240,17 +240,7 @@ pub fn train(
         on(Progress::Update(&stats));
         let last = trainer.steps >= cfg.total_steps;
         if cfg.eval_every > 0 && (trainer.updates % cfg.eval_every as u64 == 0 || last) {
-            let eps = evaluate(
-                &trainer.net,
-                &trainer.program,
-                &cfg,
-                cfg.eval_dt,
-                cfg.eval_horizon,
-                cfg.eval_episodes.max(1),
-                cfg.eval_seed,
-            )?;
-            let upeh = eps.iter().map(|e| e.upeh).sum::<f64>() / eps.len() as f64;
-            let wafers = eps.iter().map(|e| e.wafers as f64).sum::<f64>() / eps.len() as f64;
+            let (upeh, wafers) = periodic_eval(&trainer, &cfg)?;
             writeln!(evalcsv, "{},{},{},{}", trainer.steps, upeh, wafers, trainer.wall_s()).map_err(|e| io(e, out))?;
             evalcsv.flush().map_err(|e| io(e, out))?;
             let best = trainer.best_upeh.is_none_or(|b| upeh > b);
