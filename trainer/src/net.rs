@@ -290,14 +290,27 @@ impl FastActor {
 
     /// Logits of one observation into `out` (`scratch` is reused).
     pub fn logits(&self, obs: &[f32], scratch: &mut Vec<f32>, out: &mut Vec<f32>) {
+        let n_out = self.layers.last().map_or(0, |l| l.3);
+        self.logits_range(obs, 0..n_out, scratch, out);
+    }
+
+    /// The logits of the actions `range` only (the current robot's block:
+    /// the others are masked anyway), into `out[0..range.len()]`. The output
+    /// layer is the largest on the track tool (302 actions); reading only the
+    /// block's columns of it makes one decision several times cheaper. Each
+    /// logit is summed in the same order as in [`FastActor::logits`], so the
+    /// values are identical.
+    pub fn logits_range(&self, obs: &[f32], range: std::ops::Range<usize>, scratch: &mut Vec<f32>, out: &mut Vec<f32>) {
         out.clear();
         out.extend_from_slice(obs);
+        let last = self.layers.len() - 1;
         for (k, (w, b, i, o)) in self.layers.iter().enumerate() {
+            let (lo, hi) = if k == last { (range.start, range.end) } else { (0, *o) };
             scratch.clear();
-            scratch.extend_from_slice(b);
+            scratch.extend_from_slice(&b[lo..hi]);
             for (row, &x) in w.chunks_exact(*o).zip(out.iter()).take(*i) {
                 if x != 0.0 {
-                    for (s, &wv) in scratch.iter_mut().zip(row) {
+                    for (s, &wv) in scratch.iter_mut().zip(&row[lo..hi]) {
                         *s += x * wv;
                     }
                 }

@@ -636,11 +636,13 @@ impl NetPolicy {
         }
         self.obs.clear();
         self.obs.extend(env.obs().iter().map(|&v| v as f32));
-        self.actor.logits(&self.obs, &mut self.scratch, &mut self.logits);
+        // Only the current robot's block can be legal.
+        let block = env.program().robot_actions(env.current_robot());
+        self.actor.logits_range(&self.obs, block.clone(), &mut self.scratch, &mut self.logits);
         // The arg-max of the masked distribution is the arg-max of the
         // logits over the valid actions.
-        net::argmax(&self.logits, env.mask(), self.logits.len(), &mut self.out);
-        self.out[0]
+        net::argmax(&self.logits, &env.mask()[block.clone()], block.len(), &mut self.out);
+        block.start + self.out[0]
     }
 }
 

@@ -189,6 +189,10 @@ fn fast_inference_matches_candle() {
         for (a, b) in want.iter().zip(&got) {
             assert!((a - b).abs() < 1e-5, "{want:?} vs {got:?}");
         }
+        // A block of the logits is exactly that part of the whole.
+        let mut block = Vec::new();
+        fast.logits_range(&obs, 2..5, &mut s, &mut block);
+        assert_eq!(block, got[2..5].to_vec());
     }
 }
 
