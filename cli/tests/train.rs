@@ -129,3 +129,17 @@ fn interrupted_run_resumes_to_the_same_weights() {
     assert!(String::from_utf8_lossy(&st.stderr).contains("trained on another program"), "{st:?}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+#[test]
+fn shipped_policies_load_and_run_on_their_tools() {
+    // The README's first command; a changed example spec (program hash)
+    // would make the shipped policy refuse to load.
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap();
+    for name in ["radial", "track", "track-paper"] {
+        let dir = root.join("examples/policies").join(name);
+        let st = ctoolc().arg("eval").arg(&dir).args(["--episodes", "1", "--horizon", "300"]).output().unwrap();
+        assert!(st.status.success(), "{name}: {}", String::from_utf8_lossy(&st.stderr));
+        let out = String::from_utf8_lossy(&st.stdout);
+        assert!(out.contains("ppo (best)") && out.contains("greedy") && out.contains("ceiling"), "{out}");
+    }
+}
