@@ -6,6 +6,6 @@ set -u
 R=examples/radial.ctool
 for s in 1 2 3 4 5; do
   while ! grep -q "^done:" runs/radial/ppo-s$s.log 2>/dev/null; do sleep 5; done
-  run runs/radial/ppo-ft-s$s $R --config docs/results/configs/finetune-dt01.toml --init runs/radial/ppo-s$s --seed $s
+  run runs/radial/ppo-ft-s$s $R --config examples/train/finetune-dt01.toml --init runs/radial/ppo-s$s --seed $s
 done
 for s in 1 2 3 4 5; do run runs/radial/bc-s$s $R --config docs/results/configs/bc-lookahead.toml --seed $s; done
