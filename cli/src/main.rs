@@ -177,42 +177,9 @@ enum Cmd {
         /// Continue the run in --out from its last good checkpoint.
         #[arg(long)]
         resume: bool,
-        /// Seed.
-        #[arg(long)]
-        seed: Option<u64>,
-        /// Total transitions (robot decisions) to train for.
-        #[arg(long)]
-        steps: Option<u64>,
-        /// Parallel environments.
-        #[arg(long)]
-        envs: Option<usize>,
-        /// Learning rate.
-        #[arg(long)]
-        lr: Option<f64>,
-        /// Observation layout: reference or time-left.
-        #[arg(long)]
-        obs: Option<String>,
-        /// Evaluate (and keep the best policy) every N updates; 0 = never.
-        #[arg(long)]
-        eval_every: Option<usize>,
-        /// Skip decisions whose only legal action is the no-op.
-        #[arg(long)]
-        skip_forced: Option<bool>,
-        /// Discount per `substep` or per simulated second (`time`).
-        #[arg(long)]
-        discount: Option<String>,
-        /// Entropy bonus coefficient.
-        #[arg(long)]
-        ent_coef: Option<f64>,
-        /// Behaviour cloning of a baseline before PPO (greedy, paper-track, none).
-        #[arg(long)]
-        pretrain: Option<String>,
-        /// Start from the best policy of another run folder (fine-tuning).
-        #[arg(long)]
-        init: Option<PathBuf>,
-        /// Training time step, s (the paper trains at 1 s).
-        #[arg(long)]
-        dt: Option<f64>,
+        /// Configuration overrides.
+        #[command(flatten)]
+        ov: ctoolc::train::Overrides,
         /// Threads for the tensor kernels. One is fastest for these small
         /// networks (candle's per-call thread hand-off costs more than it
         /// saves) and lets two runs share a 2-core machine.
@@ -388,40 +355,8 @@ fn main() -> ExitCode {
             Err(code) => code,
             Ok(c) => ctoolc::sim::replay_cmd(&c, &trace),
         },
-        Cmd::Train {
-            spec,
-            out,
-            config,
-            resume,
-            seed,
-            steps,
-            envs,
-            lr,
-            obs,
-            eval_every,
-            skip_forced,
-            discount,
-            ent_coef,
-            pretrain,
-            init,
-            dt,
-            threads,
-        } => {
+        Cmd::Train { spec, out, config, resume, ov, threads } => {
             tune_for_training(threads);
-            let ov = ctoolc::train::Overrides {
-                seed,
-                steps,
-                envs,
-                lr,
-                obs,
-                eval_every,
-                skip_forced,
-                discount,
-                ent_coef,
-                pretrain,
-                init: init.map(|p| p.display().to_string()),
-                dt,
-            };
             ctoolc::train::train(&spec, &out, config.as_deref(), &ov, resume, style)
         }
         Cmd::Eval { runs, dt, horizon, episodes, log, format } => {

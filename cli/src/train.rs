@@ -14,32 +14,44 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-/// Flags of `train` that override the configuration.
-#[derive(Clone, Debug, Default)]
+/// Flags of `train` that override the configuration (file or defaults).
+#[derive(Clone, Debug, Default, clap::Args)]
 pub struct Overrides {
     /// Seed.
+    #[arg(long)]
     pub seed: Option<u64>,
-    /// Total transitions.
+    /// Total transitions (robot decisions) to train for.
+    #[arg(long)]
     pub steps: Option<u64>,
-    /// Parallel envs.
+    /// Parallel environments.
+    #[arg(long)]
     pub envs: Option<usize>,
     /// Learning rate.
+    #[arg(long)]
     pub lr: Option<f64>,
-    /// Observation layout.
+    /// Observation layout: reference or time-left.
+    #[arg(long)]
     pub obs: Option<String>,
-    /// Evaluate every N updates.
+    /// Evaluate (and keep the best policy) every N updates; 0 = never.
+    #[arg(long)]
     pub eval_every: Option<usize>,
-    /// Skip forced decisions.
+    /// Skip decisions whose only legal action is the no-op.
+    #[arg(long)]
     pub skip_forced: Option<bool>,
-    /// Discount per `substep` or `time`.
+    /// Discount per `substep` or per simulated second (`time`).
+    #[arg(long)]
     pub discount: Option<String>,
-    /// Entropy coefficient.
+    /// Entropy bonus coefficient.
+    #[arg(long)]
     pub ent_coef: Option<f64>,
-    /// Behaviour cloning teacher.
+    /// Behaviour cloning of a baseline before PPO (greedy, paper-track, none).
+    #[arg(long)]
     pub pretrain: Option<String>,
-    /// A run folder to start from.
+    /// Start from the best policy of another run folder (fine-tuning).
+    #[arg(long)]
     pub init: Option<String>,
-    /// Training time step, s.
+    /// Training time step, s (the paper trains at 1 s).
+    #[arg(long)]
     pub dt: Option<f64>,
 }
 
