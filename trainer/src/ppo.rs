@@ -127,21 +127,40 @@ impl MinibatchRows {
         }
     }
 
-    fn gather(&mut self, buf: &Buffer, adv: &[f32], ret: &[f32], rows: &[u32], l: usize, na: usize) {
+    /// Copies `rows` of `src` (row-major, `l` observations and `na` mask
+    /// entries per row); the per-row fields that `src` leaves empty stay empty.
+    fn gather(&mut self, src: &Minibatch<'_>, rows: &[u32], l: usize, na: usize) {
         self.obs.clear();
         self.masks.clear();
         self.actions.clear();
         self.old_logp.clear();
         self.adv.clear();
         self.returns.clear();
+        let pick = |v: &[f32], k: usize, out: &mut Vec<f32>| {
+            if !v.is_empty() {
+                out.push(v[k]);
+            }
+        };
         for &k in rows {
             let k = k as usize;
-            self.obs.extend_from_slice(&buf.obs[k * l..(k + 1) * l]);
-            self.masks.extend_from_slice(&buf.masks[k * na..(k + 1) * na]);
-            self.actions.push(buf.actions[k]);
-            self.old_logp.push(buf.logp[k]);
-            self.adv.push(adv[k]);
-            self.returns.push(ret[k]);
+            self.obs.extend_from_slice(&src.obs[k * l..(k + 1) * l]);
+            self.masks.extend_from_slice(&src.masks[k * na..(k + 1) * na]);
+            self.actions.push(src.actions[k]);
+            pick(src.old_logp, k, &mut self.old_logp);
+            pick(src.adv, k, &mut self.adv);
+            pick(src.returns, k, &mut self.returns);
+        }
+    }
+
+    /// The gathered rows as a minibatch.
+    fn view(&self) -> Minibatch<'_> {
+        Minibatch {
+            obs: &self.obs,
+            masks: &self.masks,
+            actions: &self.actions,
+            old_logp: &self.old_logp,
+            adv: &self.adv,
+            returns: &self.returns,
         }
     }
 }
@@ -467,23 +486,23 @@ impl Trainer {
         let clip = self.cfg.clip as f32;
         let bs = self.cfg.batch_size;
         let mut mb = MinibatchRows::with_capacity(bs, l, na);
+        let all = Minibatch {
+            obs: &self.buf.obs,
+            masks: &self.buf.masks,
+            actions: &self.buf.actions,
+            old_logp: &self.buf.logp,
+            adv: &adv,
+            returns: &ret,
+        };
         for _ in 0..self.cfg.n_epochs {
             self.rng.shuffle(&mut idx);
             for chunk in idx.chunks(bs) {
-                mb.gather(&self.buf, &adv, &ret, chunk, l, na);
+                mb.gather(&all, chunk, l, na);
                 if self.cfg.norm_adv && chunk.len() > 1 {
                     normalise(&mut mb.adv);
                 }
-                let batch = Minibatch {
-                    obs: &mb.obs,
-                    masks: &mb.masks,
-                    actions: &mb.actions,
-                    old_logp: &mb.old_logp,
-                    adv: &mb.adv,
-                    returns: &mb.returns,
-                };
                 let (grads, st) =
-                    grad::ppo_grads(&self.net, &batch, clip, self.cfg.ent_coef as f32, self.cfg.vf_coef as f32)?;
+                    grad::ppo_grads(&self.net, &mb.view(), clip, self.cfg.ent_coef as f32, self.cfg.vf_coef as f32)?;
                 self.opt.step_flat(grads.into_iter().map(Some).collect(), Some(self.cfg.max_grad_norm))?;
                 pl += st.policy_loss;
                 vl += st.value_loss;
@@ -574,23 +593,21 @@ impl Trainer {
         self.opt.lr = lr;
         let mut idx: Vec<u32> = (0..n as u32).collect();
         let mut acc = 0.0;
-        let (mut o, mut m, mut a, mut r) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        let all = Minibatch { obs: &obs, masks: &masks, actions: &acts, old_logp: &[], adv: &[], returns: &rets };
+        let mut mb = MinibatchRows::with_capacity(self.cfg.batch_size, l, na);
         for _ in 0..epochs {
             self.rng.shuffle(&mut idx);
             let (mut hits, mut seen) = (0usize, 0usize);
             for chunk in idx.chunks(self.cfg.batch_size) {
-                o.clear();
-                m.clear();
-                a.clear();
-                r.clear();
-                for &k in chunk {
-                    let k = k as usize;
-                    o.extend_from_slice(&obs[k * l..(k + 1) * l]);
-                    m.extend_from_slice(&masks[k * na..(k + 1) * na]);
-                    a.push(acts[k]);
-                    r.push(rets[k]);
-                }
-                let (grads, h) = grad::clone_grads(&self.net, &o, &m, &a, &r, self.cfg.vf_coef as f32)?;
+                mb.gather(&all, chunk, l, na);
+                let (grads, h) = grad::clone_grads(
+                    &self.net,
+                    &mb.obs,
+                    &mb.masks,
+                    &mb.actions,
+                    &mb.returns,
+                    self.cfg.vf_coef as f32,
+                )?;
                 self.opt.step_flat(grads.into_iter().map(Some).collect(), Some(self.cfg.max_grad_norm))?;
                 hits += h;
                 seen += chunk.len();
