@@ -297,8 +297,8 @@ enum Cmd {
 /// Process settings for training: the kernel thread count (candle and rayon
 /// read `RAYON_NUM_THREADS`; the user's own setting wins) and glibc's
 /// allocator kept from returning every large tensor buffer to the kernel
-/// (by default each buffer above 128 KiB is an mmap/munmap pair, a third of
-/// the training time in system calls).
+/// (by default each buffer above 128 KiB is an mmap/munmap pair: a quarter
+/// of the training's CPU time went to system calls).
 fn tune_for_training(threads: usize) {
     if std::env::var_os("RAYON_NUM_THREADS").is_none() {
         std::env::set_var("RAYON_NUM_THREADS", threads.max(1).to_string());
