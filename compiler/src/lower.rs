@@ -270,7 +270,9 @@ fn masks(tool: &Tool, src: &str, k_max: u32) -> MaskCode {
         if t != lp {
             push(Op::ModuleIdle { module: m }, target_src);
         }
-        if touchers.get(&t).is_some_and(|v| v.iter().any(|&o| o != a.robot)) {
+        // The load port is a cassette with no capacity limit: it is never
+        // reserved (semantics: never busy, never full).
+        if t != lp && touchers.get(&t).is_some_and(|v| v.iter().any(|&o| o != a.robot)) {
             push(Op::Unreserved { module: m }, target_src);
         }
         match a.command {

@@ -738,7 +738,9 @@ impl Env {
                 if self.record {
                     self.events.push(Event::Issued { robot: r as u32, action: a as u32, duration });
                 }
-                if self.cfg.reservations {
+                // The load port (a cassette without a capacity limit) is
+                // never reserved.
+                if self.cfg.reservations && t as usize != self.lp {
                     self.s.modules[t as usize].reserved_by = r as u32;
                 }
                 self.progress(r, 0.0);

@@ -65,7 +65,7 @@ fn oracle(env: &Env, a: usize) -> bool {
     if m != lp && ms.remaining != 0.0 {
         return false;
     }
-    if ms.reserved_by != u32::MAX && ms.reserved_by != r as u32 {
+    if m != lp && ms.reserved_by != u32::MAX && ms.reserved_by != r as u32 {
         return false;
     }
     let arm = &rs.arms[(act.arm - 1) as usize];
@@ -113,8 +113,11 @@ fn check_state(env: &Env, name: &str) -> Result<(), TestCaseError> {
         s.modules.iter().enumerate().filter(|(m, ms)| *m != p.loadport as usize && ms.slot.full()).count() as u32;
     let on_arms: u32 = s.robots.iter().map(|r| r.arms.iter().filter(|x| x.full()).count() as u32).sum();
     prop_assert_eq!(s.before + s.after + in_modules + on_arms, p.wafers, "{}: wafers not conserved", name);
-    // Reservations: at most one robot in flight per module, and it holds it.
-    for m in 0..p.modules.len() {
+    // Reservations: at most one robot in flight per module, and it holds it;
+    // the load port is never reserved.
+    let lp = p.loadport as usize;
+    prop_assert_eq!(s.modules[lp].reserved_by, u32::MAX, "{}: the load port is reserved", name);
+    for m in (0..p.modules.len()).filter(|&m| m != lp) {
         let flying: Vec<usize> = s
             .robots
             .iter()
