@@ -109,3 +109,22 @@ fn no_orphan_snapshots() {
         .unwrap_or_default();
     assert!(orphans.is_empty(), "snapshots without an example (delete them): {orphans:?}");
 }
+
+/// `examples/programs/<name>.program.json` (read by the runtime's and the
+/// trainer's examples and benchmarks, which do not depend on the compiler)
+/// is exactly what `ctoolc compile examples/<name>.ctool` writes.
+/// Regenerate with `ctoolc compile examples/NAME.ctool -o examples/programs/NAME.program.json`.
+#[test]
+fn compiled_example_programs_are_current() {
+    for path in examples() {
+        let (compiled, name) = compile(&path);
+        let file = Path::new(HERE).join(format!("../examples/programs/{}.program.json", stem(&path)));
+        let stored = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("cannot read {}: {e}", file.display()));
+        assert!(
+            stored == compiled.program.to_json() + "\n",
+            "{} is stale: run `ctoolc compile {name} -o examples/programs/{}.program.json`",
+            file.display(),
+            stem(&path)
+        );
+    }
+}

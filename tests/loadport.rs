@@ -35,7 +35,10 @@ fn spec(robots: usize, arms: &[u32], per_robot: usize, process: &[u32], speed: u
     // modules are full (without it, a one-arm robot deadlocks at once).
     for r in 0..robots {
         let held: Vec<String> = (1..=arms[r % arms.len()]).map(|a| format!("R{r}.{a}")).collect();
-        s += &format!("    deadlock {{\n        holding {}\n        full PM{r}.*\n        step 1\n    }}\n", held.join(", "));
+        s += &format!(
+            "    deadlock {{\n        holding {}\n        full PM{r}.*\n        step 1\n    }}\n",
+            held.join(", ")
+        );
     }
     let groups: Vec<String> = (0..robots).map(|r| format!("PM{r}.*")).collect();
     s += &format!("    recipe LP -> [{}] -> LP\n}}\n", groups.join(", "));
@@ -52,11 +55,7 @@ fn program(src: &str) -> Arc<ctool_compiler::Program> {
 /// Robots with a pick or place in flight at the load port.
 fn in_flight_at_lp(env: &Env) -> usize {
     let lp = env.program().loadport;
-    env.state()
-        .robots
-        .iter()
-        .filter(|r| r.action.is_some_and(|a| a.command != Command::Move && a.target == lp))
-        .count()
+    env.state().robots.iter().filter(|r| r.action.is_some_and(|a| a.command != Command::Move && a.target == lp)).count()
 }
 
 #[test]
@@ -118,4 +117,3 @@ proptest! {
         prop_assert!(overlap > 0, "no two robots were ever in flight at the load port");
     }
 }
-

@@ -50,7 +50,6 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
-pub mod bytecode;
 pub mod ceiling;
 pub mod cycles;
 pub mod deadlock;
@@ -58,13 +57,14 @@ pub mod flow;
 pub mod import;
 pub mod lower;
 pub mod model;
-pub mod program;
 pub mod resolve;
 pub mod transfer;
 
 pub use ctool_grammar::{Diagnostic, Diagnostics};
+pub use ctool_program::Program;
+/// The program IR and its mask bytecode (the `ctool-program` crate).
+pub use ctool_program::{bytecode, program};
 pub use model::Tool;
-pub use program::Program;
 
 /// A tool that passed name resolution, with the warnings found on the way.
 #[derive(Clone, Debug)]

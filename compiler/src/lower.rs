@@ -10,11 +10,7 @@ use crate::transfer::source_steps;
 use ctool_grammar::ast::Span;
 use std::collections::BTreeMap;
 
-/// Python's `round(x, digits)` for the values the reference rounds: the
-/// correctly rounded decimal (ties to even on the exact binary value).
-pub fn py_round(x: f64, digits: usize) -> f64 {
-    format!("{x:.digits$}").parse().expect("a formatted float parses")
-}
+pub use ctool_program::py_round;
 
 fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     let (dx, dy, dz) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);

@@ -9,8 +9,8 @@ use ctool_runtime::{Env, EnvConfig};
 use std::sync::Arc;
 
 fn env(example: &str) -> Env {
-    let src = std::fs::read_to_string(format!("{}/../examples/{example}", env!("CARGO_MANIFEST_DIR"))).unwrap();
-    let p = Arc::new(ctool_compiler::compile_source(&src).unwrap().program);
+    let path = format!("{}/../examples/programs/{example}.program.json", env!("CARGO_MANIFEST_DIR"));
+    let p = Arc::new(ctool_program::Program::from_json(&std::fs::read_to_string(path).unwrap()).unwrap());
     let mut cfg = EnvConfig::from_program(&p);
     cfg.dt = 0.1;
     cfg.horizon = 1.0e9;
@@ -20,7 +20,7 @@ fn env(example: &str) -> Env {
 }
 
 fn bench(c: &mut Criterion) {
-    for ex in ["radial.ctool", "track.ctool"] {
+    for ex in ["radial", "track"] {
         let mut e = env(ex);
         let mut pol = RandomPolicy::new(1);
         let mut g = c.benchmark_group(ex);

@@ -9,8 +9,8 @@
 use crate::obs::{self, ObsKind};
 use crate::rng::{Noise, PyRandom, RngMode, Xoshiro};
 use crate::vm;
-use ctool_compiler::model::{Command, ModuleKind, RewardWeights, StartState};
-use ctool_compiler::Program;
+use ctool_program::model::{Command, ModuleKind, RewardWeights, StartState};
+use ctool_program::Program;
 use std::sync::Arc;
 
 /// No robot.
@@ -694,7 +694,7 @@ impl Env {
         if x <= 0.0 {
             x = 0.1;
         }
-        ctool_compiler::lower::py_round(x, 5)
+        ctool_program::py_round(x, 5)
     }
 
     fn set_action(&mut self, a: usize) -> MoveNote {

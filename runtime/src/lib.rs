@@ -1,6 +1,6 @@
 //! # ctool-runtime
 //!
-//! The simulator that executes a compiled ctool [`Program`](ctool_compiler::Program):
+//! The simulator that executes a compiled ctool [`Program`](ctool_program::Program):
 //! the time model, the mask VM, observations and rewards of the reference
 //! (semantics.md §2–§8), plus vectorised environments.
 //!
@@ -8,8 +8,9 @@
 //! use std::sync::Arc;
 //! use ctool_runtime::{Env, EnvConfig};
 //!
-//! let src = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/../examples/radial.ctool")).unwrap();
-//! let program = Arc::new(ctool_compiler::compile_source(&src).unwrap().program);
+//! // A compiled program (`ctoolc compile examples/radial.ctool`).
+//! let json = include_str!("../../examples/programs/radial.program.json");
+//! let program = Arc::new(ctool_program::Program::from_json(json).unwrap());
 //! let mut env = Env::new(program.clone(), EnvConfig::from_program(&program)).unwrap();
 //! env.reset(7);
 //! assert_eq!(env.obs().len(), 97);

@@ -5,7 +5,7 @@
 
 use crate::env::{Env, Event};
 use crate::eval::EpisodeStats;
-use ctool_compiler::model::Command;
+use ctool_program::model::Command;
 use serde_json::{json, Value};
 use std::io::Write;
 

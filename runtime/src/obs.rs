@@ -3,8 +3,8 @@
 //! rounded to 4 decimals as numpy does (`rint(x * 1e4) / 1e4`).
 
 use crate::env::Env;
-use ctool_compiler::model::Command;
-use ctool_compiler::Program;
+use ctool_program::model::Command;
+use ctool_program::Program;
 use serde::{Deserialize, Serialize};
 
 /// Which observation layout an environment produces.
@@ -47,7 +47,7 @@ fn py_round2(x: f64) -> f64 {
     let y = x * 100.0;
     let f = y - y.floor();
     if (f - 0.5).abs() < 1e-6 {
-        ctool_compiler::lower::py_round(x, 2)
+        ctool_program::py_round(x, 2)
     } else {
         y.round_ties_even() / 100.0
     }

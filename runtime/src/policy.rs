@@ -8,8 +8,8 @@
 
 use crate::env::Env;
 use crate::rng::Xoshiro;
-use ctool_compiler::model::Command;
-use ctool_compiler::Program;
+use ctool_program::model::Command;
+use ctool_program::Program;
 
 /// A scheduler: picks the current robot's action.
 pub trait Policy: Send {

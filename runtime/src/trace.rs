@@ -5,7 +5,7 @@
 use crate::env::{Env, EnvConfig};
 use crate::obs::ObsKind;
 use crate::rng::RngMode;
-use ctool_compiler::Program;
+use ctool_program::Program;
 use serde_json::Value;
 use std::sync::Arc;
 

@@ -2,7 +2,7 @@
 //! (rayon) into preallocated buffers, with automatic reset.
 
 use crate::env::{Env, EnvConfig, EnvError};
-use ctool_compiler::Program;
+use ctool_program::Program;
 use rayon::prelude::*;
 use std::sync::Arc;
 

@@ -2,8 +2,8 @@
 //! against the current state.
 
 use crate::env::{Env, NONE};
-use ctool_compiler::bytecode::{Op, Reason};
-use ctool_compiler::model::Command;
+use ctool_program::bytecode::{Op, Reason};
+use ctool_program::model::Command;
 
 /// Runs the program of action `a`; `Err` names the first failing guard.
 /// The turn rules are the caller's business.

@@ -7,7 +7,7 @@ use crate::config::TrainConfig;
 use crate::net::ActorCritic;
 use crate::ppo::{TrainError, Trainer, TrainerState};
 use candle_core::{Device, Tensor};
-use ctool_compiler::Program;
+use ctool_program::Program;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 use std::collections::BTreeMap;

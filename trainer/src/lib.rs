@@ -8,8 +8,8 @@
 //! use std::sync::{Arc, atomic::AtomicBool};
 //! use ctool_trainer::{config::TrainConfig, ppo::Trainer};
 //!
-//! let src = std::fs::read_to_string("examples/radial.ctool").unwrap();
-//! let program = Arc::new(ctool_compiler::compile_source(&src).unwrap().program);
+//! let json = std::fs::read_to_string("examples/programs/radial.program.json").unwrap();
+//! let program = Arc::new(ctool_program::Program::from_json(&json).unwrap());
 //! let cfg = TrainConfig { n_envs: 4, n_steps: 64, total_steps: 10_000, ..TrainConfig::default() };
 //! let mut trainer = Trainer::new(program, cfg).unwrap();
 //! let stop = AtomicBool::new(false);

@@ -6,7 +6,7 @@ use crate::checkpoint::{self, Sidecar};
 use crate::config::TrainConfig;
 use crate::net::ActorCritic;
 use crate::ppo::{evaluate, TrainError, Trainer, UpdateStats};
-use ctool_compiler::Program;
+use ctool_program::Program;
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};

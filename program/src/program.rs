@@ -262,13 +262,18 @@ impl Program {
 }
 
 /// Why a program file cannot be used.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum ProgramError {
     /// Not valid JSON for a program.
+    #[error("not a ctool program: {0}")]
     Json(String),
     /// Written by another format version.
+    #[error(
+        "program format version {0} is not supported (this ctool reads version {FORMAT_VERSION}); recompile the spec"
+    )]
     Version(u64),
     /// The content does not match its hash (edited or corrupted).
+    #[error("program content does not match its hash (stored {stored}, computed {computed}); recompile the spec")]
     Hash {
         /// Hash in the file.
         stored: String,
@@ -276,19 +281,3 @@ pub enum ProgramError {
         computed: String,
     },
 }
-
-impl std::fmt::Display for ProgramError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            ProgramError::Json(e) => write!(f, "not a ctool program: {e}"),
-            ProgramError::Version(v) => {
-                write!(f, "program format version {v} is not supported (this ctool reads version {FORMAT_VERSION}); recompile the spec")
-            }
-            ProgramError::Hash { stored, computed } => {
-                write!(f, "program content does not match its hash (stored {stored}, computed {computed}); recompile the spec")
-            }
-        }
-    }
-}
-
-impl std::error::Error for ProgramError {}
