@@ -101,7 +101,7 @@ proptest! {
         for step in 0..6000 {
             prop_assert_eq!(ours.mask(), theirs.mask(), "masks differ at sub-step {}", step);
             prop_assert_eq!(ours.obs(), theirs.obs(), "observations differ at sub-step {}", step);
-            prop_assert_eq!(ours.state().modules[p.loadport as usize].reserved_by, u32::MAX);
+            prop_assert_eq!(ours.state().modules[p.loadport.index()].reserved_by, None);
             let a = if coin.next_u64() % 4 == 0 { random.act(&ours) } else { greedy.act(&ours) };
             let (r1, r2) = (ours.step(a), theirs.step(a));
             prop_assert!(!r1.invalid);

@@ -8,8 +8,8 @@ use std::fmt::Write as _;
 
 fn action_text(p: &Program, a: usize) -> String {
     let act = &p.actions[a];
-    let robot = &p.robots[act.robot as usize].name;
-    let target = act.target.map_or(String::new(), |t| p.modules[t as usize].name.clone());
+    let robot = &p.robots[act.robot.index()].name;
+    let target = act.target.map_or(String::new(), |t| p.modules[t.index()].name.clone());
     match act.command {
         Command::NoOp => format!("{robot} no_op"),
         Command::Move => format!("{robot} move {target}"),
@@ -32,12 +32,12 @@ pub fn actions(p: &Program, file_name: &str) -> String {
     let tw = p.modules.iter().map(|m| m.name.len()).max().unwrap_or(6).max(6);
     let _ = writeln!(o, "{:>4}  {:<rw$}  {:<7}  {:>3}  {:<tw$}  source", "id", "robot", "command", "arm", "target");
     for (i, a) in p.actions.iter().enumerate() {
-        let r = &p.robots[a.robot as usize];
-        if i as u32 == r.first_action {
-            let _ = writeln!(o, "; {}: actions {}-{}", r.name, r.first_action, r.first_action + r.action_count - 1);
+        let r = &p.robots[a.robot.index()];
+        if i == r.first_action.index() {
+            let _ = writeln!(o, "; {}: actions {}-{}", r.name, r.first_action.0, r.first_action.0 + r.action_count - 1);
         }
         let arm = if a.arm == 0 { "-".to_string() } else { a.arm.to_string() };
-        let target = a.target.map_or("-".to_string(), |t| p.modules[t as usize].name.clone());
+        let target = a.target.map_or("-".to_string(), |t| p.modules[t.index()].name.clone());
         let _ = writeln!(
             o,
             "{:>4}  {:<rw$}  {:<7}  {:>3}  {:<tw$}  {}:{}",

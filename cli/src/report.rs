@@ -16,10 +16,9 @@ use crate::plot::{self, PlotOptions};
 use crate::render::{render_all, Style};
 use crate::svg::escape;
 use ctool_compiler::{Compiled, Program};
-use ctool_runtime::eval::{mean_ci95, run_episode, EpisodeStats};
-use ctool_runtime::log::EventLog;
+use ctool_runtime::eval::{evaluate, EpisodeStats, Hooks};
 use ctool_runtime::policy::{self, Policy};
-use ctool_runtime::{Env, EnvConfig, RngMode};
+use ctool_runtime::{EnvConfig, Protocol, RngMode};
 use std::fmt::Write as _;
 use std::path::Path;
 use std::sync::Arc;
@@ -53,7 +52,7 @@ impl Default for ReportOptions {
             dt: 0.1,
             horizon: 3600.0,
             rng: RngMode::Seeded,
-            baselines: policy::BASELINES.iter().map(|s| s.to_string()).collect(),
+            baselines: policy::BASELINES.iter().map(|s| s.0.to_string()).collect(),
             from: 0.0,
             to: None,
         }
@@ -67,22 +66,24 @@ pub struct Evaluation {
     pub policy: String,
     /// Episodes.
     pub episodes: Vec<EpisodeStats>,
+    /// Mean UPEH and the half-width of its 95% confidence interval.
+    pub upeh: (f64, Option<f64>),
     /// The first episode's event log (`ctool-log/1` text).
     pub log: String,
 }
 
 impl Evaluation {
     /// Mean UPEH and the half-width of its 95% confidence interval.
-    pub fn upeh(&self) -> (f64, f64) {
-        mean_ci95(&self.episodes.iter().map(|e| e.upeh).collect::<Vec<_>>())
+    pub fn upeh(&self) -> (f64, Option<f64>) {
+        self.upeh
     }
 }
 
 /// A trained policy to evaluate, and the environment settings it was
 /// trained with (its observation layout, say); `None` takes the program's.
 pub struct Trained {
-    /// The policy (deterministic, for evaluation).
-    pub policy: Box<dyn Policy>,
+    /// Makes the policy (deterministic, for evaluation), one per episode.
+    pub make: Box<dyn Fn() -> Box<dyn Policy> + Sync>,
     /// Its environment configuration; `dt`, `horizon` and `rng` are
     /// replaced by the report's.
     pub env: Option<EnvConfig>,
@@ -99,66 +100,43 @@ pub fn trained_policy(run_dir: &Path, program: &Arc<Program>) -> Result<Option<T
     if !has_policy {
         return Ok(None);
     }
-    let loaded = ctool_trainer::run::load_policy(run_dir, Some(program)).map_err(|e| e.to_string())?;
-    let cfg = &loaded.sidecar.config;
-    let env = ctool_trainer::ppo::env_config(cfg, program, cfg.eval_dt, cfg.eval_horizon);
-    Ok(Some(Trained { policy: Box::new(ctool_trainer::ppo::NetPolicy::new(loaded.net, "ppo")), env: Some(env) }))
+    let loaded = ctool_trainer::LoadedPolicy::load(run_dir, program).map_err(|e| e.to_string())?;
+    let (dt, horizon) = loaded.eval_protocol();
+    let env = loaded.env_config(program, dt, horizon);
+    let base = loaded.policy();
+    Ok(Some(Trained { make: Box::new(move || Box::new(base.clone()) as Box<dyn Policy>), env: Some(env) }))
 }
 
-/// Evaluates a policy under the program's default environment (see
-/// [`evaluate_with`]).
-pub fn evaluate(program: &Arc<Program>, policy: Box<dyn Policy>, o: &ReportOptions) -> Result<Evaluation, String> {
-    evaluate_with(program, policy, EnvConfig::from_program(program), o)
-}
-
-/// Evaluates a policy: `o.seeds` episodes from seed `o.seed`, the first one
-/// with its event log recorded; `cfg`'s dt, horizon and generator are
-/// replaced by `o`'s.
+/// Evaluates a policy: `o.seeds` episodes from seed `o.seed` (the runtime's
+/// one evaluation protocol), the first one with its event log recorded;
+/// `cfg`'s dt, horizon and generator are replaced by `o`'s.
 pub fn evaluate_with(
     program: &Arc<Program>,
-    mut policy: Box<dyn Policy>,
-    mut cfg: EnvConfig,
+    make: &(dyn Fn() -> Box<dyn Policy> + Sync),
+    cfg: EnvConfig,
     o: &ReportOptions,
 ) -> Result<Evaluation, String> {
-    cfg.dt = o.dt;
-    cfg.horizon = o.horizon;
-    cfg.rng = o.rng;
-    let mut env = Env::new(program.clone(), cfg).map_err(|e| e.to_string())?;
-    let mut episodes = Vec::new();
-    let mut log_text = String::new();
-    for k in 0..o.seeds.max(1) {
-        let seed = o.seed + k;
-        if k == 0 {
-            env.set_recording(true);
-            env.reset(seed);
-            let mut log = EventLog::new(Vec::new(), &env, policy.name(), seed).map_err(|e| e.to_string())?;
-            let mut t_before = 0.0;
-            let mut err = None;
-            let stats = run_episode(&mut env, policy.as_mut(), seed, |e, _| {
-                if let Err(x) = log.record(e, t_before) {
-                    err.get_or_insert(x);
-                }
-                t_before = e.time();
-            });
-            if let Some(e) = err {
-                return Err(e.to_string());
-            }
-            let bytes = log.finish(&stats).map_err(|e| e.to_string())?;
-            log_text = String::from_utf8(bytes).map_err(|e| e.to_string())?;
-            episodes.push(stats);
-            env.set_recording(false);
-        } else {
-            episodes.push(run_episode(&mut env, policy.as_mut(), seed, |_, _| {}));
-        }
-    }
-    Ok(Evaluation { policy: policy.name().to_string(), episodes, log: log_text })
+    let protocol = Protocol { dt: o.dt, horizon: o.horizon, episodes: o.seeds.max(1), first_seed: o.seed, rng: o.rng };
+    let mut log = Vec::new();
+    let hooks = Hooks { progress: None, log: Some(Box::new(&mut log)) };
+    let e = evaluate(program, &cfg, &protocol, make, hooks).map_err(|e| e.to_string())?;
+    Ok(Evaluation {
+        policy: e.policy.clone(),
+        upeh: (e.upeh_mean, e.upeh_ci95),
+        episodes: e.episodes,
+        log: String::from_utf8(log).map_err(|e| e.to_string())?,
+    })
 }
 
 /// Evaluates a baseline by name.
 pub fn evaluate_baseline(program: &Arc<Program>, name: &str, o: &ReportOptions) -> Result<Evaluation, String> {
-    let p = policy::by_name(name, program, o.seed)
-        .ok_or_else(|| format!("unknown policy `{name}`; baselines: {}", policy::BASELINES.join(", ")))?;
-    evaluate(program, p, o)
+    if policy::by_name(name, program, o.seed).is_none() {
+        let names: Vec<&str> = policy::BASELINES.iter().map(|b| b.0).collect();
+        return Err(format!("unknown policy `{name}`; baselines: {}", names.join(", ")));
+    }
+    let (n, p, seed) = (name.to_string(), program.clone(), o.seed);
+    let make = move || policy::by_name(&n, &p, seed).expect("a known baseline");
+    evaluate_with(program, &make, EnvConfig::from_program(program), o)
 }
 
 fn h(o: &mut String, tag: &str, text: &str) {
@@ -256,12 +234,13 @@ fn ceiling_section(o: &mut String, c: &Compiled) {
 
 fn eval_row(o: &mut String, name: &str, source: &str, e: &Evaluation, ceiling: f64) {
     let (m, ci) = e.upeh();
+    let ci = ci.map_or("n/a".to_string(), |c| format!("{c:.1}"));
     let n = e.episodes.len() as f64;
     let wafers = e.episodes.iter().map(|x| x.wafers as f64).sum::<f64>() / n;
     let dist = e.episodes.iter().map(|x| x.moving_dist as f64).sum::<f64>() / n / 1000.0;
     let _ = writeln!(
         o,
-        "<tr><td>{}</td><td class=\"t\">{}</td><td>{}</td><td><b>{m:.1}</b> ± {ci:.1}</td><td>{:.0} %</td><td>{wafers:.1}</td><td>{dist:.0}</td></tr>",
+        "<tr><td>{}</td><td class=\"t\">{}</td><td>{}</td><td><b>{m:.1}</b> ± {ci}</td><td>{:.0} %</td><td>{wafers:.1}</td><td>{dist:.0}</td></tr>",
         escape(name),
         escape(source),
         e.episodes.len(),
@@ -296,7 +275,7 @@ pub fn build_report(
     let trained_eval = match trained {
         Some(t) => {
             let cfg = t.env.unwrap_or_else(|| EnvConfig::from_program(&program));
-            Some(evaluate_with(&program, t.policy, cfg, o)?)
+            Some(evaluate_with(&program, t.make.as_ref(), cfg, o)?)
         }
         None => None,
     };

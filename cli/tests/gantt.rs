@@ -250,8 +250,8 @@ fn report_of_a_run_folder() {
     // The hook: a policy given to the report is evaluated and drawn.
     let src = std::fs::read_to_string(runs("demo").join("spec.ctool")).unwrap();
     let program = ctool_compiler::compile_source(&src).unwrap().program;
-    let policy = ctool_runtime::policy::by_name("greedy", &program, 0).unwrap();
-    let trained = report::Trained { policy, env: None };
+    let make = move || ctool_runtime::policy::by_name("greedy", &program, 0).unwrap();
+    let trained = report::Trained { make: Box::new(make), env: None };
     let page = report::build_report(&runs("demo"), &o, Some(trained), style).unwrap();
     assert!(page.contains("trained (greedy)") && page.contains("id=\"gantt-trained\""));
     assert!(!page.contains("its Gantt chart goes here"));

@@ -8,6 +8,7 @@ use crate::model::{Command, ModuleKind, Tool};
 use crate::program::*;
 use crate::transfer::source_steps;
 use ctool_grammar::ast::Span;
+use ctool_program::{ActionId, ModuleId, RobotId};
 use std::collections::BTreeMap;
 
 pub use ctool_program::py_round;
@@ -50,7 +51,7 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
             arms: r.arms,
             speed: r.speed,
             position: r.position,
-            first_action: r.actions.start as u32,
+            first_action: ActionId::from_index(r.actions.start),
             action_count: r.actions.len() as u32,
         })
         .collect();
@@ -61,11 +62,11 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
         .map(|(i, a)| {
             let (line, column) = line_col(src, a.span.start);
             ProgAction {
-                id: i as u32,
-                robot: a.robot as u32,
+                id: ActionId::from_index(i),
+                robot: RobotId::from_index(a.robot),
                 command: a.command,
                 arm: a.arm,
-                target: a.target.map(|t| t as u32),
+                target: a.target.map(ModuleId::from_index),
                 line,
                 column,
             }
@@ -76,10 +77,10 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
         .iter()
         .map(|d| ProgDeadlock {
             label: d.label.clone(),
-            holding: d.holding.iter().map(|h| (h.robot as u32, h.arm)).collect(),
-            full: d.full.iter().map(|f| f.module as u32).collect(),
+            holding: d.holding.iter().map(|h| (RobotId::from_index(h.robot), h.arm)).collect(),
+            full: d.full.iter().map(|f| ModuleId::from_index(f.module)).collect(),
             steps: d.steps.clone(),
-            robots: d.robots.iter().map(|&r| r as u32).collect(),
+            robots: d.robots.iter().map(|&r| RobotId::from_index(r)).collect(),
             line: line_col(src, d.span.start).0,
         })
         .collect();
@@ -93,9 +94,9 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
         start: tool.start,
         wafers: tool.wafers,
         modules,
-        loadport: lp as u32,
+        loadport: ModuleId::from_index(lp),
         robots,
-        recipe: tool.recipe.iter().map(|s| s.modules.iter().map(|&m| m as u32).collect()).collect(),
+        recipe: tool.recipe.iter().map(|s| s.modules.iter().map(|&m| ModuleId::from_index(m)).collect()).collect(),
         actions,
         observation: observation(tool),
         progress: progress(tool),
@@ -239,7 +240,7 @@ fn masks(tool: &Tool, src: &str, k_max: u32) -> MaskCode {
     for a in &tool.actions {
         code.entry.push(code.code.len() as u32);
         let robot = &tool.robots[a.robot];
-        let r = a.robot as u32;
+        let r = RobotId::from_index(a.robot);
         let clause = src[a.clause.start..a.clause.end].split_whitespace().next().unwrap_or("").to_string();
         let clause_src = s.get(a.clause, format!("{clause} clause"));
         let robot_src = s.get(robot.span, format!("robot {}", robot.name));
@@ -260,7 +261,7 @@ fn masks(tool: &Tool, src: &str, k_max: u32) -> MaskCode {
         if a.command == Command::Move {
             continue;
         }
-        let m = t as u32;
+        let m = ModuleId::from_index(t);
         let target_src = s.get(a.span, format!("{clause} clause"));
         // The load port is never busy.
         if t != lp {
@@ -291,11 +292,16 @@ fn masks(tool: &Tool, src: &str, k_max: u32) -> MaskCode {
                     }
                     let steps = if matching.len() == possible.len() { None } else { Some(bits(&pat.steps)) };
                     // `t` itself is full whenever the pick passes ready_pick.
-                    let mut full: Vec<u32> = pat.full.iter().map(|f| f.module as u32).filter(|&f| f != m).collect();
+                    let mut full: Vec<ModuleId> =
+                        pat.full.iter().map(|f| ModuleId::from_index(f.module)).filter(|&f| f != m).collect();
                     full.sort_unstable();
                     full.dedup();
-                    let mut holding: Vec<(u32, u32)> =
-                        pat.holding.iter().filter(|h| h.arm != a.arm).map(|h| (h.robot as u32, h.arm)).collect();
+                    let mut holding: Vec<(RobotId, u32)> = pat
+                        .holding
+                        .iter()
+                        .filter(|h| h.arm != a.arm)
+                        .map(|h| (RobotId::from_index(h.robot), h.arm))
+                        .collect();
                     holding.dedup();
                     if full.is_empty() && holding.is_empty() && steps.is_none() {
                         push(Op::Reject { reason: Reason::Deadlock }, dsrc);
@@ -303,7 +309,7 @@ fn masks(tool: &Tool, src: &str, k_max: u32) -> MaskCode {
                     }
                     let mut full_bits = vec![0u64; tool.modules.len().div_ceil(64)];
                     for &f in &full {
-                        full_bits[f as usize / 64] |= 1 << (f % 64);
+                        full_bits[f.index() / 64] |= 1 << (f.0 % 64);
                     }
                     let g = code.guards.len() as u32;
                     code.guards.push(DeadlockGuard { pattern: pi as u32, full, full_bits, holding, steps, module: m });

@@ -4,6 +4,7 @@
 use ctool_compiler::bytecode::Op;
 use ctool_compiler::compile_source;
 use ctool_compiler::model::Command;
+use ctool_program::RobotId;
 
 fn compile(example: &str) -> ctool_compiler::Compiled {
     let path = format!("{}/../examples/{example}", env!("CARGO_MANIFEST_DIR"));
@@ -75,14 +76,14 @@ fn ceilings_match_semantics_12() {
 #[test]
 fn action_ranges_match_semantics_1_6() {
     let a = compile("radial.ctool").program;
-    let ranges: Vec<(u32, u32)> = a.robots.iter().map(|r| (r.first_action, r.action_count)).collect();
+    let ranges: Vec<(u32, u32)> = a.robots.iter().map(|r| (r.first_action.0, r.action_count)).collect();
     assert_eq!(ranges, [(0, 8), (8, 27)]);
     let b = compile("track.ctool").program;
-    let starts: Vec<u32> = b.robots.iter().map(|r| r.first_action).collect();
+    let starts: Vec<u32> = b.robots.iter().map(|r| r.first_action.0).collect();
     assert_eq!(starts, [0, 30, 61, 86, 111, 144, 177, 210, 259]);
     assert_eq!(b.actions.len(), 302);
     for (i, act) in b.actions.iter().enumerate() {
-        assert_eq!(act.id as usize, i);
+        assert_eq!(act.id.index(), i);
     }
 }
 
@@ -107,11 +108,11 @@ fn mask_programs_fold_constants() {
     let b = compile("track.ctool").program;
     // MLR only carries LDBuf wafers (step 2) into UnitA (step 3): its place
     // needs no waypoint test; the MTR places do (their arms hold A, B or C wafers).
-    let mlr_place = b.actions.iter().find(|a| a.robot == 1 && a.command == Command::Place).unwrap();
-    let prog = b.masks.program(mlr_place.id as usize);
+    let mlr_place = b.actions.iter().find(|a| a.robot == RobotId(1) && a.command == Command::Place).unwrap();
+    let prog = b.masks.program(mlr_place.id.index());
     assert!(!prog.iter().any(|i| matches!(i.op, Op::NextStepIn { .. })));
-    let mtr_place = b.actions.iter().find(|a| a.robot == 4 && a.command == Command::Place).unwrap();
-    assert!(b.masks.program(mtr_place.id as usize).iter().any(|i| matches!(i.op, Op::NextStepIn { .. })));
+    let mtr_place = b.actions.iter().find(|a| a.robot == RobotId(4) && a.command == Command::Place).unwrap();
+    assert!(b.masks.program(mtr_place.id.index()).iter().any(|i| matches!(i.op, Op::NextStepIn { .. })));
     // A no-op program is empty (always valid for the current robot).
     assert!(b.masks.program(0).is_empty());
     // IDX pick from the load port checks pattern B-IDX with the other arm.
@@ -126,7 +127,7 @@ fn mask_programs_fold_constants() {
         })
         .collect();
     assert_eq!(g.len(), 1);
-    assert_eq!(g[0].holding, [(0, 2)]);
+    assert_eq!(g[0].holding, [(RobotId(0), 2)]);
     assert_eq!(g[0].full.len(), 4);
     assert_eq!(g[0].steps, None, "a load-port wafer is always at step 1");
     // The load port is never busy: no module_idle on it.

@@ -122,15 +122,15 @@ proptest! {
         };
         let p = &c.program;
         for a in &p.actions {
-            let r = &p.robots[a.robot as usize];
-            prop_assert!(a.id >= r.first_action && a.id < r.first_action + r.action_count);
+            let r = &p.robots[a.robot.index()];
+            prop_assert!(a.id >= r.first_action && a.id.0 < r.first_action.0 + r.action_count);
             match a.command {
                 Command::NoOp => prop_assert!(a.target.is_none() && a.arm == 0),
                 Command::Move => prop_assert!(a.target.is_some() && a.arm == 0),
                 _ => prop_assert!(a.arm >= 1 && a.arm <= r.arms),
             }
             if let Some(t) = a.target {
-                prop_assert!((t as usize) < p.modules.len());
+                prop_assert!(t.index() < p.modules.len());
             }
         }
         prop_assert_eq!(p.masks.entry.len(), p.actions.len() + 1);

@@ -7,6 +7,7 @@
 //! accepts the action. The turn rules (current robot, already selected) are
 //! not part of the bytecode: the runtime applies them before running it.
 
+use crate::ids::{ModuleId, RobotId};
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
@@ -77,55 +78,55 @@ pub enum Op {
     /// The robot has no action running (remaining time 0). Fails `BusyTransport`.
     RobotIdle {
         /// Robot.
-        robot: u32,
+        robot: RobotId,
     },
     /// Pair mode: a robot that holds exactly one wafer must do the other
     /// command of its last completed pick/place. Fails `PairActionNeeded`.
     PairRule {
         /// Robot.
-        robot: u32,
+        robot: RobotId,
         /// 0 = move, 1 = pick, 2 = place (the action's own command).
         command: u8,
     },
     /// The module is not processing or pumping. Fails `BusyUnit`.
     ModuleIdle {
         /// Module.
-        module: u32,
+        module: ModuleId,
     },
     /// No other robot has a pick or place in flight at the module. Fails `Reserved`.
     Unreserved {
         /// Module.
-        module: u32,
+        module: ModuleId,
     },
     /// The arm holds no wafer. Fails `OccupiedTransport`.
     ArmEmpty {
         /// Robot.
-        robot: u32,
+        robot: RobotId,
         /// Arm (1-based).
         arm: u32,
     },
     /// The arm holds a wafer. Fails `EmptyTransport`.
     ArmHolding {
         /// Robot.
-        robot: u32,
+        robot: RobotId,
         /// Arm (1-based).
         arm: u32,
     },
     /// The module has a finished wafer (load port: an unprocessed one). Fails `EmptyUnit`.
     ReadyToPick {
         /// Module.
-        module: u32,
+        module: ModuleId,
     },
     /// The module is empty and idle (load port: a free slot). Fails `OccupiedUnit`.
     ReadyToPlace {
         /// Module.
-        module: u32,
+        module: ModuleId,
     },
     /// The step after the arm's wafer's step is in `steps` (bit k = step k).
     /// Fails `NonSequentialWaypoint`.
     NextStepIn {
         /// Robot.
-        robot: u32,
+        robot: RobotId,
         /// Arm (1-based).
         arm: u32,
         /// Bitset of steps.
@@ -186,17 +187,17 @@ pub struct DeadlockGuard {
     /// The deadlock pattern it was lowered from (index in declaration order).
     pub pattern: u32,
     /// Modules that must be full, ascending.
-    pub full: Vec<u32>,
+    pub full: Vec<ModuleId>,
     /// The same set as a bitset over modules (64 modules per word).
     pub full_bits: Vec<u64>,
     /// Arms `(robot, arm)` that must hold a wafer; the picking arm's number is
     /// already left out (semantics §5.1).
-    pub holding: Vec<(u32, u32)>,
+    pub holding: Vec<(RobotId, u32)>,
     /// Bitset of steps the picked wafer must be at; `None` when that holds
     /// for every wafer the module can hand out.
     pub steps: Option<u64>,
     /// The module picked from (whose wafer's step is tested).
-    pub module: u32,
+    pub module: ModuleId,
 }
 
 /// Where an instruction came from in the `.ctool` source.
@@ -257,8 +258,8 @@ fn steps_text(bits: u64) -> String {
 
 /// Operands of an instruction as text.
 pub fn operands(op: &Op, code: &MaskCode, n: &Names<'_>) -> String {
-    let m = |i: u32| n.modules[i as usize].clone();
-    let r = |i: u32| n.robots[i as usize].clone();
+    let m = |i: ModuleId| n.modules[i.index()].clone();
+    let r = |i: RobotId| n.robots[i.index()].clone();
     match op {
         Op::RobotIdle { robot } => r(*robot),
         Op::PairRule { robot, command } => {

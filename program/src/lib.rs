@@ -13,6 +13,7 @@
 //!   with a content hash.
 //! * [`bytecode`]: the mask programs, one short guard list per action.
 //! * [`model`]: the span-free vocabulary shared with the compiler.
+//! * [`ids`]: typed indices into the program's tables.
 //!
 //! ```
 //! use ctool_program::{Command, Program};
@@ -33,9 +34,11 @@
 #![forbid(unsafe_code)]
 
 pub mod bytecode;
+pub mod ids;
 pub mod model;
 pub mod program;
 
+pub use ids::{ActionId, ModuleId, RobotId};
 pub use model::{Command, ModuleKind, Options, RewardWeights, RunParams, StartState};
 pub use program::{ObsLayout, ProgAction, ProgDeadlock, ProgModule, ProgRobot, Program, ProgramError, Progress};
 

@@ -3,6 +3,7 @@
 //! re-derive anything from the `.ctool` source.
 
 use crate::bytecode::MaskCode;
+use crate::ids::{ActionId, ModuleId, RobotId};
 use crate::model::{Command, ModuleKind, Options, RewardWeights, RunParams, StartState};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -29,12 +30,12 @@ pub struct Program {
     pub wafers: u32,
     /// Modules in declaration order (their index is the module ID - 1).
     pub modules: Vec<ProgModule>,
-    /// Index of the load port in `modules`.
-    pub loadport: u32,
+    /// The load port.
+    pub loadport: ModuleId,
     /// Robots in decision order.
     pub robots: Vec<ProgRobot>,
-    /// Recipe: step k (1-based) is `recipe[k - 1]`, a list of module indices.
-    pub recipe: Vec<Vec<u32>>,
+    /// Recipe: step k (1-based) is `recipe[k - 1]`, a list of modules.
+    pub recipe: Vec<Vec<ModuleId>>,
     /// The action table in the reference order.
     pub actions: Vec<ProgAction>,
     /// Observation layout.
@@ -81,8 +82,8 @@ pub struct ProgRobot {
     pub speed: f64,
     /// Start position, mm.
     pub position: [f64; 3],
-    /// First action ID.
-    pub first_action: u32,
+    /// First action.
+    pub first_action: ActionId,
     /// Number of actions (contiguous from `first_action`).
     pub action_count: u32,
 }
@@ -91,15 +92,15 @@ pub struct ProgRobot {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct ProgAction {
     /// Action ID (its index).
-    pub id: u32,
-    /// Robot index.
-    pub robot: u32,
+    pub id: ActionId,
+    /// The robot that takes it.
+    pub robot: RobotId,
     /// Command.
     pub command: Command,
     /// Arm (1-based); 0 for no-op and move.
     pub arm: u32,
-    /// Target module index; `None` for no-op.
-    pub target: Option<u32>,
+    /// Target module; `None` for no-op.
+    pub target: Option<ModuleId>,
     /// 1-based source line of the pattern that produced it.
     pub line: u32,
     /// 1-based source column.
@@ -112,13 +113,13 @@ pub struct ProgDeadlock {
     /// Label, if any.
     pub label: Option<String>,
     /// Arms `(robot, arm)` that must hold a wafer.
-    pub holding: Vec<(u32, u32)>,
+    pub holding: Vec<(RobotId, u32)>,
     /// Modules that must be full.
-    pub full: Vec<u32>,
+    pub full: Vec<ModuleId>,
     /// Steps of the picked wafer.
     pub steps: Vec<u32>,
     /// Robots it applies to.
-    pub robots: Vec<u32>,
+    pub robots: Vec<RobotId>,
     /// 1-based source line.
     pub line: u32,
 }
@@ -254,10 +255,36 @@ impl Program {
         Ok(p)
     }
 
-    /// Actions of robot `r`.
-    pub fn robot_actions(&self, r: usize) -> std::ops::Range<usize> {
-        let rb = &self.robots[r];
-        rb.first_action as usize..(rb.first_action + rb.action_count) as usize
+    /// Indices of the actions of robot `r` (contiguous).
+    pub fn robot_actions(&self, r: RobotId) -> std::ops::Range<usize> {
+        let rb = &self.robots[r.index()];
+        let first = rb.first_action.index();
+        first..first + rb.action_count as usize
+    }
+
+    /// The action `a`.
+    pub fn action(&self, a: ActionId) -> &ProgAction {
+        &self.actions[a.index()]
+    }
+
+    /// The module `m`.
+    pub fn module(&self, m: ModuleId) -> &ProgModule {
+        &self.modules[m.index()]
+    }
+
+    /// The robot `r`.
+    pub fn robot(&self, r: RobotId) -> &ProgRobot {
+        &self.robots[r.index()]
+    }
+
+    /// Every robot id, in decision order.
+    pub fn robot_ids(&self) -> impl Iterator<Item = RobotId> + '_ {
+        (0..self.robots.len()).map(RobotId::from_index)
+    }
+
+    /// Every module id, in declaration order.
+    pub fn module_ids(&self) -> impl Iterator<Item = ModuleId> + '_ {
+        (0..self.modules.len()).map(ModuleId::from_index)
     }
 }
 

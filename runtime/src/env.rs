@@ -8,13 +8,10 @@
 
 use crate::obs::{self, ObsKind};
 use crate::rng::{Noise, PyRandom, RngMode, Xoshiro};
+pub use crate::state::{ModuleState, RobotState, Running, Slot, State};
 use crate::vm;
-use ctool_program::model::{Command, ModuleKind, RewardWeights, StartState};
-use ctool_program::Program;
+use ctool_program::{ActionId, Command, ModuleId, ModuleKind, Program, RewardWeights, RobotId, StartState};
 use std::sync::Arc;
-
-/// No robot.
-pub(crate) const NONE: u32 = u32::MAX;
 
 /// How an environment runs.
 #[derive(Clone, Debug, PartialEq)]
@@ -63,24 +60,15 @@ impl EnvConfig {
 }
 
 /// Why an environment cannot be built.
-#[derive(Clone, Debug, PartialEq, Eq)]
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
 pub enum EnvError {
     /// The program uses a reference feature the runtime does not support.
+    #[error("unsupported: {0}")]
     Unsupported(String),
     /// A bad configuration value.
+    #[error("bad configuration: {0}")]
     Config(String),
 }
-
-impl std::fmt::Display for EnvError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        match self {
-            EnvError::Unsupported(s) => write!(f, "unsupported: {s}"),
-            EnvError::Config(s) => write!(f, "bad configuration: {s}"),
-        }
-    }
-}
-
-impl std::error::Error for EnvError {}
 
 /// The outcome of one sub-step.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
@@ -100,104 +88,18 @@ pub struct StepResult {
 
 /// What an action did to the idle-move bookkeeping (semantics §7.2).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) enum MoveNote {
+enum MoveNote {
     Ok,
     IdleMove,
     HitTheMove,
 }
 
-/// A wafer on an arm or in a module: its ID (0 = none) and recipe step.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct Slot {
-    /// Wafer ID (1-based); 0 when empty.
-    pub wafer: u32,
-    /// The wafer's step (waypoint); 0 when empty.
-    pub step: u32,
-}
-
-impl Slot {
-    /// True when a wafer is here.
-    pub fn full(&self) -> bool {
-        self.wafer != 0
-    }
-}
-
-/// State of one module.
-#[derive(Clone, Debug, Default, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct ModuleState {
-    /// The wafer it holds.
-    pub slot: Slot,
-    /// Remaining process or pump time, s.
-    pub remaining: f64,
-    /// Time spent ready to pick, s.
-    pub pending: f64,
-    /// Robot whose pick or place in flight targets it ([`u32::MAX`]: none).
-    pub reserved_by: u32,
-    /// Seconds spent processing or pumping since reset.
-    pub busy_time: f64,
-}
-
-/// The robot's running action.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-pub struct Running {
-    /// Command (never no-op).
-    pub command: Command,
-    /// Arm (1-based; 0 for move).
-    pub arm: u32,
-    /// Target module.
-    pub target: u32,
-}
-
-/// State of one robot.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct RobotState {
-    /// Remaining busy time, s.
-    pub remaining: f64,
-    /// Position, mm (integer-truncated while travelling).
-    pub pos: [f64; 3],
-    /// The running action.
-    pub action: Option<Running>,
-    /// Wafers on arm 1 and arm 2.
-    pub arms: [Slot; 2],
-    /// Chose an action this round.
-    pub selected: bool,
-    /// Idle-move flag: a move was issued and no pick/place since.
-    pub idle_flag: bool,
-    /// Target of the last move.
-    pub last_move: u32,
-    /// Command of the last completed pick or place.
-    pub last_pick_place: Option<Command>,
-    /// Seconds spent busy (travelling or handling) since reset.
-    pub busy_time: f64,
-}
-
-/// The full simulator state (read-only outside the crate).
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct State {
-    /// Simulated time, s (accumulated by repeated addition, as the reference).
-    pub time: f64,
-    /// Index of the robot whose turn it is.
-    pub current: usize,
-    /// Modules in declaration order.
-    pub modules: Vec<ModuleState>,
-    /// Unprocessed wafers left in the load port.
-    pub before: u32,
-    /// Finished wafers returned to the load port (the done count).
-    pub after: u32,
-    /// Robots in decision order.
-    pub robots: Vec<RobotState>,
-    /// Cumulative moving distance, mm (sum of truncated per-frame distances).
-    pub moving_dist: u64,
-    /// Sub-steps since reset.
-    pub substeps: u64,
-}
-
 /// Static per-module data, precomputed from the program.
 #[derive(Clone, Debug)]
-pub(crate) struct ModInfo {
-    pub kind: ModuleKind,
-    pub pos: [f64; 3],
-    pub process: f64,
+struct ModInfo {
+    kind: ModuleKind,
+    pos: [f64; 3],
+    process: f64,
 }
 
 /// Events a sub-step produced, for logs; filled only when recording.
@@ -206,29 +108,29 @@ pub enum Event {
     /// A robot started an action.
     Issued {
         /// Robot.
-        robot: u32,
-        /// Action ID.
-        action: u32,
+        robot: RobotId,
+        /// Action.
+        action: ActionId,
         /// Busy time the action starts with, s (travel + handling).
         duration: f64,
     },
     /// A pick or place (or move) completed.
     Completed {
         /// Robot.
-        robot: u32,
+        robot: RobotId,
         /// Command.
         command: Command,
         /// Arm (0 for move).
         arm: u32,
         /// Target module.
-        target: u32,
+        target: ModuleId,
         /// Wafer handed over (0 for move).
         wafer: u32,
     },
     /// A module started processing (or pumping back, for an airlock after a pick).
     ProcessStart {
         /// Module.
-        module: u32,
+        module: ModuleId,
         /// Wafer (0 when an airlock pumps back empty).
         wafer: u32,
         /// Duration, s.
@@ -262,13 +164,13 @@ pub struct EnvSnapshot {
 /// One simulated cluster tool.
 #[derive(Clone, Debug)]
 pub struct Env {
-    pub(crate) p: Arc<Program>,
-    pub(crate) cfg: EnvConfig,
-    pub(crate) info: Vec<ModInfo>,
-    pub(crate) s: State,
-    pub(crate) noise: Noise,
-    pub(crate) obs: Vec<f64>,
-    pub(crate) mask: Vec<bool>,
+    p: Arc<Program>,
+    cfg: EnvConfig,
+    info: Vec<ModInfo>,
+    s: State,
+    noise: Noise,
+    obs: Vec<f64>,
+    mask: Vec<bool>,
     /// Mask range currently set (so clearing it is cheap).
     mask_range: (usize, usize),
     phi_prev: f64,
@@ -278,9 +180,11 @@ pub struct Env {
     /// Per step k: AP_k + AM_k (value on a robot, last taken from step k).
     carried: Vec<f64>,
     lp: usize,
+    /// Each robot's no-op.
+    noops: Vec<ActionId>,
     seed: u64,
-    pub(crate) record: bool,
-    pub(crate) events: Vec<Event>,
+    record: bool,
+    events: Vec<Event>,
     ended: bool,
 }
 
@@ -332,33 +236,20 @@ impl Env {
         }
         let n_actions = p.actions.len();
         let obs_len = obs::len(p, cfg.obs);
-        let lp = p.loadport as usize;
+        let lp = p.loadport.index();
+        let noops = p
+            .robot_ids()
+            .map(|r| {
+                let range = p.robot_actions(r);
+                let first = range.start;
+                ActionId::from_index(
+                    range.into_iter().find(|&a| p.actions[a].command == Command::NoOp).unwrap_or(first),
+                )
+            })
+            .collect();
         let mut env = Env {
             info,
-            s: State {
-                time: 0.0,
-                current: 0,
-                modules: vec![ModuleState { reserved_by: NONE, ..Default::default() }; p.modules.len()],
-                before: p.wafers,
-                after: 0,
-                robots: p
-                    .robots
-                    .iter()
-                    .map(|r| RobotState {
-                        remaining: 0.0,
-                        pos: r.position,
-                        action: None,
-                        arms: [Slot::default(); 2],
-                        selected: false,
-                        idle_flag: false,
-                        last_move: NONE,
-                        last_pick_place: None,
-                        busy_time: 0.0,
-                    })
-                    .collect(),
-                moving_dist: 0,
-                substeps: 0,
-            },
+            s: State::initial(p),
             noise: Noise::Xo(Xoshiro::new(0, cfg.stream)),
             obs: vec![0.0; obs_len],
             mask: vec![false; n_actions],
@@ -368,6 +259,7 @@ impl Env {
             place_base,
             carried,
             lp,
+            noops,
             seed: 0,
             record: false,
             events: Vec::new(),
@@ -391,21 +283,37 @@ impl Env {
         }
     }
 
-    /// Restores a snapshot taken from an environment of the same program.
+    /// Writes a snapshot into `snap`, reusing its buffers (no allocation
+    /// once `snap` has held a snapshot of this tool).
+    pub fn snapshot_into(&self, snap: &mut EnvSnapshot) {
+        snap.state.clone_from(&self.s);
+        snap.noise.clone_from(&self.noise);
+        snap.phi_prev = self.phi_prev;
+        snap.done_prev = self.done_prev;
+        snap.seed = self.seed;
+        snap.ended = self.ended;
+    }
+
+    /// Restores a snapshot taken from an environment of the same program
+    /// (without allocating: the state's buffers are reused).
     pub fn restore(&mut self, snap: &EnvSnapshot) -> Result<(), EnvError> {
         if snap.state.modules.len() != self.s.modules.len() || snap.state.robots.len() != self.s.robots.len() {
             return Err(EnvError::Config("the snapshot is of another tool".into()));
         }
-        self.s = snap.state.clone();
-        self.noise = snap.noise.clone();
+        self.s.clone_from(&snap.state);
+        self.noise.clone_from(&snap.noise);
         self.phi_prev = snap.phi_prev;
         self.done_prev = snap.done_prev;
         self.seed = snap.seed;
         self.ended = snap.ended;
         self.events.clear();
-        obs::write(self);
+        self.write_obs();
         self.update_mask();
         Ok(())
+    }
+
+    fn write_obs(&mut self) {
+        obs::write(&self.p, &self.s, self.cfg.obs, self.cfg.horizon, &mut self.obs);
     }
 
     /// True when the current robot's only valid action is its no-op (a
@@ -440,8 +348,12 @@ impl Env {
         &self.mask
     }
     /// The robot whose turn it is.
-    pub fn current_robot(&self) -> usize {
+    pub fn current_robot(&self) -> RobotId {
         self.s.current
+    }
+    /// The current robot's no-op.
+    pub fn noop(&self) -> ActionId {
+        self.noops[self.s.current.index()]
     }
     /// Wafers returned to the load port.
     pub fn done_count(&self) -> u32 {
@@ -481,13 +393,13 @@ impl Env {
         };
         let s = &mut self.s;
         s.time = 0.0;
-        s.current = 0;
+        s.current = RobotId(0);
         s.before = self.p.wafers;
         s.after = 0;
         s.moving_dist = 0;
         s.substeps = 0;
         for m in &mut s.modules {
-            *m = ModuleState { reserved_by: NONE, ..Default::default() };
+            *m = ModuleState::default();
         }
         for (r, rb) in s.robots.iter_mut().zip(&self.p.robots) {
             r.remaining = 0.0;
@@ -498,7 +410,7 @@ impl Env {
             r.busy_time = 0.0;
             if !self.cfg.reference_quirks {
                 r.idle_flag = false;
-                r.last_move = NONE;
+                r.last_move = None;
                 r.last_pick_place = None;
             }
         }
@@ -509,7 +421,7 @@ impl Env {
         }
         self.done_prev = 0;
         self.phi_prev = if self.cfg.reference_quirks { 0.0 } else { self.potential() };
-        obs::write(self);
+        self.write_obs();
         self.update_mask();
         &self.obs
     }
@@ -543,17 +455,17 @@ impl Env {
     /// finished wafer, steps in descending order.
     fn random_fill(&mut self) {
         let k_max = self.p.recipe.len();
-        let lp = self.lp as u32;
+        let lp = self.p.loadport;
         let mut k = if k_max % 2 == 0 { k_max - 2 } else { k_max - 1 };
         while k >= 2 {
-            let group: Vec<u32> = self.p.recipe[k - 1].iter().copied().filter(|&m| m != lp).collect();
+            let group: Vec<ModuleId> = self.p.recipe[k - 1].iter().copied().filter(|&m| m != lp).collect();
             let n = group.len() as u64;
             let first = (self.noise_u64() % n) as usize;
             let mut second = (self.noise_u64() % (n - 1)) as usize;
             if second >= first {
                 second += 1;
             }
-            let mut chosen = [group[first] as usize, group[second] as usize];
+            let mut chosen = [group[first].index(), group[second].index()];
             chosen.sort_unstable();
             for m in chosen {
                 if self.s.before == 0 {
@@ -604,30 +516,28 @@ impl Env {
     }
 
     /// True when `a` is valid now.
-    pub fn is_valid(&self, a: usize) -> bool {
-        a < self.mask.len() && self.mask[a]
+    pub fn is_valid(&self, a: ActionId) -> bool {
+        self.mask.get(a.index()).copied().unwrap_or(false)
     }
 
     /// Takes the current robot's decision `action` and advances the
     /// simulation by one sub-step.
-    pub fn step(&mut self, action: usize) -> StepResult {
+    pub fn step(&mut self, action: ActionId) -> StepResult {
         if self.record {
             self.events.clear();
         }
         let n = self.s.robots.len();
         let valid = self.is_valid(action);
         let mut note = MoveNote::Ok;
-        let acting = self.p.actions.get(action).map_or(self.s.current, |a| a.robot as usize);
         if valid {
             note = self.set_action(action);
         }
-        self.s.current = (self.s.current + 1) % n;
+        self.s.current = RobotId::from_index((self.s.current.index() + 1) % n);
         let all = self.s.robots.iter().all(|r| r.selected);
         let frame = if all { self.frame_length() } else { 0.0 };
         self.advance(frame);
         self.s.time += frame;
         self.s.substeps += 1;
-        let _ = acting;
 
         // Reward, in the reference's order of terms.
         let w = self.cfg.reward;
@@ -661,7 +571,7 @@ impl Env {
         let (terminated, truncated) =
             if self.cfg.reference_quirks { (time_up || empty, false) } else { (empty, time_up && !empty) };
         self.ended = terminated || truncated;
-        obs::write(self);
+        self.write_obs();
         self.update_mask();
         StepResult { reward: r, terminated, truncated, time_advanced: frame, invalid: !valid }
     }
@@ -697,37 +607,37 @@ impl Env {
         ctool_program::py_round(x, 5)
     }
 
-    fn set_action(&mut self, a: usize) -> MoveNote {
-        let act = &self.p.actions[a];
-        let r = act.robot as usize;
+    fn set_action(&mut self, a: ActionId) -> MoveNote {
+        let act = &self.p.actions[a.index()];
+        let r = act.robot.index();
         let mut note = MoveNote::Ok;
         match act.command {
             Command::NoOp => {}
             Command::Move => {
                 let t = act.target.expect("moves have targets");
                 let rs = &mut self.s.robots[r];
-                if rs.idle_flag && rs.last_move != t {
+                if rs.idle_flag && rs.last_move != Some(t) {
                     note = MoveNote::IdleMove;
                 }
                 rs.idle_flag = true;
-                rs.last_move = t;
-                let q = self.info[t as usize].pos;
+                rs.last_move = Some(t);
+                let q = self.info[t.index()].pos;
                 rs.action = Some(Running { command: Command::Move, arm: 0, target: t });
                 rs.remaining = dist(rs.pos, q) / self.p.robots[r].speed;
                 let duration = rs.remaining;
                 if self.record {
-                    self.events.push(Event::Issued { robot: r as u32, action: a as u32, duration });
+                    self.events.push(Event::Issued { robot: act.robot, action: a, duration });
                 }
                 self.progress(r, 0.0);
             }
             Command::Pick | Command::Place => {
                 let t = act.target.expect("picks and places have targets");
-                let q = self.info[t as usize].pos;
+                let q = self.info[t.index()].pos;
                 let rs = &mut self.s.robots[r];
                 if rs.idle_flag {
                     if rs.pos == q {
                         note = MoveNote::HitTheMove;
-                    } else if rs.last_move != t {
+                    } else if rs.last_move != Some(t) {
                         note = MoveNote::IdleMove;
                     }
                 }
@@ -736,12 +646,12 @@ impl Env {
                 rs.remaining = dist(rs.pos, q) / self.p.robots[r].speed + self.p.handling;
                 let duration = rs.remaining;
                 if self.record {
-                    self.events.push(Event::Issued { robot: r as u32, action: a as u32, duration });
+                    self.events.push(Event::Issued { robot: act.robot, action: a, duration });
                 }
                 // The load port (a cassette without a capacity limit) is
                 // never reserved.
-                if self.cfg.reservations && t as usize != self.lp {
-                    self.s.modules[t as usize].reserved_by = r as u32;
+                if self.cfg.reservations && t.index() != self.lp {
+                    self.s.modules[t.index()].reserved_by = Some(act.robot);
                 }
                 self.progress(r, 0.0);
             }
@@ -782,7 +692,7 @@ impl Env {
         rs.remaining = (rs.remaining - dt).max(0.0);
         let old = rs.pos;
         let Some(run) = rs.action else { return };
-        let q = self.info[run.target as usize].pos;
+        let q = self.info[run.target.index()].pos;
         if rs.remaining == 0.0 {
             rs.pos = q;
             rs.action = None;
@@ -805,7 +715,7 @@ impl Env {
 
     /// A pick or place completes: the wafer changes hands.
     fn complete(&mut self, r: usize, run: Running) {
-        let t = run.target as usize;
+        let t = run.target.index();
         let mut wafer = 0;
         match run.command {
             Command::Pick => {
@@ -819,7 +729,7 @@ impl Env {
                         let d = self.info[t].process * self.draw_factor();
                         self.s.modules[t].remaining = d;
                         if self.record {
-                            self.events.push(Event::ProcessStart { module: t as u32, wafer: 0, duration: d });
+                            self.events.push(Event::ProcessStart { module: run.target, wafer: 0, duration: d });
                         }
                     }
                     slot
@@ -840,7 +750,7 @@ impl Env {
                     let d = self.info[t].process * self.draw_factor();
                     self.s.modules[t].remaining = d;
                     if self.record {
-                        self.events.push(Event::ProcessStart { module: t as u32, wafer, duration: d });
+                        self.events.push(Event::ProcessStart { module: run.target, wafer, duration: d });
                     }
                 }
             }
@@ -848,16 +758,16 @@ impl Env {
         }
         if run.command != Command::Move {
             self.s.robots[r].last_pick_place = Some(run.command);
-            if self.s.modules[t].reserved_by == r as u32 {
-                self.s.modules[t].reserved_by = NONE;
+            if self.s.modules[t].reserved_by == Some(RobotId::from_index(r)) {
+                self.s.modules[t].reserved_by = None;
             }
         }
         if self.record {
             self.events.push(Event::Completed {
-                robot: r as u32,
+                robot: RobotId::from_index(r),
                 command: run.command,
                 arm: run.arm,
-                target: t as u32,
+                target: run.target,
                 wafer,
             });
         }
@@ -879,19 +789,19 @@ impl Env {
         if self.p.options.sequential {
             let r = self.s.current;
             let range = self.p.robot_actions(r);
-            if !self.s.robots[r].selected {
+            if !self.s.robot(r).selected {
                 for i in range.clone() {
-                    self.mask[i] = vm::eval(self, i).is_ok();
+                    self.mask[i] = vm::eval(&self.p, &self.s, i).is_ok();
                 }
             }
             self.mask_range = (range.start, range.end);
         } else {
-            for r in 0..self.s.robots.len() {
-                if self.s.robots[r].selected {
+            for r in self.p.robot_ids() {
+                if self.s.robot(r).selected {
                     continue;
                 }
                 for i in self.p.robot_actions(r) {
-                    self.mask[i] = vm::eval(self, i).is_ok();
+                    self.mask[i] = vm::eval(&self.p, &self.s, i).is_ok();
                 }
             }
             self.mask_range = (0, self.mask.len());

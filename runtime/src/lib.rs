@@ -6,6 +6,7 @@
 //!
 //! ```
 //! use std::sync::Arc;
+//! use ctool_program::{ActionId, RobotId};
 //! use ctool_runtime::{Env, EnvConfig};
 //!
 //! // A compiled program (`ctoolc compile examples/radial.ctool`).
@@ -15,12 +16,12 @@
 //! env.reset(7);
 //! assert_eq!(env.obs().len(), 97);
 //! // The ATM decides first; its no-op (action 0) is always valid.
-//! assert_eq!(env.current_robot(), 0);
-//! assert!(env.mask()[0]);
-//! // Take the first valid action of each robot for a simulated minute.
+//! assert_eq!(env.current_robot(), RobotId(0));
+//! assert!(env.is_valid(env.noop()));
+//! // Take the last valid action of each robot for a simulated minute.
 //! while env.time() < 60.0 {
 //!     let a = env.mask().iter().rposition(|&m| m).unwrap();
-//!     env.step(a);
+//!     env.step(ActionId::from_index(a));
 //! }
 //! ```
 
@@ -33,12 +34,14 @@ pub mod log;
 pub mod obs;
 pub mod policy;
 pub mod rng;
+pub mod state;
 pub mod trace;
 pub mod vec_env;
 pub mod vm;
 
 pub use env::{Env, EnvConfig, EnvError, EnvSnapshot, Event, State, StepResult};
+pub use eval::{evaluate, Evaluation, Protocol};
 pub use obs::ObsKind;
 pub use policy::Policy;
 pub use rng::RngMode;
-pub use vec_env::VecEnv;
+pub use vec_env::{VecEnv, VecEnvOptions};

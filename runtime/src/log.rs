@@ -59,20 +59,20 @@ impl<W: Write> EventLog<W> {
         for e in env.events() {
             let v = match *e {
                 Event::Issued { robot, action, duration } => {
-                    let a = &p.actions[action as usize];
+                    let a = &p.actions[action.index()];
                     json!({
-                        "t": num(t_before), "i": i, "ev": "issue", "robot": p.robots[robot as usize].name,
+                        "t": num(t_before), "i": i, "ev": "issue", "robot": p.robots[robot.index()].name,
                         "action": action, "command": a.command.reference_name(), "arm": a.arm,
-                        "target": a.target.map(|m| p.modules[m as usize].name.clone()), "duration": num(duration)
+                        "target": a.target.map(|m| p.modules[m.index()].name.clone()), "duration": num(duration)
                     })
                 }
                 Event::Completed { robot, command, arm, target, wafer } => json!({
-                    "t": num(t_after), "i": i, "ev": "complete", "robot": p.robots[robot as usize].name,
-                    "command": command.reference_name(), "arm": arm, "target": p.modules[target as usize].name,
+                    "t": num(t_after), "i": i, "ev": "complete", "robot": p.robots[robot.index()].name,
+                    "command": command.reference_name(), "arm": arm, "target": p.modules[target.index()].name,
                     "wafer": if command == Command::Move { Value::Null } else { json!(wafer) }
                 }),
                 Event::ProcessStart { module, wafer, duration } => json!({
-                    "t": num(t_after), "i": i, "ev": "process", "module": p.modules[module as usize].name,
+                    "t": num(t_after), "i": i, "ev": "process", "module": p.modules[module.index()].name,
                     "wafer": if wafer == 0 { Value::Null } else { json!(wafer) }, "duration": num(duration)
                 }),
                 Event::WaferDone { wafer } => json!({"t": num(t_after), "i": i, "ev": "done", "wafer": wafer}),

@@ -2,8 +2,8 @@
 //! (semantics §6): 8 values per module row, 20 per robot row, the time, each
 //! rounded to 4 decimals as numpy does (`rint(x * 1e4) / 1e4`).
 
-use crate::env::Env;
-use ctool_program::model::Command;
+use crate::state::State;
+use ctool_program::Command;
 use ctool_program::Program;
 use serde::{Deserialize, Serialize};
 
@@ -53,21 +53,20 @@ fn py_round2(x: f64) -> f64 {
     }
 }
 
-/// Writes the observation of the current state into `env.obs`.
-pub(crate) fn write(env: &mut Env) {
-    let p = &*env.p;
+/// Writes the observation of state `s` of program `p` in layout `kind`
+/// into `o` (of length [`len`]); `horizon` is the episode length (the
+/// `time-left` value). Padding rows are never written: they stay zero.
+pub fn write(p: &Program, s: &State, kind: ObsKind, horizon: f64, o: &mut [f64]) {
     let lay = &p.observation;
-    let s = &env.s;
-    let o = &mut env.obs;
     let ts = lay.time_scale;
     let ws = lay.waypoint_scale;
     let ps = lay.position_scale;
     let ids = lay.wafer_id_scale;
-    let lp = p.loadport as usize;
+    let lp = p.loadport.index();
     let bool01 = |b: bool| if b { 1.0 } else { 0.0 };
     for (m, ms) in s.modules.iter().enumerate() {
         let row = &mut o[m * 8..m * 8 + 8];
-        let pos = env.info[m].pos;
+        let pos = p.modules[m].position;
         if m == lp {
             row[0] = 0.0;
             row[1] = if s.before > 0 { r4(ws) } else { 0.0 };
@@ -86,7 +85,6 @@ pub(crate) fn write(env: &mut Env) {
         row[6] = r4(pos[1] * ps);
         row[7] = r4(pos[2] * ps);
     }
-    // Padding rows stay zero (they are never written).
     let base = lay.robot_offset as usize;
     for (r, rs) in s.robots.iter().enumerate() {
         let row = &mut o[base + r * 20..base + r * 20 + 20];
@@ -100,7 +98,7 @@ pub(crate) fn write(env: &mut Env) {
         row[5] = bool01(cmd == Command::Move);
         match rs.action {
             Some(a) => {
-                let q = env.info[a.target as usize].pos;
+                let q = p.module(a.target).position;
                 row[6] = r4(q[0] * ps);
                 row[7] = r4(q[1] * ps);
                 row[8] = r4(q[2] * ps);
@@ -125,8 +123,8 @@ pub(crate) fn write(env: &mut Env) {
         }
     }
     let t = lay.time_offset as usize;
-    o[t] = match env.cfg.obs {
+    o[t] = match kind {
         ObsKind::Reference => r4(py_round2(s.time / 10.0)),
-        ObsKind::TimeLeft => r4(((env.cfg.horizon - s.time) / env.cfg.horizon).clamp(0.0, 1.0)),
+        ObsKind::TimeLeft => r4(((horizon - s.time) / horizon).clamp(0.0, 1.0)),
     };
 }

@@ -8,23 +8,39 @@
 
 use crate::env::Env;
 use crate::rng::Xoshiro;
-use ctool_program::model::Command;
-use ctool_program::Program;
+use ctool_program::{ActionId, Command, ModuleId, Program, RobotId};
 
 /// A scheduler: picks the current robot's action.
 pub trait Policy: Send {
     /// The action for the current decision; must be valid under `env.mask()`.
-    fn act(&mut self, env: &Env) -> usize;
+    fn act(&mut self, env: &Env) -> ActionId;
     /// Called at every reset.
     fn reset(&mut self, _seed: u64) {}
     /// A short name.
     fn name(&self) -> &str;
 }
 
-/// The names accepted by [`by_name`].
-pub const BASELINES: &[&str] = &["random", "greedy", "lookahead", "paper-track"];
+impl<P: Policy + ?Sized> Policy for Box<P> {
+    fn act(&mut self, env: &Env) -> ActionId {
+        (**self).act(env)
+    }
+    fn reset(&mut self, seed: u64) {
+        (**self).reset(seed)
+    }
+    fn name(&self) -> &str {
+        (**self).name()
+    }
+}
 
-/// A baseline by name (`random`, `greedy`, `paper-track`).
+/// The baselines [`by_name`] knows, each with a one-line description.
+pub const BASELINES: &[(&str, &str)] = &[
+    ("random", "uniform over the valid actions, seeded"),
+    ("greedy", "place first, then the most downstream deliverable pick, nearest on ties; no moves"),
+    ("lookahead", "greedy plus pre-positioning at the module that finishes first"),
+    ("paper-track", "the reference's Env B rule set (three or more robots in track roles)"),
+];
+
+/// A baseline by name (one of [`BASELINES`]); `seed` seeds `random`.
 pub fn by_name(name: &str, program: &Program, seed: u64) -> Option<Box<dyn Policy>> {
     match name {
         "random" => Some(Box::new(RandomPolicy::new(seed))),
@@ -50,15 +66,15 @@ impl RandomPolicy {
 }
 
 impl Policy for RandomPolicy {
-    fn act(&mut self, env: &Env) -> usize {
+    fn act(&mut self, env: &Env) -> ActionId {
         let range = env.program().robot_actions(env.current_robot());
         let mask = env.mask();
         let n = range.clone().filter(|&a| mask[a]).count();
         if n == 0 {
-            return range.start;
+            return ActionId::from_index(range.start);
         }
         let k = (self.rng.next_u64() % n as u64) as usize;
-        range.filter(|&a| mask[a]).nth(k).expect("k < n")
+        ActionId::from_index(range.filter(|&a| mask[a]).nth(k).expect("k < n"))
     }
     fn reset(&mut self, seed: u64) {
         self.rng = Xoshiro::new(self.seed ^ seed, 0x5eed);
@@ -73,50 +89,25 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
 }
 
 fn ready_to_place(env: &Env, m: usize) -> bool {
-    let s = env.state();
-    if m == env.program().loadport as usize {
-        return s.before + s.after < env.program().wafers;
-    }
-    let ms = &s.modules[m];
-    !ms.slot.full() && ms.remaining == 0.0
+    env.state().ready_to_place(env.program(), ModuleId::from_index(m))
 }
 
 fn ready_to_pick(env: &Env, m: usize) -> bool {
-    let s = env.state();
-    if m == env.program().loadport as usize {
-        return s.before > 0;
-    }
-    let ms = &s.modules[m];
-    ms.slot.full() && ms.remaining == 0.0
+    env.state().ready_to_pick(env.program(), ModuleId::from_index(m))
 }
 
-fn free_for(env: &Env, m: usize, r: usize) -> bool {
+/// `m` can take a wafer from robot `r` (free, and not reserved by another robot).
+fn free_for(env: &Env, m: usize, r: RobotId) -> bool {
     let by = env.state().modules[m].reserved_by;
-    ready_to_place(env, m) && (by == u32::MAX || by == r as u32)
+    ready_to_place(env, m) && by.is_none_or(|b| b == r)
 }
 
 /// True when some wafer in a module or on an arm is at `step`.
 fn wafer_at_step(env: &Env, step: u32) -> bool {
     let s = env.state();
-    let lp = env.program().loadport as usize;
+    let lp = env.program().loadport.index();
     s.modules.iter().enumerate().any(|(m, ms)| m != lp && ms.slot.full() && ms.slot.step == step)
         || s.robots.iter().any(|r| r.arms.iter().any(|a| a.full() && a.step == step))
-}
-
-/// Wafers in modules and on arms.
-fn in_tool(env: &Env) -> u32 {
-    let s = env.state();
-    s.modules.iter().filter(|m| m.slot.full()).count() as u32
-        + s.robots.iter().map(|r| r.arms.iter().filter(|a| a.full()).count() as u32).sum::<u32>()
-}
-
-/// The step of the wafer a pick from `m` would take.
-fn pick_step(env: &Env, m: usize) -> u32 {
-    if m == env.program().loadport as usize {
-        1
-    } else {
-        env.state().modules[m].slot.step
-    }
 }
 
 /// ctool's rule-based scheduler. For the current robot, if it is idle:
@@ -144,10 +135,10 @@ impl Greedy {
         let mut places = vec![vec![Vec::new(); k]; p.robots.len()];
         for a in &p.actions {
             if let (Command::Place, Some(t)) = (a.command, a.target) {
-                for &st in &p.modules[t as usize].steps {
-                    let v = &mut places[a.robot as usize][st as usize];
-                    if !v.contains(&(t as usize)) {
-                        v.push(t as usize);
+                for &st in &p.modules[t.index()].steps {
+                    let v = &mut places[a.robot.index()][st as usize];
+                    if !v.contains(&t.index()) {
+                        v.push(t.index());
                     }
                 }
             }
@@ -155,7 +146,7 @@ impl Greedy {
         // A module that serves several steps (a re-entrant flow) can be
         // taken by an incoming wafer while an outgoing one waits for it; keep
         // one wafer of slack per such module so the flow cannot lock up.
-        let lp = p.loadport as usize;
+        let lp = p.loadport.index();
         let stations =
             p.modules.iter().enumerate().filter(|(m, _)| *m != lp && !p.modules[*m].steps.is_empty()).count();
         let shared = p.modules.iter().enumerate().filter(|(m, md)| *m != lp && md.steps.len() > 1).count();
@@ -165,17 +156,17 @@ impl Greedy {
 }
 
 impl Policy for Greedy {
-    fn act(&mut self, env: &Env) -> usize {
+    fn act(&mut self, env: &Env) -> ActionId {
         let p = env.program();
         let r = env.current_robot();
         let range = p.robot_actions(r);
-        let noop = range.clone().find(|&a| p.actions[a].command == Command::NoOp).unwrap_or(range.start);
-        let rs = &env.state().robots[r];
+        let noop = env.noop();
+        let rs = env.state().robot(r);
         if rs.remaining > 0.0 {
             return noop;
         }
         let mask = env.mask();
-        let arms = p.robots[r].arms as usize;
+        let arms = p.robot(r).arms as usize;
         let held = rs.arms[..arms].iter().filter(|s| s.full()).count();
         let mut best: Option<(i64, f64, usize)> = None; // (priority, distance, action)
         for a in range.clone() {
@@ -184,7 +175,7 @@ impl Policy for Greedy {
             }
             let act = &p.actions[a];
             let Some(t) = act.target else { continue };
-            let t = t as usize;
+            let t = t.index();
             let d = dist(rs.pos, p.modules[t].position);
             let prio = match act.command {
                 Command::Place => {
@@ -199,12 +190,12 @@ impl Policy for Greedy {
                     1000 + w as i64
                 }
                 Command::Pick => {
-                    if t == p.loadport as usize && in_tool(env) >= self.wip_cap {
+                    if t == p.loadport.index() && env.state().in_tool(p) >= self.wip_cap {
                         continue;
                     }
-                    let w = pick_step(env, t);
+                    let w = env.state().pick_step(p, ModuleId::from_index(t));
                     let keeps_free_arm = held + 1 < arms;
-                    let deliverable = self.places[r]
+                    let deliverable = self.places[r.index()]
                         .get(w as usize + 1)
                         .is_some_and(|ms| ms.iter().any(|&n| n != t && free_for(env, n, r)));
                     if !keeps_free_arm && !deliverable {
@@ -234,7 +225,7 @@ impl Policy for Greedy {
                 best = Some((prio, d, a));
             }
         }
-        best.map_or(noop, |b| b.2)
+        best.map_or(noop, |b| ActionId::from_index(b.2))
     }
     fn name(&self) -> &str {
         "greedy"
@@ -273,21 +264,21 @@ pub struct PaperTrack {
 impl PaperTrack {
     /// Derives the roles from a program.
     pub fn new(p: &Program) -> Self {
-        let lp = p.loadport as usize;
+        let lp = p.loadport.index();
         let k_max = p.recipe.len() as u32;
         let mut transfers = Vec::new();
         let mut lookup = std::collections::BTreeMap::new();
         for (r, _) in p.robots.iter().enumerate() {
             let mut picks: Vec<usize> = Vec::new();
             let mut places: Vec<usize> = Vec::new();
-            for a in p.robot_actions(r) {
+            for a in p.robot_actions(RobotId::from_index(r)) {
                 let act = &p.actions[a];
                 let code = match act.command {
                     Command::Pick => 1,
                     Command::Place => 2,
                     _ => continue,
                 };
-                let t = act.target.expect("target") as usize;
+                let t = act.target.expect("target").index();
                 lookup.entry((r, code, act.arm, t)).or_insert(a);
                 let v = if code == 1 { &mut picks } else { &mut places };
                 if !v.contains(&t) {
@@ -325,7 +316,7 @@ impl PaperTrack {
 
     fn oldest_ready(env: &Env, group: &[usize]) -> Option<usize> {
         let s = env.state();
-        let lp = env.program().loadport as usize;
+        let lp = (env.program().loadport).index();
         let mut best: Option<(u32, usize)> = None;
         for &m in group {
             if !ready_to_pick(env, m) {
@@ -345,11 +336,9 @@ impl PaperTrack {
 }
 
 impl Policy for PaperTrack {
-    fn act(&mut self, env: &Env) -> usize {
-        let p = env.program();
-        let r = env.current_robot();
-        let range = p.robot_actions(r);
-        let noop = range.clone().find(|&a| p.actions[a].command == Command::NoOp).unwrap_or(range.start);
+    fn act(&mut self, env: &Env) -> ActionId {
+        let r = env.current_robot().index();
+        let noop = env.noop();
         let rs = &env.state().robots[r];
         if rs.remaining > 0.0 {
             return noop;
@@ -399,7 +388,7 @@ impl Policy for PaperTrack {
             }
         };
         match choice {
-            Some(a) if env.mask()[a] => a,
+            Some(a) if env.mask()[a] => ActionId::from_index(a),
             Some(_) => {
                 self.masked += 1;
                 noop
@@ -430,20 +419,20 @@ impl Lookahead {
 }
 
 impl Policy for Lookahead {
-    fn act(&mut self, env: &Env) -> usize {
+    fn act(&mut self, env: &Env) -> ActionId {
         let a = self.greedy.act(env);
         let p = env.program();
-        if p.actions[a].command != Command::NoOp {
+        if p.action(a).command != Command::NoOp {
             return a;
         }
         let r = env.current_robot();
         let s = env.state();
-        let rs = &s.robots[r];
+        let rs = s.robot(r);
         if rs.remaining > 0.0 {
             return a;
         }
         let mask = env.mask();
-        let arms = p.robots[r].arms as usize;
+        let arms = p.robot(r).arms as usize;
         let held = rs.arms[..arms].iter().filter(|x| x.full()).count();
         // (remaining time, action) of the best move.
         let mut best: Option<(f64, usize)> = None;
@@ -452,27 +441,28 @@ impl Policy for Lookahead {
             if act.command != Command::Move || !mask[m_act] {
                 continue;
             }
-            let t = act.target.expect("moves have targets") as usize;
+            let t = act.target.expect("moves have targets").index();
             let ms = &s.modules[t];
-            if ms.remaining <= 0.0 || t == p.loadport as usize {
+            if ms.remaining <= 0.0 || t == p.loadport.index() {
                 continue;
             }
             let useful = if ms.slot.full() {
                 // A wafer being processed that this robot will pick.
                 let can_pick = p.robot_actions(r).any(|x| {
                     let pa = &p.actions[x];
-                    pa.command == Command::Pick && pa.target == Some(t as u32)
+                    pa.command == Command::Pick && pa.target == Some(ModuleId::from_index(t))
                 });
                 let w = ms.slot.step as usize;
                 let deliverable =
-                    self.greedy.places[r].get(w + 1).is_some_and(|d| d.iter().any(|&n| free_for(env, n, r)));
+                    self.greedy.places[r.index()].get(w + 1).is_some_and(|d| d.iter().any(|&n| free_for(env, n, r)));
                 can_pick && (held + 1 < arms || deliverable) && held < arms
             } else {
                 // An airlock pumping back that a held wafer is waiting for.
                 held > 0
                     && rs.arms[..arms].iter().any(|x| x.full() && p.modules[t].steps.contains(&(x.step + 1)))
-                    && p.robot_actions(r)
-                        .any(|x| p.actions[x].command == Command::Place && p.actions[x].target == Some(t as u32))
+                    && p.robot_actions(r).any(|x| {
+                        p.actions[x].command == Command::Place && p.actions[x].target == Some(ModuleId::from_index(t))
+                    })
             };
             if useful && best.is_none_or(|(b, _)| ms.remaining < b) {
                 best = Some((ms.remaining, m_act));
@@ -480,11 +470,11 @@ impl Policy for Lookahead {
         }
         match best {
             Some((_, mv)) => {
-                let t = p.actions[mv].target.expect("target") as usize;
+                let t = (p.actions[mv].target.expect("target")).index();
                 if rs.pos == p.modules[t].position {
                     a
                 } else {
-                    mv
+                    ActionId::from_index(mv)
                 }
             }
             None => a,

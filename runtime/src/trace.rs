@@ -5,7 +5,7 @@
 use crate::env::{Env, EnvConfig};
 use crate::obs::ObsKind;
 use crate::rng::RngMode;
-use ctool_program::Program;
+use ctool_program::{ActionId, Program, RobotId};
 use serde_json::Value;
 use std::sync::Arc;
 
@@ -38,11 +38,11 @@ pub struct Record {
     /// Time before the step.
     pub t: f64,
     /// Robot whose turn it is.
-    pub robot: usize,
+    pub robot: RobotId,
     /// Mask before the step.
     pub mask: Vec<bool>,
     /// Action taken.
-    pub a: usize,
+    pub a: ActionId,
     /// Reward of the step.
     pub r: f64,
     /// Done count after the step.
@@ -134,9 +134,9 @@ impl Trace {
             records.push(Record {
                 i: f(&v, "i")? as u64,
                 t: f(&v, "t")?,
-                robot: f(&v, "robot")? as usize,
+                robot: RobotId(f(&v, "robot")? as u32),
                 mask: decode_mask(v.get("mask").and_then(Value::as_str).ok_or("missing `mask`")?, n)?,
-                a: f(&v, "a")? as usize,
+                a: ActionId(f(&v, "a")? as u32),
                 r: f(&v, "r")?,
                 done: f(&v, "done")? as u32,
                 dist: f(&v, "dist")? as u64,
@@ -222,8 +222,8 @@ pub fn replay(program: Arc<Program>, trace: &Trace, tol: Tolerance) -> Result<u6
         .actions
         .iter()
         .map(|a| {
-            let r = &program.robots[a.robot as usize].name;
-            let t = a.target.map_or("", |m| program.modules[m as usize].name.as_str());
+            let r = &program.robots[a.robot.index()].name;
+            let t = a.target.map_or("", |m| program.modules[m.index()].name.as_str());
             format!("{r}:{}:{}:{t}", a.command.reference_name(), a.arm)
         })
         .collect();

@@ -29,7 +29,7 @@ fn paper_track_dt1_1000s_matches_reference() {
     let p = program("examples/track.ctool");
     let mut env = reference_env(&p, 1.0, 1000.0, true);
     let mut pol = PaperTrack::new(&p);
-    let st = run_episode(&mut env, &mut pol, 0, |_, _| {});
+    let st = run_episode(&mut env, &mut pol, 0, |_| {});
     assert_eq!(st.wafers, 82);
     assert_eq!(st.moving_dist, 803_831);
     assert!((st.reward_sum - 484.655).abs() < 5e-4, "{}", st.reward_sum);
@@ -42,14 +42,14 @@ fn paper_track_dt01_3600s_matches_reference() {
     let p = program("examples/track.ctool");
     let mut env = reference_env(&p, 0.1, 3600.0, true);
     let mut pol = PaperTrack::new(&p);
-    let st = run_episode(&mut env, &mut pol, 0, |_, _| {});
+    let st = run_episode(&mut env, &mut pol, 0, |_| {});
     assert_eq!(st.wafers, 278);
     assert_eq!(st.substeps, 324_009);
     assert_eq!(st.moving_dist, 2_874_192);
     assert!((st.reward_sum - 1468.307).abs() < 5e-4, "{}", st.reward_sum);
     let p = program("examples/track-paper.ctool");
     let mut env = reference_env(&p, 0.1, 3600.0, true);
-    let st = run_episode(&mut env, &mut PaperTrack::new(&p), 0, |_, _| {});
+    let st = run_episode(&mut env, &mut PaperTrack::new(&p), 0, |_| {});
     assert_eq!(st.wafers, 276, "the paper's Table IX heuristic value");
 }
 
@@ -70,7 +70,7 @@ fn assert_live(path: &str, pol: &mut dyn Policy, seeds: u64) {
             }
         };
         let mut done_at_1800 = None;
-        let st = run_episode(&mut env, pol, seed, |e, _| {
+        let st = run_episode(&mut env, pol, seed, |e| {
             if done_at_1800.is_none() && e.time() >= 1800.0 {
                 done_at_1800 = Some(e.done_count());
             }
@@ -108,7 +108,7 @@ fn greedy_is_live_on_every_example_and_pass_fixture() {
 fn random_policy_only_takes_valid_actions() {
     let p = program("examples/radial.ctool");
     let mut env = Env::new(p.clone(), EnvConfig::from_program(&p)).unwrap();
-    let st = run_episode(&mut env, &mut RandomPolicy::new(3), 3, |_, _| {});
+    let st = run_episode(&mut env, &mut RandomPolicy::new(3), 3, |_| {});
     assert_eq!(st.invalid_actions, 0);
     assert_eq!(st.substeps, 2000);
 }

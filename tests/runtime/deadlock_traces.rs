@@ -13,7 +13,7 @@
 //!   wafer, other wafers still complete but the stuck ones never do.
 
 use ctool_compiler::deadlock::{Kind, Options, Phase, Trace};
-use ctool_compiler::model::Command;
+use ctool_program::ActionId;
 use ctool_runtime::policy::{Policy, RandomPolicy};
 use ctool_runtime::{Env, EnvConfig};
 use std::sync::Arc;
@@ -43,18 +43,16 @@ fn idle(env: &Env) -> bool {
     env.state().robots.iter().all(|r| r.remaining == 0.0 && r.action.is_none())
 }
 
-fn noop(env: &Env) -> usize {
-    let p = env.program();
-    let range = p.robot_actions(env.current_robot());
-    range.clone().find(|&a| p.actions[a].command == Command::NoOp).unwrap_or(range.start)
+fn noop(env: &Env) -> ActionId {
+    env.noop()
 }
 
 /// Sends `id` once every robot is idle, it is that robot's turn and the
 /// action is valid; no-ops until then.
-fn send(env: &mut Env, id: usize, what: &str) {
-    let robot = env.program().actions[id].robot as usize;
+fn send(env: &mut Env, id: ActionId, what: &str) {
+    let robot = env.program().action(id).robot;
     for _ in 0..2_000_000 {
-        if env.current_robot() == robot && idle(env) && env.mask()[id] {
+        if env.current_robot() == robot && idle(env) && env.is_valid(id) {
             let r = env.step(id);
             assert!(!r.invalid, "{what}: action {id} refused");
             return;
@@ -94,7 +92,7 @@ fn every_reported_trace_stops_the_tool_in_the_simulator() {
             let mut env = Env::new(program.clone(), cfg).unwrap();
             env.reset(1);
             for (i, x) in trace.actions.iter().enumerate() {
-                send(&mut env, x.id as usize, &format!("{name} step {}", i + 1));
+                send(&mut env, ActionId(x.id as u32), &format!("{name} step {}", i + 1));
             }
             // Let the last action complete.
             for _ in 0..100_000 {

@@ -18,7 +18,7 @@ fn log_replays_exactly() {
     env.reset(5);
     let mut log = EventLog::new(Vec::new(), &env, "greedy", 5).unwrap();
     let mut t_before = 0.0;
-    let stats = run_episode(&mut env, &mut Greedy::new(&p), 5, |e, _| {
+    let stats = run_episode(&mut env, &mut Greedy::new(&p), 5, |e| {
         log.record(e, t_before).unwrap();
         t_before = e.time();
     });
@@ -27,7 +27,7 @@ fn log_replays_exactly() {
     for line in text.lines().skip(1) {
         let v: serde_json::Value = serde_json::from_str(line).unwrap();
         if v["ev"] == "issue" {
-            issued.insert(v["i"].as_u64().unwrap(), v["action"].as_u64().unwrap() as usize);
+            issued.insert(v["i"].as_u64().unwrap(), ctool_program::ActionId(v["action"].as_u64().unwrap() as u32));
         }
     }
     assert!(stats.wafers > 0);
@@ -35,11 +35,7 @@ fn log_replays_exactly() {
     replay.reset(5);
     let mut i = 0u64;
     loop {
-        let a = issued.get(&i).copied().unwrap_or_else(|| {
-            p.robot_actions(replay.current_robot())
-                .find(|&a| p.actions[a].command == ctool_compiler::model::Command::NoOp)
-                .unwrap()
-        });
+        let a = issued.get(&i).copied().unwrap_or_else(|| replay.noop());
         let r = replay.step(a);
         assert!(!r.invalid, "sub-step {i}");
         i += 1;

@@ -6,8 +6,10 @@
 
 use ctool_compiler::model::Command;
 use ctool_compiler::Program;
+use ctool_program::ActionId;
 use ctool_runtime::policy::{Policy, RandomPolicy};
-use ctool_runtime::{Env, EnvConfig, VecEnv};
+use ctool_runtime::vec_env::Discount;
+use ctool_runtime::{Env, EnvConfig, VecEnv, VecEnvOptions};
 use proptest::prelude::*;
 use std::sync::Arc;
 
@@ -39,10 +41,10 @@ fn oracle(env: &Env, a: usize) -> bool {
     let p = env.program();
     let s = env.state();
     let act = &p.actions[a];
-    let r = act.robot as usize;
+    let r = act.robot.index();
     let rs = &s.robots[r];
-    let lp = p.loadport as usize;
-    if rs.selected || (p.options.sequential && r != env.current_robot()) {
+    let lp = p.loadport.index();
+    if rs.selected || (p.options.sequential && r != env.current_robot().index()) {
         return false;
     }
     if act.command == Command::NoOp {
@@ -60,12 +62,12 @@ fn oracle(env: &Env, a: usize) -> bool {
     if act.command == Command::Move {
         return true;
     }
-    let m = act.target.unwrap() as usize;
+    let m = act.target.unwrap().index();
     let ms = &s.modules[m];
     if m != lp && ms.remaining != 0.0 {
         return false;
     }
-    if m != lp && ms.reserved_by != u32::MAX && ms.reserved_by != r as u32 {
+    if m != lp && ms.reserved_by.is_some_and(|by| by.index() != r) {
         return false;
     }
     let arm = &rs.arms[(act.arm - 1) as usize];
@@ -79,16 +81,16 @@ fn oracle(env: &Env, a: usize) -> bool {
         }
         let w = if m == lp { 1 } else { ms.slot.step };
         for d in &p.deadlocks {
-            if !d.robots.contains(&(r as u32)) {
+            if !d.robots.iter().any(|ro| ro.index() == r) {
                 continue;
             }
             let u =
-                d.full.iter().all(|&f| if f as usize == lp { s.before > 0 } else { s.modules[f as usize].slot.full() });
+                d.full.iter().all(|&f| if f.index() == lp { s.before > 0 } else { s.modules[f.index()].slot.full() });
             let h = d
                 .holding
                 .iter()
                 .filter(|&&(_, arm_no)| arm_no != act.arm)
-                .all(|&(ro, arm_no)| s.robots[ro as usize].arms[(arm_no - 1) as usize].full());
+                .all(|&(ro, arm_no)| s.robots[ro.index()].arms[(arm_no - 1) as usize].full());
             if u && h && d.steps.contains(&w) {
                 return false;
             }
@@ -110,24 +112,24 @@ fn check_state(env: &Env, name: &str) -> Result<(), TestCaseError> {
         prop_assert_eq!(env.mask()[a], oracle(env, a), "{}: action {} at t = {}", name, a, s.time);
     }
     let in_modules =
-        s.modules.iter().enumerate().filter(|(m, ms)| *m != p.loadport as usize && ms.slot.full()).count() as u32;
+        s.modules.iter().enumerate().filter(|(m, ms)| *m != p.loadport.index() && ms.slot.full()).count() as u32;
     let on_arms: u32 = s.robots.iter().map(|r| r.arms.iter().filter(|x| x.full()).count() as u32).sum();
     prop_assert_eq!(s.before + s.after + in_modules + on_arms, p.wafers, "{}: wafers not conserved", name);
     // Reservations: at most one robot in flight per module, and it holds it;
     // the load port is never reserved.
-    let lp = p.loadport as usize;
-    prop_assert_eq!(s.modules[lp].reserved_by, u32::MAX, "{}: the load port is reserved", name);
+    let lp = p.loadport.index();
+    prop_assert_eq!(s.modules[lp].reserved_by, None, "{}: the load port is reserved", name);
     for m in (0..p.modules.len()).filter(|&m| m != lp) {
         let flying: Vec<usize> = s
             .robots
             .iter()
             .enumerate()
-            .filter(|(_, r)| r.action.is_some_and(|x| x.command != Command::Move && x.target as usize == m))
+            .filter(|(_, r)| r.action.is_some_and(|x| x.command != Command::Move && x.target.index() == m))
             .map(|(i, _)| i)
             .collect();
         prop_assert!(flying.len() <= 1, "{}: module {} double-booked by {:?}", name, m, flying);
         if let Some(&r) = flying.first() {
-            prop_assert_eq!(s.modules[m].reserved_by, r as u32);
+            prop_assert_eq!(s.modules[m].reserved_by.map(|b| b.index()), Some(r));
         }
     }
     // Wafer IDs are unique.
@@ -161,36 +163,42 @@ proptest! {
             for _ in 0..steps {
                 let a = pol.act(&env);
                 let r = env.current_robot();
-                prop_assert!(env.mask()[a]);
+                prop_assert!(env.is_valid(a));
                 let res = env.step(a);
                 prop_assert!(!res.invalid, "{}: an unmasked action was refused", name);
-                prop_assert!(env.state().robots[r].selected || res.time_advanced > 0.0);
+                prop_assert!(env.state().robot(r).selected || res.time_advanced > 0.0);
                 check_state(&env, &name)?;
             }
         }
     }
 }
 
-fn run_vec(p: &Arc<Program>, threads: usize) -> Vec<u64> {
+fn run_vec(p: &Arc<Program>, threads: usize, opts: VecEnvOptions) -> Vec<u64> {
     let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
     pool.install(|| {
         let mut cfg = EnvConfig::from_program(p);
         cfg.horizon = 200.0;
-        let mut v = VecEnv::new(p.clone(), cfg, 5, 11).unwrap();
+        let mut v = VecEnv::new(p.clone(), cfg, 5, 11, opts).unwrap();
         let mut rng = ctool_runtime::rng::Xoshiro::new(99, 0);
         let mut trace = Vec::new();
         for _ in 0..3000 {
             let n_act = v.n_actions();
-            let actions: Vec<usize> = (0..v.len())
+            let actions: Vec<ActionId> = (0..v.len())
                 .map(|i| {
                     let m = &v.masks[i * n_act..(i + 1) * n_act];
                     let valid: Vec<usize> = (0..n_act).filter(|&a| m[a]).collect();
-                    valid[(rng.next_u64() % valid.len() as u64) as usize]
+                    ActionId::from_index(valid[(rng.next_u64() % valid.len() as u64) as usize])
                 })
                 .collect();
             v.step(&actions);
             let h = v.obs.iter().fold(0u64, |h, x| h.rotate_left(5) ^ x.to_bits() as u64);
-            let r = v.rewards.iter().fold(h, |h, x| h.rotate_left(7) ^ x.to_bits());
+            let r = v
+                .rewards
+                .iter()
+                .chain(&v.discounts)
+                .chain(&v.final_returns)
+                .fold(h, |h, x| h.rotate_left(7) ^ x.to_bits());
+            let r = v.substeps.iter().fold(r, |h, &k| h.rotate_left(3) ^ k as u64);
             trace.push(r);
         }
         trace
@@ -200,7 +208,9 @@ fn run_vec(p: &Arc<Program>, threads: usize) -> Vec<u64> {
 #[test]
 fn vec_env_is_identical_at_one_and_two_threads() {
     for (_, p) in programs().into_iter().take(2) {
-        assert_eq!(run_vec(&p, 1), run_vec(&p, 2));
+        for opts in [VecEnvOptions::default(), VecEnvOptions { skip_forced: true, discount: Discount::Time(0.99) }] {
+            assert_eq!(run_vec(&p, 1, opts), run_vec(&p, 2, opts));
+        }
     }
 }
 

@@ -5,7 +5,8 @@
 use ctool_trainer::checkpoint;
 use ctool_trainer::config::TrainConfig;
 use ctool_trainer::net::{self, ActorCritic};
-use ctool_trainer::ppo::{evaluate, probabilities, Trainer};
+use ctool_trainer::policy::evaluate_net;
+use ctool_trainer::ppo::{probabilities, Trainer};
 use ctool_trainer::rng::Rng;
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
@@ -102,13 +103,16 @@ fn log_prob_and_entropy_by_hand() {
 fn ppo_learns_to_beat_random_on_a_tiny_tool() {
     let p = tiny();
     let cfg = TrainConfig { total_steps: 256 * 12, ..small_cfg() };
-    let before = evaluate(&Trainer::new(p.clone(), cfg.clone()).unwrap().net, &p, &cfg, 1.0, 200.0, 3, 0).unwrap();
+    let protocol =
+        ctool_runtime::Protocol { dt: 1.0, horizon: 200.0, episodes: 3, first_seed: 0, rng: Default::default() };
+    let before = evaluate_net(&Trainer::new(p.clone(), cfg.clone()).unwrap().net, &p, &cfg, &protocol).unwrap();
     let mut random = 0.0;
     {
-        let mut env = ctool_runtime::Env::new(p.clone(), ctool_trainer::ppo::env_config(&cfg, &p, 1.0, 200.0)).unwrap();
+        let mut env =
+            ctool_runtime::Env::new(p.clone(), ctool_trainer::policy::env_config(&cfg, &p, 1.0, 200.0)).unwrap();
         for s in 0..3 {
             let mut pol = ctool_runtime::policy::RandomPolicy::new(s);
-            random += ctool_runtime::eval::run_episode(&mut env, &mut pol, s, |_, _| {}).wafers as f64 / 3.0;
+            random += ctool_runtime::eval::run_episode(&mut env, &mut pol, s, |_| {}).wafers as f64 / 3.0;
         }
     }
     let mut t = Trainer::new(p.clone(), cfg.clone()).unwrap();
@@ -116,9 +120,13 @@ fn ppo_learns_to_beat_random_on_a_tiny_tool() {
     while t.steps < cfg.total_steps {
         t.update(&stop).unwrap().unwrap();
     }
-    let after = evaluate(&t.net, &p, &cfg, 1.0, 200.0, 3, 0).unwrap();
-    let w = |v: &[ctool_runtime::eval::EpisodeStats]| v.iter().map(|e| e.wafers as f64).sum::<f64>() / v.len() as f64;
-    assert!(w(&after) > random + 2.0, "trained {} vs random {random} (untrained {})", w(&after), w(&before));
+    let after = evaluate_net(&t.net, &p, &cfg, &protocol).unwrap();
+    assert!(
+        after.wafers_mean() > random + 2.0,
+        "trained {} vs random {random} (untrained {})",
+        after.wafers_mean(),
+        before.wafers_mean()
+    );
 }
 
 fn weights(t: &Trainer) -> Vec<Vec<f32>> {
@@ -205,7 +213,7 @@ fn init_starts_from_another_runs_policy() {
     let stop = AtomicBool::new(false);
     let cfg = TrainConfig { total_steps: 256 * 2, eval_every: 1, ..small_cfg() };
     let a = run::train(p.clone(), TINY, "tiny.ctool", &dir.join("a"), cfg.clone(), false, &stop, |_| {}).unwrap();
-    let best = run::load_policy(&dir.join("a"), Some(&p)).unwrap();
+    let best = ctool_trainer::LoadedPolicy::load(&dir.join("a"), &p).unwrap();
     drop(a);
     // No update: the new run holds exactly the other run's best weights.
     let b_cfg = TrainConfig { total_steps: 0, init: dir.join("a").display().to_string(), seed: 9, ..cfg.clone() };

@@ -2,6 +2,8 @@
 //! each with its own discount (γ per sub-step covered, or per simulated
 //! second), and generalised advantage estimation with time-limit bootstrapping.
 
+use crate::grad::Minibatch;
+
 /// Transitions of one rollout, env-major within each time index:
 /// transition `t * n_envs + i` is env `i`'s `t`-th decision.
 #[derive(Clone, Debug, Default)]
@@ -49,6 +51,85 @@ impl Buffer {
     /// True when empty.
     pub fn is_empty(&self) -> bool {
         self.actions.is_empty()
+    }
+}
+
+/// The rows of one minibatch, gathered from the rollout buffer into
+/// reused vectors.
+pub struct MinibatchRows {
+    /// Observations, row-major.
+    pub obs: Vec<f32>,
+    /// Masks, row-major.
+    pub masks: Vec<bool>,
+    /// Actions.
+    pub actions: Vec<u32>,
+    /// Log-probabilities at sampling time (empty for cloning).
+    pub old_logp: Vec<f32>,
+    /// Advantages (empty for cloning).
+    pub adv: Vec<f32>,
+    /// Returns.
+    pub returns: Vec<f32>,
+}
+
+impl MinibatchRows {
+    /// Room for `b` rows of `l` observations and `na` actions.
+    pub fn with_capacity(b: usize, l: usize, na: usize) -> Self {
+        MinibatchRows {
+            obs: Vec::with_capacity(b * l),
+            masks: Vec::with_capacity(b * na),
+            actions: Vec::with_capacity(b),
+            old_logp: Vec::with_capacity(b),
+            adv: Vec::with_capacity(b),
+            returns: Vec::with_capacity(b),
+        }
+    }
+
+    /// Copies `rows` of `src` (row-major, `l` observations and `na` mask
+    /// entries per row); the per-row fields that `src` leaves empty stay empty.
+    pub fn gather(&mut self, src: &Minibatch<'_>, rows: &[u32], l: usize, na: usize) {
+        self.obs.clear();
+        self.masks.clear();
+        self.actions.clear();
+        self.old_logp.clear();
+        self.adv.clear();
+        self.returns.clear();
+        let pick = |v: &[f32], k: usize, out: &mut Vec<f32>| {
+            if !v.is_empty() {
+                out.push(v[k]);
+            }
+        };
+        for &k in rows {
+            let k = k as usize;
+            self.obs.extend_from_slice(&src.obs[k * l..(k + 1) * l]);
+            self.masks.extend_from_slice(&src.masks[k * na..(k + 1) * na]);
+            self.actions.push(src.actions[k]);
+            pick(src.old_logp, k, &mut self.old_logp);
+            pick(src.adv, k, &mut self.adv);
+            pick(src.returns, k, &mut self.returns);
+        }
+    }
+
+    /// The gathered rows as a minibatch.
+    pub fn view(&self) -> Minibatch<'_> {
+        Minibatch {
+            obs: &self.obs,
+            masks: &self.masks,
+            actions: &self.actions,
+            old_logp: &self.old_logp,
+            adv: &self.adv,
+            returns: &self.returns,
+        }
+    }
+}
+
+/// Normalises advantages to mean 0 and (sample) standard deviation 1.
+pub fn normalise(a: &mut [f32]) {
+    let n = a.len() as f32;
+    let mean = a.iter().sum::<f32>() / n;
+    let var = a.iter().map(|x| (x - mean) * (x - mean)).sum::<f32>() / (n - 1.0);
+    let sd = var.sqrt() + 1e-8;
+    for x in a.iter_mut() {
+        *x = (*x - mean) / sd;
     }
 }
 

@@ -4,8 +4,9 @@
 //! truncated or corrupted file is detected by the sidecar's SHA-256.
 
 use crate::config::TrainConfig;
+use crate::error::TrainError;
 use crate::net::ActorCritic;
-use crate::ppo::{TrainError, Trainer, TrainerState};
+use crate::ppo::{Trainer, TrainerState};
 use candle_core::{Device, Tensor};
 use ctool_program::Program;
 use serde::{Deserialize, Serialize};
@@ -47,20 +48,20 @@ pub struct Sidecar {
 pub fn action_table_hash(p: &Program) -> String {
     let mut h = Sha256::new();
     for a in &p.actions {
-        let r = &p.robots[a.robot as usize].name;
-        let t = a.target.map_or("", |m| p.modules[m as usize].name.as_str());
+        let r = &p.robot(a.robot).name;
+        let t = a.target.map_or("", |m| p.module(m).name.as_str());
         h.update(format!("{r}:{}:{}:{t}\n", a.command.reference_name(), a.arm).as_bytes());
     }
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
 fn sha256_file(path: &Path) -> Result<String, TrainError> {
-    let bytes = std::fs::read(path).map_err(|e| TrainError::Io(format!("cannot read `{}`: {e}", path.display())))?;
+    let bytes = std::fs::read(path).map_err(|e| TrainError::io(path, e))?;
     Ok(Sha256::digest(&bytes).iter().map(|b| format!("{b:02x}")).collect())
 }
 
 fn io(e: std::io::Error, what: &Path) -> TrainError {
-    TrainError::Io(format!("`{}`: {e}", what.display()))
+    TrainError::io(what, e)
 }
 
 /// Writes `stem.safetensors` and `stem.json` atomically (temporary file, then rename).
@@ -136,15 +137,14 @@ pub fn load_sidecar(dir: &Path, stem: &str, program: Option<&Program>) -> Result
             } else {
                 "the same action table but other physics or settings"
             };
-            return Err(TrainError::Checkpoint(format!(
-                "`{}` was trained on program {} of tool `{}`, not on this one ({} of `{}`: {why}); \
-                 train a new policy for this spec",
-                json.display(),
-                &s.program_hash[..12.min(s.program_hash.len())],
-                s.tool,
-                &p.hash[..12],
-                p.tool
-            )));
+            return Err(TrainError::WrongProgram {
+                path: json,
+                trained: s.program_hash.chars().take(12).collect(),
+                tool: s.tool.clone(),
+                given: p.hash.chars().take(12).collect(),
+                given_tool: p.tool.clone(),
+                why,
+            });
         }
     }
     Ok(s)
@@ -219,7 +219,7 @@ pub fn resume(dir: &Path, program: std::sync::Arc<Program>) -> Result<(Trainer, 
     for stem in list(dir) {
         let side = match load_sidecar(dir, &stem, Some(&program)) {
             Ok(s) => s,
-            Err(e @ TrainError::Checkpoint(_)) if !e.to_string().contains("was trained on program") => {
+            Err(e @ (TrainError::Checkpoint(_) | TrainError::Io { .. })) => {
                 warnings.push(format!("skipping checkpoint {stem}: {e}"));
                 continue;
             }

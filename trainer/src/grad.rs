@@ -11,6 +11,7 @@
 //! every gradient against candle's autograd of the same loss
 //! (`trainer/tests/grad.rs`).
 
+use crate::fastmath::{masked_log_softmax_row, row_entropy};
 use crate::net::{ActorCritic, Mlp};
 use candle_core::{bail, CpuStorage, CustomOp1, CustomOp2, Layout, Result, Shape, Tensor};
 
@@ -214,42 +215,6 @@ impl ActorCritic {
         push(gc)?;
         Ok(out)
     }
-}
-
-/// Masked log-softmax of one row of logits into `logp` and `p`: masked
-/// entries get probability exactly 0 (and `logp` −∞, never read).
-pub fn masked_log_softmax_row(z: &[f32], mask: &[bool], logp: &mut [f32], p: &mut [f32]) {
-    let mut mx = f32::NEG_INFINITY;
-    for (&v, &m) in z.iter().zip(mask) {
-        if m && v > mx {
-            mx = v;
-        }
-    }
-    let mut sum = 0.0f32;
-    for ((&v, &m), pk) in z.iter().zip(mask).zip(p.iter_mut()) {
-        *pk = if m { (v - mx).exp() } else { 0.0 };
-        sum += *pk;
-    }
-    let ls = sum.ln();
-    for (((&v, &m), lk), pk) in z.iter().zip(mask).zip(logp.iter_mut()).zip(p.iter_mut()) {
-        if m {
-            *lk = v - mx - ls;
-            *pk = lk.exp();
-        } else {
-            *lk = f32::NEG_INFINITY;
-        }
-    }
-}
-
-/// Entropy of one row from its masked log-softmax.
-pub fn row_entropy(logp: &[f32], p: &[f32], mask: &[bool]) -> f32 {
-    let mut h = 0.0f32;
-    for ((&l, &pk), &m) in logp.iter().zip(p).zip(mask) {
-        if m {
-            h -= pk * l;
-        }
-    }
-    h
 }
 
 /// Gradient of one row's logits (into `out`) for a loss whose derivative

@@ -23,12 +23,18 @@
 #![forbid(unsafe_code)]
 
 pub mod adam;
+pub mod bc;
 pub mod buffer;
 pub mod checkpoint;
 pub mod config;
+pub mod error;
 pub mod fastmath;
 pub mod grad;
 pub mod net;
+pub mod policy;
 pub mod ppo;
 pub mod rng;
 pub mod run;
+
+pub use error::TrainError;
+pub use policy::{LoadedPolicy, NetPolicy};

@@ -196,7 +196,7 @@ impl ActorCritic {
         let mut p = vec![0.0f32; na];
         let mut row = vec![0.0f32; na];
         for (z, m) in logp.chunks_exact_mut(na).zip(masks.chunks_exact(na)) {
-            crate::grad::masked_log_softmax_row(z, m, &mut row, &mut p);
+            crate::fastmath::masked_log_softmax_row(z, m, &mut row, &mut p);
             z.copy_from_slice(&row);
         }
         Ok((logp, values))

@@ -2,11 +2,13 @@
 //! configuration, metrics (CSV and JSON lines), periodic checkpoints, the
 //! best policy by periodic deterministic evaluation, and resumption.
 
-use crate::checkpoint::{self, Sidecar};
+use crate::checkpoint;
 use crate::config::TrainConfig;
-use crate::net::ActorCritic;
-use crate::ppo::{evaluate, TrainError, Trainer, UpdateStats};
+use crate::error::TrainError;
+use crate::policy::{evaluate_net, LoadedPolicy};
+use crate::ppo::{Trainer, UpdateStats};
 use ctool_program::Program;
+use ctool_runtime::{Protocol, RngMode};
 use serde::{Deserialize, Serialize};
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -49,7 +51,7 @@ const METRICS_HEADER: &str =
     "step,episodes,return_mean,wafers_mean,policy_loss,value_loss,entropy,approx_kl,clip_frac,steps_per_s,wall_s,update";
 
 fn io(e: std::io::Error, p: &Path) -> TrainError {
-    TrainError::Io(format!("`{}`: {e}", p.display()))
+    TrainError::io(p, e)
 }
 
 fn opt(x: Option<f64>) -> String {
@@ -91,11 +93,15 @@ impl RunDir {
 /// The training-time evaluation: mean UPEH and wafers of the deterministic
 /// policy over `eval_episodes` episodes from `eval_seed`.
 fn periodic_eval(t: &Trainer, cfg: &TrainConfig) -> Result<(f64, f64), TrainError> {
-    let n = cfg.eval_episodes.max(1);
-    let eps = evaluate(&t.net, &t.program, cfg, cfg.eval_dt, cfg.eval_horizon, n, cfg.eval_seed)?;
-    let upeh = eps.iter().map(|e| e.upeh).sum::<f64>() / eps.len() as f64;
-    let wafers = eps.iter().map(|e| e.wafers as f64).sum::<f64>() / eps.len() as f64;
-    Ok((upeh, wafers))
+    let protocol = Protocol {
+        dt: cfg.eval_dt,
+        horizon: cfg.eval_horizon,
+        episodes: cfg.eval_episodes.max(1) as u64,
+        first_seed: cfg.eval_seed,
+        rng: RngMode::Seeded,
+    };
+    let e = evaluate_net(&t.net, &t.program, cfg, &protocol)?;
+    Ok((e.upeh_mean, e.wafers_mean()))
 }
 
 /// Trains (or resumes) a run. `stop` ends it cleanly: a final checkpoint is
@@ -143,8 +149,8 @@ pub fn train(
         t
     } else {
         if ck.exists() && !checkpoint::list(&ck).is_empty() {
-            return Err(TrainError::Io(format!(
-                "`{}` already holds a run; continue it with --resume {0} or choose another --out",
+            return Err(TrainError::Config(format!(
+                "`{}` already holds a run; continue it with --resume or choose another --out",
                 out.display()
             )));
         }
@@ -166,7 +172,7 @@ pub fn train(
         let mut t = Trainer::new(program.clone(), cfg.clone())?;
         if !cfg.init.is_empty() {
             let from = Path::new(&cfg.init);
-            let l = load_policy(from, Some(&program))?;
+            let l = LoadedPolicy::load(from, &program)?;
             if l.sidecar.config.obs != cfg.obs
                 || l.sidecar.config.hidden != cfg.hidden
                 || l.sidecar.config.shared != cfg.shared
@@ -264,36 +270,4 @@ pub fn train(
         checkpoint::save(out, "best", &trainer.net, None, &trainer.program, &cfg, None, None)?;
     }
     Ok(trainer)
-}
-
-/// A trained policy as found in a run folder (or a shipped policy folder):
-/// the best weights, or the newest checkpoint when no best was kept.
-pub struct LoadedPolicy {
-    /// The network.
-    pub net: ActorCritic,
-    /// Its sidecar.
-    pub sidecar: Sidecar,
-    /// The spec copy's text.
-    pub spec: String,
-    /// Which file was used.
-    pub stem: String,
-}
-
-/// Loads the policy of a run folder; `program` must be the one it was trained on.
-pub fn load_policy(dir: &Path, program: Option<&Program>) -> Result<LoadedPolicy, TrainError> {
-    let spec = std::fs::read_to_string(dir.join("spec.ctool"))
-        .map_err(|e| TrainError::Io(format!("`{}` is not a run folder (no spec.ctool): {e}", dir.display())))?;
-    let (base, stem) = if dir.join("best.json").exists() {
-        (dir.to_path_buf(), "best".to_string())
-    } else {
-        let ck = dir.join("checkpoints");
-        let stem = checkpoint::list(&ck)
-            .into_iter()
-            .next()
-            .ok_or_else(|| TrainError::Checkpoint(format!("`{}` holds no policy", dir.display())))?;
-        (ck, stem)
-    };
-    let sidecar = checkpoint::load_sidecar(&base, &stem, program)?;
-    let (net, _) = checkpoint::load_net(&base, &stem, &sidecar)?;
-    Ok(LoadedPolicy { net, sidecar, spec, stem })
 }

@@ -23,6 +23,7 @@ use super::model::{EnvMove, Label, Model, Setup, Succ};
 use super::{concretise, Analysis, Counterexample, Kind, Method, Options};
 use crate::model::{Command, Tool};
 use crate::program::Program;
+use ctool_program::{ModuleId, RobotId};
 use indexmap::IndexSet;
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashSet};
@@ -46,12 +47,12 @@ pub fn local_model<'a>(p: &'a Program, s: &'a Setup, r: usize) -> Model<'a> {
         let mut fill: BTreeSet<u8> = BTreeSet::new();
         let mut empty = false;
         for a in &p.actions {
-            if a.robot as usize == r || a.target != Some(md as u32) {
+            if a.robot.index() == r || a.target != Some(ModuleId::from_index(md)) {
                 continue;
             }
             match a.command {
                 Command::Place => {
-                    let held = &s.arm_contents[2 * a.robot as usize + a.arm as usize - 1];
+                    let held = &s.arm_contents[2 * a.robot.index() + a.arm as usize - 1];
                     for &k in &p.modules[md].steps {
                         if k >= 2 && held.contains(&((k - 1) as u8)) {
                             fill.insert(k as u8);
@@ -89,23 +90,23 @@ pub fn view(p: &Program, s: &Setup, r: usize) -> (Vec<usize>, Vec<usize>) {
     for arm in 1..=p.robots[r].arms {
         arms.insert(s.arm_slot(r, arm));
     }
-    for a in p.robot_actions(r) {
+    for a in p.robot_actions(RobotId::from_index(r)) {
         let act = &p.actions[a];
         if let (Command::Pick | Command::Place, Some(t)) = (act.command, act.target) {
-            if t as usize != s.lp {
-                mods.insert(t as usize);
+            if t.index() != s.lp {
+                mods.insert(t.index());
             }
         }
         for ins in p.masks.program(a) {
             if let crate::bytecode::Op::NotDeadlock { guard } = ins.op {
                 let g = &p.masks.guards[guard as usize];
                 for &f in &g.full {
-                    if f as usize != s.lp {
-                        mods.insert(f as usize);
+                    if f.index() != s.lp {
+                        mods.insert(f.index());
                     }
                 }
                 for &(ro, arm) in &g.holding {
-                    arms.insert(s.arm_slot(ro as usize, arm));
+                    arms.insert(s.arm_slot(ro.index(), arm));
                 }
             }
         }
@@ -353,7 +354,7 @@ pub struct Decomposition {
 /// spelled out), the symmetry classes and the limit.
 fn local_key(p: &Program, s: &Setup, r: usize, limit: usize) -> String {
     let mut k = format!("{r} {limit} {:?} {:?}", s.classes, s.unstable);
-    for a in p.robot_actions(r) {
+    for a in p.robot_actions(RobotId::from_index(r)) {
         for ins in p.masks.program(a) {
             match ins.op {
                 crate::bytecode::Op::NotDeadlock { guard } => {

@@ -236,14 +236,14 @@ pub fn concretise(m: &Model<'_>, init: &[u8], path: &[Label], canonical_states: 
         let want = &canonical_states[i + 1];
         let a = l.action().expect("global paths have actions") as usize;
         let act = &p.actions[a];
-        let class = act.target.map(|t| m.s.class_of[t as usize]).unwrap_or(usize::MAX);
+        let class = act.target.map(|t| m.s.class_of[t.index()]).unwrap_or(usize::MAX);
         let mut candidates: Vec<usize> = vec![a];
         if class != usize::MAX {
             for b in &p.actions {
-                if b.robot == act.robot && b.command == act.command && b.arm == act.arm && b.id as usize != a {
+                if b.robot == act.robot && b.command == act.command && b.arm == act.arm && b.id.index() != a {
                     if let Some(t) = b.target {
-                        if m.s.class_of[t as usize] == class {
-                            candidates.push(b.id as usize);
+                        if m.s.class_of[t.index()] == class {
+                            candidates.push(b.id.index());
                         }
                     }
                 }
@@ -276,8 +276,8 @@ pub fn concretise(m: &Model<'_>, init: &[u8], path: &[Label], canonical_states: 
 fn raw_step(m: &Model<'_>, c: &[u8], l: Label, b: usize) -> Option<(Vec<u8>, u8)> {
     let p = m.p;
     let act = &p.actions[b];
-    let r = act.robot as usize;
-    let t = act.target? as usize;
+    let r = act.robot.index();
+    let t = (act.target?).index();
     let lp = m.s.lp;
     let arm = m.s.arm_slot(r, act.arm);
     let mut v = c.to_vec();
@@ -326,8 +326,8 @@ fn raw_step(m: &Model<'_>, c: &[u8], l: Label, b: usize) -> Option<(Vec<u8>, u8)
 
 fn apply_raw(m: &Model<'_>, v: &mut [u8], a: usize) {
     let act = &m.p.actions[a];
-    let r = act.robot as usize;
-    let t = act.target.expect("target") as usize;
+    let r = act.robot.index();
+    let t = act.target.expect("target").index();
     let arm = m.s.arm_slot(r, act.arm);
     match act.command {
         Command::Pick => {

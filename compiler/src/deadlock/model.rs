@@ -22,6 +22,7 @@
 use crate::bytecode::{DeadlockGuard, Instr, Op, Reason};
 use crate::model::{Command, ModuleKind, StartState, Tool};
 use crate::program::Program;
+use ctool_program::{ModuleId, RobotId};
 use std::collections::{BTreeMap, BTreeSet};
 
 /// The mark bit of a wafer slot.
@@ -150,7 +151,7 @@ impl Setup {
 
     /// Builds the setup of a program.
     pub fn new(tool: &Tool, p: &Program) -> Setup {
-        let lp = p.loadport as usize;
+        let lp = p.loadport.index();
         let n_mod = p.modules.len();
         let n_rob = p.robots.len();
         let k_max = p.recipe.len() as u32;
@@ -163,18 +164,18 @@ impl Setup {
         let mut arm_contents = vec![Vec::new(); 2 * n_rob];
         let mut moves = vec![Vec::new(); n_rob];
         for a in &p.actions {
-            let (Some(t), r) = (a.target, a.robot as usize) else { continue };
+            let (Some(t), r) = (a.target, a.robot.index()) else { continue };
             match a.command {
                 Command::Pick => {
-                    moves[r].push(a.id);
+                    moves[r].push(a.id.0);
                     let e: &mut Vec<u8> = &mut arm_contents[2 * r + (a.arm as usize - 1)];
-                    for k in source_steps(p, t as usize, k_max) {
+                    for k in source_steps(p, t.index(), k_max) {
                         if !e.contains(&(k as u8)) {
                             e.push(k as u8);
                         }
                     }
                 }
-                Command::Place => moves[r].push(a.id),
+                Command::Place => moves[r].push(a.id.0),
                 _ => {}
             }
         }
@@ -197,7 +198,7 @@ impl Setup {
         };
         s.unstable = unstable_picks(p, &s);
         for &a in &s.unstable {
-            s.pending[p.actions[a as usize].robot as usize].push(a);
+            s.pending[p.actions[a as usize].robot.index()].push(a);
         }
         s.classes = symmetry_classes(p, lp);
         for (i, c) in s.classes.iter().enumerate() {
@@ -212,7 +213,7 @@ impl Setup {
 /// The steps a wafer picked from `m` can be at (the load port hands out
 /// step-1 wafers only; no module holds a finished wafer).
 pub fn source_steps(p: &Program, m: usize, k_max: u32) -> Vec<u32> {
-    if m == p.loadport as usize {
+    if m == p.loadport.index() {
         return if p.modules[m].steps.contains(&1) { vec![1] } else { Vec::new() };
     }
     p.modules[m].steps.iter().copied().filter(|&k| k < k_max).collect()
@@ -222,10 +223,10 @@ pub fn source_steps(p: &Program, m: usize, k_max: u32) -> Vec<u32> {
 /// into, or an arm of another robot: the guard may change while the pick
 /// travels.
 fn unstable_picks(p: &Program, s: &Setup) -> BTreeSet<u32> {
-    let mut placers: BTreeMap<usize, BTreeSet<u32>> = BTreeMap::new();
+    let mut placers: BTreeMap<usize, BTreeSet<RobotId>> = BTreeMap::new();
     for a in &p.actions {
         if let (Command::Place, Some(t)) = (a.command, a.target) {
-            placers.entry(t as usize).or_default().insert(a.robot);
+            placers.entry(t.index()).or_default().insert(a.robot);
         }
     }
     let mut out = BTreeSet::new();
@@ -233,15 +234,15 @@ fn unstable_picks(p: &Program, s: &Setup) -> BTreeSet<u32> {
         if a.command != Command::Pick {
             continue;
         }
-        for ins in p.masks.program(a.id as usize) {
+        for ins in p.masks.program(a.id.index()) {
             if let Op::NotDeadlock { guard } = ins.op {
                 let g = &p.masks.guards[guard as usize];
                 let others_place = g.full.iter().any(|&m| {
-                    m as usize != s.lp && placers.get(&(m as usize)).is_some_and(|rs| rs.iter().any(|&r| r != a.robot))
+                    m.index() != s.lp && placers.get(&m.index()).is_some_and(|rs| rs.iter().any(|&r| r != a.robot))
                 });
                 let others_arm = g.holding.iter().any(|&(r, _)| r != a.robot);
                 if others_place || others_arm {
-                    out.insert(a.id);
+                    out.insert(a.id.0);
                 }
             }
         }
@@ -250,7 +251,7 @@ fn unstable_picks(p: &Program, s: &Setup) -> BTreeSet<u32> {
 }
 
 /// Maps an op through the module permutation `sigma`.
-fn map_op(op: &Op, sigma: &dyn Fn(u32) -> u32) -> Op {
+fn map_op(op: &Op, sigma: &dyn Fn(ModuleId) -> ModuleId) -> Op {
     match *op {
         Op::ModuleIdle { module } => Op::ModuleIdle { module: sigma(module) },
         Op::Unreserved { module } => Op::Unreserved { module: sigma(module) },
@@ -260,15 +261,15 @@ fn map_op(op: &Op, sigma: &dyn Fn(u32) -> u32) -> Op {
     }
 }
 
-fn guards_match(a: &DeadlockGuard, b: &DeadlockGuard, sigma: &dyn Fn(u32) -> u32) -> bool {
-    let mut fa: Vec<u32> = a.full.iter().map(|&m| sigma(m)).collect();
+fn guards_match(a: &DeadlockGuard, b: &DeadlockGuard, sigma: &dyn Fn(ModuleId) -> ModuleId) -> bool {
+    let mut fa: Vec<ModuleId> = a.full.iter().map(|&m| sigma(m)).collect();
     fa.sort_unstable();
     let mut fb = b.full.clone();
     fb.sort_unstable();
     a.pattern == b.pattern && fa == fb && a.holding == b.holding && a.steps == b.steps && sigma(a.module) == b.module
 }
 
-fn programs_match(p: &Program, x: &[Instr], y: &[Instr], sigma: &dyn Fn(u32) -> u32) -> bool {
+fn programs_match(p: &Program, x: &[Instr], y: &[Instr], sigma: &dyn Fn(ModuleId) -> ModuleId) -> bool {
     x.len() == y.len()
         && x.iter().zip(y).all(|(i, j)| match (&i.op, &j.op) {
             (Op::NotDeadlock { guard: g }, Op::NotDeadlock { guard: h }) => {
@@ -281,12 +282,17 @@ fn programs_match(p: &Program, x: &[Instr], y: &[Instr], sigma: &dyn Fn(u32) -> 
 /// True when swapping modules `m1` and `m2` maps the tool onto itself: every
 /// action onto an action of the same robot, command and arm whose mask
 /// program is the image of the original (deadlock guards included).
-fn swappable(p: &Program, m1: usize, m2: usize, by_key: &BTreeMap<(u32, Command, u32, u32), Vec<u32>>) -> bool {
+fn swappable(
+    p: &Program,
+    m1: usize,
+    m2: usize,
+    by_key: &BTreeMap<(RobotId, Command, u32, ModuleId), Vec<u32>>,
+) -> bool {
     if p.modules[m1].steps != p.modules[m2].steps || p.modules[m1].steps.is_empty() {
         return false;
     }
-    let (a1, a2) = (m1 as u32, m2 as u32);
-    let sigma = move |m: u32| {
+    let (a1, a2) = (ModuleId::from_index(m1), ModuleId::from_index(m2));
+    let sigma = move |m: ModuleId| {
         if m == a1 {
             a2
         } else if m == a2 {
@@ -315,10 +321,10 @@ fn swappable(p: &Program, m1: usize, m2: usize, by_key: &BTreeMap<(u32, Command,
 /// The symmetry classes (more than one module), in declaration order of
 /// their first module.
 fn symmetry_classes(p: &Program, lp: usize) -> Vec<Vec<usize>> {
-    let mut by_key: BTreeMap<(u32, Command, u32, u32), Vec<u32>> = BTreeMap::new();
+    let mut by_key: BTreeMap<(RobotId, Command, u32, ModuleId), Vec<u32>> = BTreeMap::new();
     for a in &p.actions {
         if let Some(t) = a.target {
-            by_key.entry((a.robot, a.command, a.arm, t)).or_default().push(a.id);
+            by_key.entry((a.robot, a.command, a.arm, t)).or_default().push(a.id.0);
         }
     }
     let mut classes: Vec<Vec<usize>> = Vec::new();
@@ -389,7 +395,7 @@ impl<'a> Model<'a> {
             if v > 0 {
                 let a = self.pending[r][v as usize - 1];
                 if let Some(t) = self.p.actions[a as usize].target {
-                    out.push(t as usize);
+                    out.push(t.index());
                 }
             }
         }
@@ -439,11 +445,11 @@ impl<'a> Model<'a> {
     fn guard(&self, s: &[u8], a: usize, ins: &Instr) -> bool {
         let st = self.s;
         let lp = st.lp;
-        let acting = self.p.actions[a].robot as usize;
+        let acting = self.p.actions[a].robot.index();
         match ins.op {
-            Op::RobotIdle { robot } => !self.two_phase || s[st.pend_slot(robot as usize)] == 0,
+            Op::RobotIdle { robot } => !self.two_phase || s[st.pend_slot(robot.index())] == 0,
             Op::PairRule { robot, command } => {
-                let r = robot as usize;
+                let r = robot.index();
                 let held = (s[st.arm_slot(r, 1)] != 0) as u32 + (s[st.arm_slot(r, 2)] != 0) as u32;
                 let last = s[st.pair_slot(r)];
                 held != 1 || (command != 0 && last == command)
@@ -460,12 +466,12 @@ impl<'a> Model<'a> {
                         || self.p.actions[self.pending[r][v as usize - 1] as usize].target != Some(module)
                 })
             }
-            Op::ArmEmpty { robot, arm } => s[st.arm_slot(robot as usize, arm)] == 0,
-            Op::ArmHolding { robot, arm } => s[st.arm_slot(robot as usize, arm)] != 0,
-            Op::ReadyToPick { module } => module as usize == lp || s[module as usize] != 0,
-            Op::ReadyToPlace { module } => module as usize == lp || s[module as usize] == 0,
+            Op::ArmEmpty { robot, arm } => s[st.arm_slot(robot.index(), arm)] == 0,
+            Op::ArmHolding { robot, arm } => s[st.arm_slot(robot.index(), arm)] != 0,
+            Op::ReadyToPick { module } => module.index() == lp || s[module.index()] != 0,
+            Op::ReadyToPlace { module } => module.index() == lp || s[module.index()] == 0,
             Op::NextStepIn { robot, arm, steps } => {
-                let w = (s[st.arm_slot(robot as usize, arm)] & STEP) as u32 + 1;
+                let w = (s[st.arm_slot(robot.index(), arm)] & STEP) as u32 + 1;
                 w < 64 && steps >> w & 1 == 1
             }
             Op::NotDeadlock { guard } => {
@@ -514,8 +520,8 @@ impl<'a> Model<'a> {
     /// `(returned, marked_returned)`.
     fn apply(&self, v: &mut [u8], a: usize) -> (bool, bool) {
         let act = &self.p.actions[a];
-        let r = act.robot as usize;
-        let t = act.target.expect("picks and places have targets") as usize;
+        let r = act.robot.index();
+        let t = act.target.expect("picks and places have targets").index();
         let arm = self.s.arm_slot(r, act.arm);
         let mut ret = (false, false);
         match act.command {
@@ -567,7 +573,7 @@ impl<'a> Model<'a> {
             }
             for &a in &self.s.moves[r] {
                 let act = &self.p.actions[a as usize];
-                let t = act.target.expect("target") as usize;
+                let t = act.target.expect("target").index();
                 if t != self.s.lp && !self.representative(s, t, &pinned) {
                     continue;
                 }
@@ -637,7 +643,8 @@ impl<'a> Model<'a> {
         }
         self.s.moves[r].iter().all(|&a| {
             let act = &self.p.actions[a as usize];
-            (act.command == Command::Pick && act.target == Some(self.s.lp as u32)) || self.eval(s, a as usize).is_some()
+            (act.command == Command::Pick && act.target == Some(ModuleId::from_index(self.s.lp)))
+                || self.eval(s, a as usize).is_some()
         })
     }
 
@@ -654,17 +661,17 @@ impl<'a> Model<'a> {
 
 /// True when guard `g` matches (forbids) in state `s`.
 pub fn guard_matches(g: &DeadlockGuard, s: &[u8], st: &Setup) -> bool {
-    let full = g.full.iter().all(|&m| m as usize == st.lp || s[m as usize] != 0);
+    let full = g.full.iter().all(|&m| m.index() == st.lp || s[m.index()] != 0);
     if !full {
         return false;
     }
-    if !g.holding.iter().all(|&(r, a)| s[st.arm_slot(r as usize, a)] != 0) {
+    if !g.holding.iter().all(|&(r, a)| s[st.arm_slot(r.index(), a)] != 0) {
         return false;
     }
     match g.steps {
         None => true,
         Some(bits) => {
-            let m = g.module as usize;
+            let m = g.module.index();
             let w = if m == st.lp { 1 } else { (s[m] & STEP) as u32 };
             w < 64 && bits >> w & 1 == 1
         }

@@ -155,11 +155,11 @@ pub fn candidates(tool: &Tool, p: &Program) -> Vec<Candidate> {
         let mut src_steps = BTreeSet::new();
         let mut places: BTreeSet<usize> = BTreeSet::new();
         let mut to_lp = false;
-        for a in &p.actions[p.robot_actions(r)] {
+        for a in &p.actions[p.robot_actions(ctool_program::RobotId::from_index(r))] {
             match (a.command, a.target) {
-                (Command::Pick, Some(t)) => src_steps.extend(super::model::source_steps(p, t as usize, k_max)),
-                (Command::Place, Some(t)) if t as usize != lp => {
-                    places.insert(t as usize);
+                (Command::Pick, Some(t)) => src_steps.extend(super::model::source_steps(p, t.index(), k_max)),
+                (Command::Place, Some(t)) if t.index() != lp => {
+                    places.insert(t.index());
                 }
                 (Command::Place, Some(_)) => to_lp = true,
                 _ => {}
@@ -236,7 +236,7 @@ pub fn candidates(tool: &Tool, p: &Program) -> Vec<Candidate> {
                     continue;
                 }
                 let group: Vec<usize> =
-                    p.recipe[t as usize - 1].iter().map(|&m| m as usize).filter(|&m| m != lp).collect();
+                    p.recipe[t as usize - 1].iter().map(|&m| m.index()).filter(|&m| m != lp).collect();
                 if group.is_empty() {
                     continue;
                 }
@@ -553,10 +553,10 @@ struct SupPattern {
 /// picked module dropped from `full` as the compiler does)?
 fn sup_matches(p: &Program, s: &Setup, pat: &SupPattern, st: &[u8], a: usize) -> bool {
     let act = &p.actions[a];
-    if act.robot as usize != pat.robot || act.command != Command::Pick {
+    if act.robot.index() != pat.robot || act.command != Command::Pick {
         return false;
     }
-    let t = act.target.expect("target") as usize;
+    let t = act.target.expect("target").index();
     let w = if t == s.lp { 1 } else { st[t] & super::model::STEP };
     w == pat.step
         && pat.full.iter().all(|&f| f == t || st[f] != 0)
@@ -656,8 +656,8 @@ fn supervisor(tool: &Tool, p0: &Program, src: &str, opts: &Options) -> Result<Ve
         for &(st, a) in &forbidden {
             let state = g.state(st);
             let act = &p.actions[a];
-            let r = act.robot as usize;
-            let t = act.target.expect("target") as usize;
+            let r = act.robot.index();
+            let t = act.target.expect("target").index();
             let mut pat = SupPattern {
                 robot: r,
                 holding: (1..=p.robots[r].arms).filter(|&y| y == act.arm || state[s.arm_slot(r, y)] != 0).collect(),

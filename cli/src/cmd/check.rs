@@ -1,0 +1,96 @@
+//! `ctoolc check`: syntax, names, units, graph checks, deadlock analysis;
+//! a summary and the throughput ceiling per file.
+
+use super::Ctx;
+use crate::args::Format;
+use crate::check;
+use crate::error::{count_line, exit, read_text, CliError};
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Check specs: syntax, names, units, graph checks, deadlock analysis; print a summary and the throughput ceiling.
+///
+/// Exit status: 0 when every file is valid, 1 when one is invalid,
+/// 2 on usage errors (missing or unreadable file).
+#[derive(Clone, Debug, clap::Args)]
+pub struct Args {
+    /// The `.ctool` files.
+    #[arg(required = true)]
+    pub files: Vec<PathBuf>,
+    /// Output format: text for people, json for scripts (one object per
+    /// file; an array when several files are given).
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+    /// Skip the deadlock analysis (docs/analysis.md).
+    #[arg(long)]
+    pub no_deadlock: bool,
+    /// Propose deadlock patterns that make the tool deadlock-free.
+    #[arg(long, conflicts_with = "no_deadlock")]
+    pub suggest: bool,
+    /// Write the counterexample of the analysis as a replayable action
+    /// list (JSON, docs/analysis.md section 6); one spec only.
+    #[arg(long, value_name = "FILE", conflicts_with = "no_deadlock")]
+    pub trace: Option<PathBuf>,
+}
+
+/// Runs `check`.
+pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
+    if a.trace.is_some() && a.files.len() != 1 {
+        return Err(CliError::Usage("--trace takes exactly one spec".into()));
+    }
+    let dl_args = crate::deadlock::Args { skip: a.no_deadlock, suggest: a.suggest };
+    let mut code = exit::OK;
+    let mut reports = Vec::new();
+    for path in &a.files {
+        let src = read_text(path)?;
+        let name = path.display().to_string();
+        let mut out = check::check_source(&src);
+        let dl = crate::deadlock::run(&mut out, &src, &dl_args);
+        if !out.ok() || dl.as_ref().is_some_and(|d| d.failed()) {
+            code = exit::INVALID;
+        }
+        match a.format {
+            Format::Json => {
+                let mut v = serde_json::to_value(check::json_report(&name, &src, &out)).expect("serialisable");
+                crate::deadlock::add_json(&mut v, dl.as_ref());
+                reports.push(v);
+            }
+            Format::Text => {
+                if !out.diagnostics.is_empty() {
+                    eprint!("{}", check::diagnostics_text(&out, &name, &src, ctx.style));
+                }
+                match (&out.tool, &out.compiled) {
+                    (Some(t), Some(c)) => {
+                        print!("{}", check::summary_text(&check::summary(t, &src), &name));
+                        print!("{}", check::ceiling_text(&c.ceiling));
+                        if let Some(r) = &dl {
+                            print!("{}", crate::deadlock::summary_text(t, r));
+                            if let Some(s) = &r.suggestion {
+                                print!("{}", crate::deadlock::suggestion_text(s));
+                            }
+                            if r.failed() {
+                                eprintln!("{}", count_line(&name, out.diagnostics.error_count()));
+                            }
+                        }
+                    }
+                    _ => eprintln!("{}", count_line(&name, out.diagnostics.error_count())),
+                }
+            }
+        }
+        if let Some(t) = &a.trace {
+            match dl.as_ref().and_then(|r| r.trace.as_ref()) {
+                Some(tr) => std::fs::write(t, tr.to_json()).map_err(|e| CliError::write(t, e))?,
+                None => eprintln!("{name}: no counterexample; `{}` not written", t.display()),
+            }
+        }
+    }
+    if a.format == Format::Json {
+        let text = if reports.len() == 1 {
+            serde_json::to_string_pretty(&reports[0])
+        } else {
+            serde_json::to_string_pretty(&reports)
+        };
+        println!("{}", text.expect("serialisable"));
+    }
+    Ok(ExitCode::from(code))
+}

@@ -1,0 +1,49 @@
+//! `ctoolc compile`: the program JSON, or a readable dump of it.
+
+use super::Ctx;
+use crate::error::{write_output, CliError};
+use crate::spec::Spec;
+use clap::ValueEnum;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// What `--emit` prints.
+#[derive(Clone, Copy, Debug, ValueEnum)]
+pub enum Emit {
+    /// The action table.
+    Actions,
+    /// The mask bytecode disassembly.
+    Bytecode,
+    /// The program as JSON (the default output).
+    Program,
+}
+
+/// Compile a spec into a program (the runtime's and trainer's input).
+///
+/// Without --emit, writes the program as JSON to -o FILE (or stdout).
+/// --emit actions|bytecode|program prints a readable dump instead.
+#[derive(Clone, Debug, clap::Args)]
+pub struct Args {
+    /// The `.ctool` file.
+    pub file: PathBuf,
+    /// What to print: the action table, the mask bytecode disassembly,
+    /// or the program as JSON.
+    #[arg(long, value_enum)]
+    pub emit: Option<Emit>,
+    /// Write the output to this file instead of stdout.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+}
+
+/// Runs `compile`.
+pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
+    let spec = Spec::load(&a.file, ctx.style)?;
+    let p = &spec.compiled.program;
+    let text = match a.emit {
+        Some(Emit::Actions) => crate::dump::actions(p, &spec.name),
+        Some(Emit::Bytecode) => crate::dump::bytecode(p, &spec.name),
+        Some(Emit::Program) | None => p.to_json() + "\n",
+    };
+    write_output(a.output.as_deref(), &text)?;
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,146 @@
+//! `ctoolc eval`: trained policies beside the baselines and the ceiling,
+//! under one protocol; several runs of one program (training seeds) also
+//! give their mean and the 95% CI over the runs.
+
+use super::simulate::{run_protocol, Chosen};
+use super::Ctx;
+use crate::args::{Defaults, EpisodeArgs, Format};
+use crate::error::CliError;
+use crate::spec::Spec;
+use ctool_runtime::eval::{mean_ci95, Evaluation};
+use ctool_runtime::policy::{self, Policy};
+use ctool_trainer::LoadedPolicy;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Evaluate trained policies (run folders or shipped policy folders) beside the baselines and the ceiling.
+///
+/// The protocol defaults to the run's own evaluation protocol (the one
+/// that selected its policy: dt 0.1 s, one hour for the shipped policies),
+/// 5 episodes from seed 0, deterministic policy.
+#[derive(Clone, Debug, clap::Args)]
+pub struct Args {
+    /// Run folders (e.g. runs/radial or examples/policies/radial); with
+    /// several runs of one program (training seeds), also their mean and
+    /// 95% CI over the runs.
+    #[arg(required = true)]
+    pub runs: Vec<PathBuf>,
+    /// Episodes.
+    #[command(flatten)]
+    pub episodes: EpisodeArgs,
+    /// Write the event log of the first run's first episode.
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+/// Baselines `eval` and `report` show beside a trained policy, for `program`
+/// (`paper-track` needs the track roles of three or more robots).
+pub fn comparison_baselines(program: &ctool_compiler::Program) -> Vec<&'static str> {
+    ["greedy", "lookahead", "paper-track"]
+        .into_iter()
+        .filter(|&n| n != "paper-track" || program.robots.len() >= 3)
+        .collect()
+}
+
+/// `± 1.2`, aligned; `±  n/a` for one episode.
+fn pm(ci: Option<f64>) -> String {
+    ci.map_or("±  n/a".to_string(), |c| format!("± {c:4.1}"))
+}
+
+/// Runs `eval`.
+pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
+    let first = &a.runs[0];
+    let spec = Spec::load(&first.join("spec.ctool"), ctx.style)?;
+    let program = spec.program.clone();
+    let mut loaded = Vec::new();
+    for dir in &a.runs {
+        if dir != first {
+            let other = Spec::load(&dir.join("spec.ctool"), ctx.style)?;
+            if other.program.hash != program.hash {
+                return Err(CliError::Input(format!(
+                    "`{}` was trained on another program than `{}`; evaluate them separately",
+                    dir.display(),
+                    first.display()
+                )));
+            }
+        }
+        let l = LoadedPolicy::load(dir, &program).map_err(|e| CliError::Input(e.to_string()))?;
+        loaded.push((dir.clone(), l));
+    }
+    let (dt, horizon) = loaded[0].1.eval_protocol();
+    let resolved = a.episodes.resolve(Defaults::Run { dt, horizon })?;
+    let protocol = resolved.protocol;
+    let start = Instant::now();
+    let mut rows: Vec<(String, Evaluation)> = Vec::new();
+    for (k, (dir, l)) in loaded.iter().enumerate() {
+        let base = l.policy();
+        let chosen = Chosen {
+            make: Box::new(move || Box::new(base.clone()) as Box<dyn Policy>),
+            env: l.env_config(&program, protocol.dt, protocol.horizon),
+        };
+        let log = a.log.as_deref().filter(|_| k == 0);
+        let e = run_protocol(&spec, &chosen, &protocol, &format!("{} ppo", program.tool), log)?;
+        let name =
+            if loaded.len() == 1 { format!("ppo ({})", l.stem) } else { format!("ppo {} ({})", dir.display(), l.stem) };
+        rows.push((name, e));
+    }
+    let wall = start.elapsed().as_secs_f64();
+    // Over training seeds: one value per run (its mean over the episodes).
+    let across = (loaded.len() > 1).then(|| {
+        let means: Vec<f64> = rows.iter().map(|(_, e)| e.upeh_mean).collect();
+        (format!("ppo, {} runs", loaded.len()), means)
+    });
+    let benv = loaded[0].1.env_config(&program, protocol.dt, protocol.horizon);
+    let mut baselines: Vec<(String, Evaluation)> = Vec::new();
+    for name in comparison_baselines(&program) {
+        let p = program.clone();
+        let seed = protocol.first_seed;
+        let chosen = Chosen {
+            make: Box::new(move || policy::by_name(name, &p, seed).expect("a known baseline")),
+            env: benv.clone(),
+        };
+        baselines.push((name.to_string(), run_protocol(&spec, &chosen, &protocol, name, None)?));
+    }
+    let ceiling = &spec.compiled.ceiling;
+    match a.format {
+        Format::Json => {
+            let row = |(n, e): &(String, Evaluation)| serde_json::json!({"policy": n, "upeh_mean": e.upeh_mean, "upeh_ci95": e.upeh_ci95, "episodes": e.upeh()});
+            let mut out: Vec<serde_json::Value> = rows.iter().chain(&baselines).map(row).collect();
+            if let Some((n, v)) = &across {
+                let (m, ci) = mean_ci95(v);
+                out.insert(rows.len(), serde_json::json!({"policy": n, "upeh_mean": m, "upeh_ci95": ci, "runs": v}));
+            }
+            let doc = serde_json::json!({"tool": program.tool, "dt": protocol.dt, "horizon": protocol.horizon,
+                "episodes": protocol.episodes, "first_seed": protocol.first_seed,
+                "ceiling": ceiling.wafers_per_hour, "results": out, "ppo_wall_s": wall});
+            println!("{}", serde_json::to_string_pretty(&doc).expect("serialisable"));
+        }
+        Format::Text => {
+            let what = if loaded.len() == 1 { first.display().to_string() } else { format!("{} runs", loaded.len()) };
+            println!("{what}: `{}`, {}, deterministic policy", program.tool, resolved.header);
+            let width = rows.iter().chain(&baselines).map(|(n, _)| n.chars().count()).max().unwrap_or(20).max(20);
+            for (n, e) in &rows {
+                println!("  {n:<width$} {:6.1} {} UPEH", e.upeh_mean, pm(e.upeh_ci95));
+            }
+            if let Some((n, v)) = &across {
+                let (m, ci) = mean_ci95(v);
+                println!("  {n:<width$} {m:6.1} {} UPEH (95% CI over the runs' means)", pm(ci));
+            }
+            for (n, e) in &baselines {
+                println!("  {n:<width$} {:6.1} {} UPEH", e.upeh_mean, pm(e.upeh_ci95));
+            }
+            println!(
+                "  {:<width$} {:6.1} wafers/h (bottleneck {})",
+                "ceiling",
+                ceiling.wafers_per_hour,
+                ceiling.bottleneck.join(", ")
+            );
+            println!("  policies evaluated in {wall:.2} s");
+        }
+    }
+    Ok(ExitCode::SUCCESS)
+}

@@ -1,0 +1,52 @@
+//! `ctoolc report`: one self-contained HTML page about a run folder.
+
+use super::Ctx;
+use crate::args::{Defaults, EpisodeArgs};
+use crate::error::CliError;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+/// Write a self-contained HTML report of a run folder: spec, ceiling,
+/// evaluation against the baselines, training curves, Gantt charts.
+#[derive(Clone, Debug, clap::Args)]
+pub struct Args {
+    /// The run folder (holds spec.ctool; metrics.csv, eval.csv optional).
+    pub run: PathBuf,
+    /// Output HTML file; stdout without.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// Episodes.
+    #[command(flatten)]
+    pub episodes: EpisodeArgs,
+    /// Gantt window start, s.
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    pub from: f64,
+    /// Gantt window end, s (default: --from + 600 s).
+    #[arg(long, allow_negative_numbers = true)]
+    pub to: Option<f64>,
+}
+
+/// Runs `report`.
+pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
+    // A run folder is evaluated under its own evaluation protocol by default.
+    let spec = crate::spec::Spec::load(&a.run.join("spec.ctool"), ctx.style)?;
+    let defaults = match ctool_trainer::LoadedPolicy::load(&a.run, &spec.program) {
+        Ok(l) => {
+            let (dt, horizon) = l.eval_protocol();
+            Defaults::Run { dt, horizon }
+        }
+        Err(_) => spec.run,
+    };
+    let p = a.episodes.resolve(defaults)?.protocol;
+    let o = crate::report::ReportOptions {
+        seeds: p.episodes,
+        seed: p.first_seed,
+        dt: p.dt,
+        horizon: p.horizon,
+        rng: p.rng,
+        from: a.from,
+        to: a.to,
+        ..Default::default()
+    };
+    Ok(ExitCode::from(crate::report::report_cmd(&a.run, a.output.as_deref(), &o, ctx.style) as u8))
+}

@@ -1,0 +1,236 @@
+//! `ctoolc simulate`: a tool under a baseline or a trained policy; UPEH
+//! with its confidence interval, utilisation, the ceiling.
+
+use super::{with_progress, Ctx};
+use crate::args::{EpisodeArgs, Format};
+use crate::error::CliError;
+use crate::spec::Spec;
+use ctool_runtime::eval::{evaluate, EpisodeStats, Evaluation, Hooks};
+use ctool_runtime::policy::{self, Policy};
+use ctool_runtime::{EnvConfig, RngMode};
+use ctool_trainer::LoadedPolicy;
+use serde::Serialize;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+/// Simulate a tool under a baseline scheduler or a trained policy and report its UPEH.
+///
+/// UPEH = wafers returned to the load port in the horizon, scaled to one
+/// hour; mean and 95% CI over the episodes. The time step and horizon
+/// default to the spec's `run` block, else the paper's evaluation
+/// protocol (dt 0.1 s, one hour, 5 episodes).
+#[derive(Clone, Debug, clap::Args)]
+pub struct Args {
+    /// The spec (`.ctool`, or a reference `.json` imported on the fly).
+    pub spec: PathBuf,
+    /// Scheduler: random, greedy, lookahead, paper-track, or a run folder
+    /// with a trained policy (e.g. examples/policies/radial).
+    #[arg(long, default_value = "greedy")]
+    pub policy: String,
+    /// Episodes.
+    #[command(flatten)]
+    pub episodes: EpisodeArgs,
+    /// Write the event log of the first episode (JSON lines, docs/logs.md).
+    #[arg(long)]
+    pub log: Option<PathBuf>,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Text)]
+    pub format: Format,
+}
+
+/// The report of `simulate`.
+#[derive(Serialize)]
+pub struct SimReport {
+    /// Tool name.
+    pub tool: String,
+    /// Program hash.
+    pub program_hash: String,
+    /// Policy name.
+    pub policy: String,
+    /// Time step, s.
+    pub dt: f64,
+    /// Episode length, s.
+    pub horizon: f64,
+    /// Generator.
+    pub rng: RngMode,
+    /// Mean UPEH.
+    pub upeh_mean: f64,
+    /// Half-width of the 95% confidence interval (`null` for one episode).
+    pub upeh_ci95: Option<f64>,
+    /// The throughput ceiling of `check`.
+    pub ceiling: f64,
+    /// Mean moving distance per episode, mm.
+    pub moving_dist_mean: f64,
+    /// Utilisation per recipe step group (mean over its modules and the episodes).
+    pub groups: Vec<(String, f64)>,
+    /// Utilisation per robot.
+    pub robots: Vec<(String, f64)>,
+    /// Every episode.
+    pub episodes: Vec<EpisodeStats>,
+    /// Wall time, s.
+    pub wall_s: f64,
+    /// Sub-steps per second of wall time.
+    pub substeps_per_s: f64,
+}
+
+/// A policy chosen by name or run folder: how to make one per episode and
+/// the environment it expects.
+pub struct Chosen {
+    /// Makes a fresh policy.
+    pub make: Box<dyn Fn() -> Box<dyn Policy> + Sync>,
+    /// Its environment configuration (the protocol's values are applied later).
+    pub env: EnvConfig,
+}
+
+/// The policy `name` for `spec`: a baseline, or the trained policy of a run
+/// folder (which must have been trained on this very program; it observes
+/// as it was trained).
+pub fn choose(name: &str, spec: &Spec, seed: u64) -> Result<Chosen, CliError> {
+    let program = spec.program.clone();
+    let dir = Path::new(name);
+    if dir.join("spec.ctool").exists() {
+        let l = LoadedPolicy::load(dir, &program).map_err(|e| CliError::Input(e.to_string()))?;
+        let env = l.env_config(&program, program.run.dt, program.run.horizon);
+        let base = l.policy();
+        return Ok(Chosen { make: Box::new(move || Box::new(base.clone()) as Box<dyn Policy>), env });
+    }
+    if policy::by_name(name, &program, seed).is_none() {
+        let names: Vec<&str> = policy::BASELINES.iter().map(|b| b.0).collect();
+        return Err(CliError::Usage(format!(
+            "unknown policy `{name}`; baselines: {}, or a run folder",
+            names.join(", ")
+        )));
+    }
+    let n = name.to_string();
+    let p = program.clone();
+    Ok(Chosen {
+        make: Box::new(move || policy::by_name(&n, &p, seed).expect("a known baseline")),
+        env: EnvConfig::from_program(&program),
+    })
+}
+
+/// Evaluates `chosen` under the protocol, with a progress bar on long runs
+/// and the event log of the first episode when asked.
+pub fn run_protocol(
+    spec: &Spec,
+    chosen: &Chosen,
+    protocol: &ctool_runtime::Protocol,
+    label: &str,
+    log: Option<&Path>,
+) -> Result<Evaluation, CliError> {
+    let program = &spec.program;
+    let total = protocol.substeps_per_episode(program).map(|n| n * protocol.episodes);
+    let log_file = match log {
+        Some(path) => Some(std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| CliError::write(path, e))?)),
+        None => None,
+    };
+    with_progress(total, label, |counter| {
+        let hooks =
+            Hooks { progress: Some(counter), log: log_file.map(|f| Box::new(f) as Box<dyn std::io::Write + Send>) };
+        evaluate(program, &chosen.env, protocol, chosen.make.as_ref(), hooks)
+    })
+    .map_err(|e| match e {
+        ctool_runtime::eval::EvalError::Log(io) => CliError::write(log.unwrap_or(Path::new("log")), io),
+        other => CliError::Input(other.to_string()),
+    })
+}
+
+/// Runs `simulate`.
+pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
+    let spec = Spec::load(&a.spec, ctx.style)?;
+    let resolved = a.episodes.resolve(spec.run)?;
+    let protocol = resolved.protocol;
+    let chosen = choose(&a.policy, &spec, protocol.first_seed)?;
+    let start = Instant::now();
+    let label = format!("{} {}", spec.program.tool, a.policy);
+    let e = run_protocol(&spec, &chosen, &protocol, &label, a.log.as_deref())?;
+    let wall = start.elapsed().as_secs_f64();
+    let report = sim_report(&spec, &a.policy, &e, wall);
+    match a.format {
+        Format::Json => println!("{}", serde_json::to_string_pretty(&report).expect("serialisable")),
+        Format::Text => print!("{}", report_text(&report, &spec, &resolved.header)),
+    }
+    Ok(ExitCode::SUCCESS)
+}
+
+fn sim_report(spec: &Spec, policy: &str, e: &Evaluation, wall: f64) -> SimReport {
+    let program = &spec.program;
+    let c = &spec.compiled;
+    let groups = program
+        .recipe
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| !s.iter().all(|&m| m == program.loadport))
+        .map(|(k, s)| {
+            let u = s.iter().map(|&m| e.module_busy[m.index()]).sum::<f64>() / s.len() as f64;
+            (format!("{} {}", k + 1, step_text(c, k)), u)
+        })
+        .collect();
+    let robots = program.robots.iter().zip(&e.robot_busy).map(|(rb, &u)| (rb.name.clone(), u)).collect();
+    SimReport {
+        tool: program.tool.clone(),
+        program_hash: program.hash.clone(),
+        policy: policy.to_string(),
+        dt: e.protocol.dt,
+        horizon: e.protocol.horizon,
+        rng: e.protocol.rng,
+        upeh_mean: e.upeh_mean,
+        upeh_ci95: e.upeh_ci95,
+        ceiling: c.ceiling.wafers_per_hour,
+        moving_dist_mean: e.moving_dist_mean,
+        groups,
+        robots,
+        episodes: e.episodes.clone(),
+        wall_s: wall,
+        substeps_per_s: e.substeps as f64 / wall.max(1e-9),
+    }
+}
+
+/// Step `k` (0-based) as the recipe names it: its modules, abbreviated.
+fn step_text(c: &ctool_compiler::Compiled, k: usize) -> String {
+    let mods = &c.tool.recipe[k].modules;
+    let names: Vec<&str> = mods.iter().map(|&m| c.tool.modules[m].name.as_str()).collect();
+    if names.len() <= 2 {
+        names.join(", ")
+    } else {
+        format!("{} .. {} ({})", names[0], names[names.len() - 1], names.len())
+    }
+}
+
+/// `± 1.2` or `± n/a` (one episode has no confidence interval).
+pub fn ci_text(ci: Option<f64>) -> String {
+    ci.map_or("± n/a".to_string(), |c| format!("± {c:.1}"))
+}
+
+fn report_text(r: &SimReport, spec: &Spec, header: &str) -> String {
+    let mut o = String::new();
+    let _ = writeln!(o, "{}: `{}` under `{}`, {header}", spec.name, r.tool, r.policy);
+    let wafers: Vec<String> = r.episodes.iter().map(|e| e.wafers.to_string()).collect();
+    let _ = writeln!(
+        o,
+        "  UPEH        {:.1} {} (95% CI; wafers per episode: {})",
+        r.upeh_mean,
+        ci_text(r.upeh_ci95),
+        wafers.join(", ")
+    );
+    let _ = writeln!(
+        o,
+        "  ceiling     {:.1} wafers/h (bottleneck {}), reached {:.0} %",
+        r.ceiling,
+        spec.compiled.ceiling.bottleneck.join(", "),
+        100.0 * r.upeh_mean / r.ceiling
+    );
+    let _ = writeln!(o, "  moving      {:.0} mm per episode", r.moving_dist_mean);
+    let _ = writeln!(o, "  utilisation (share of the episode busy)");
+    let w = r.groups.iter().map(|g| g.0.len()).chain(r.robots.iter().map(|g| g.0.len())).max().unwrap_or(0);
+    for (g, u) in &r.groups {
+        let _ = writeln!(o, "    step {g:<w$}  {:5.1} %", 100.0 * u);
+    }
+    for (g, u) in &r.robots {
+        let _ = writeln!(o, "    robot {g:<w$} {:5.1} %", 100.0 * u);
+    }
+    let _ = writeln!(o, "  wall        {:.3} s ({:.2} M sub-steps/s)", r.wall_s, r.substeps_per_s / 1e6);
+    o
+}

@@ -1,0 +1,94 @@
+//! Loading a spec: the one validation path every command that takes a
+//! spec goes through. A `.ctool` file, or a reference `.json` config
+//! imported on the fly, is read, checked and compiled; its warnings are
+//! printed once; a spec with errors is refused with its diagnostics.
+
+use crate::args::Defaults;
+use crate::error::{read_text, CliError};
+use crate::render::{render_all, Style};
+use ctool_compiler::{Compiled, Program};
+use std::path::Path;
+use std::sync::Arc;
+
+/// A checked, compiled spec.
+pub struct Spec {
+    /// The file as given on the command line.
+    pub name: String,
+    /// The `.ctool` text (the imported text for a `.json` config).
+    pub src: String,
+    /// The compiled tool (program, ceiling, resolved tool, warnings).
+    pub compiled: Compiled,
+    /// The program, shared with the runtime.
+    pub program: Arc<Program>,
+    /// The values its `run` block writes (each `None` when not written).
+    pub run: Defaults,
+}
+
+impl Spec {
+    /// Reads, imports (`.json`), checks and compiles `path`; prints the
+    /// diagnostics (warnings too) to stderr.
+    pub fn load(path: &Path, style: Style) -> Result<Spec, CliError> {
+        let name = path.display().to_string();
+        let text = read_text(path)?;
+        Spec::from_text(name, text, path.extension().is_some_and(|e| e == "json"), style)
+    }
+
+    /// As [`Spec::load`] for a text already read; `json` says whether it is a
+    /// reference config.
+    pub fn from_text(name: String, text: String, json: bool, style: Style) -> Result<Spec, CliError> {
+        let src = if json {
+            match ctool_compiler::import::import_json_file(&text, &name) {
+                Ok(i) => {
+                    if !i.warnings.is_empty() {
+                        eprint!("{}", render_all(&i.warnings, &name, &text, style));
+                    }
+                    i.text
+                }
+                Err(d) => {
+                    eprint!("{}", render_all(&d, &name, &text, style));
+                    return Err(CliError::Spec { name, count: d.error_count() });
+                }
+            }
+        } else {
+            text
+        };
+        match ctool_compiler::compile_source(&src) {
+            Ok(compiled) => {
+                if !compiled.warnings.is_empty() {
+                    eprint!("{}", render_all(&compiled.warnings, &name, &src, style));
+                }
+                let program = Arc::new(compiled.program.clone());
+                let run = run_block(&src, compiled.program.run);
+                Ok(Spec { name, src, compiled, program, run })
+            }
+            Err(d) => {
+                eprint!("{}", render_all(&d, &name, &src, style));
+                Err(CliError::Spec { name, count: d.error_count() })
+            }
+        }
+    }
+}
+
+/// The time step and horizon the spec's `run` block writes, read from the
+/// syntax tree (the program holds the values, defaults included, but not
+/// whether they were written).
+fn run_block(src: &str, values: ctool_compiler::model::RunParams) -> Defaults {
+    use ctool_grammar::ast::{Item, SettingsKind};
+    let (mut dt, mut horizon) = (None, None);
+    if let Ok(file) = ctool_grammar::parse(src) {
+        for item in &file.tool.items {
+            if let Item::Settings(b) = item {
+                if b.kind == SettingsKind::Run {
+                    for e in &b.entries {
+                        match e.key.text.as_str() {
+                            "dt" => dt = Some(values.dt),
+                            "horizon" => horizon = Some(values.horizon),
+                            _ => {}
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Defaults::Spec { dt, horizon }
+}

@@ -1,0 +1,183 @@
+//! The simulator state: what changes while an episode runs, as plain data.
+//! The mask VM ([`crate::vm`]), the observation writer ([`crate::obs`]) and
+//! the baselines read it; only the environment ([`crate::Env`]) writes it.
+
+use ctool_program::{Command, ModuleId, Program, RobotId};
+use serde::{Deserialize, Serialize};
+
+/// A wafer on an arm or in a module: its ID (0 = none) and recipe step.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Slot {
+    /// Wafer ID (1-based, as the reference numbers them); 0 when empty.
+    pub wafer: u32,
+    /// The wafer's step (waypoint); 0 when empty.
+    pub step: u32,
+}
+
+impl Slot {
+    /// True when a wafer is here.
+    pub fn full(&self) -> bool {
+        self.wafer != 0
+    }
+}
+
+/// State of one module.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct ModuleState {
+    /// The wafer it holds.
+    pub slot: Slot,
+    /// Remaining process or pump time, s.
+    pub remaining: f64,
+    /// Time spent ready to pick, s.
+    pub pending: f64,
+    /// The robot whose pick or place in flight targets it (never the load port).
+    pub reserved_by: Option<RobotId>,
+    /// Seconds spent processing or pumping since reset.
+    pub busy_time: f64,
+}
+
+/// The robot's running action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Running {
+    /// Command (never no-op).
+    pub command: Command,
+    /// Arm (1-based; 0 for move).
+    pub arm: u32,
+    /// Target module.
+    pub target: ModuleId,
+}
+
+/// State of one robot.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RobotState {
+    /// Remaining busy time, s.
+    pub remaining: f64,
+    /// Position, mm (integer-truncated while travelling).
+    pub pos: [f64; 3],
+    /// The running action.
+    pub action: Option<Running>,
+    /// Wafers on arm 1 and arm 2.
+    pub arms: [Slot; 2],
+    /// Chose an action this round.
+    pub selected: bool,
+    /// Idle-move flag: a move was issued and no pick/place since.
+    pub idle_flag: bool,
+    /// Target of the last move.
+    pub last_move: Option<ModuleId>,
+    /// Command of the last completed pick or place.
+    pub last_pick_place: Option<Command>,
+    /// Seconds spent busy (travelling or handling) since reset.
+    pub busy_time: f64,
+}
+
+impl RobotState {
+    /// A robot at its start position, empty and idle.
+    pub fn at(pos: [f64; 3]) -> Self {
+        RobotState {
+            remaining: 0.0,
+            pos,
+            action: None,
+            arms: [Slot::default(); 2],
+            selected: false,
+            idle_flag: false,
+            last_move: None,
+            last_pick_place: None,
+            busy_time: 0.0,
+        }
+    }
+}
+
+/// The full simulator state.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    /// Simulated time, s (accumulated by repeated addition, as the reference).
+    pub time: f64,
+    /// The robot whose turn it is.
+    pub current: RobotId,
+    /// Modules in declaration order.
+    pub modules: Vec<ModuleState>,
+    /// Unprocessed wafers left in the load port.
+    pub before: u32,
+    /// Finished wafers returned to the load port (the done count).
+    pub after: u32,
+    /// Robots in decision order.
+    pub robots: Vec<RobotState>,
+    /// Cumulative moving distance, mm (sum of truncated per-frame distances).
+    pub moving_dist: u64,
+    /// Sub-steps since reset.
+    pub substeps: u64,
+}
+
+impl State {
+    /// The state of `p` at reset, before any initial fill.
+    pub fn initial(p: &Program) -> State {
+        State {
+            time: 0.0,
+            current: RobotId(0),
+            modules: vec![ModuleState::default(); p.modules.len()],
+            before: p.wafers,
+            after: 0,
+            robots: p.robots.iter().map(|r| RobotState::at(r.position)).collect(),
+            moving_dist: 0,
+            substeps: 0,
+        }
+    }
+
+    /// The module `m`.
+    pub fn module(&self, m: ModuleId) -> &ModuleState {
+        &self.modules[m.index()]
+    }
+
+    /// The robot `r`.
+    pub fn robot(&self, r: RobotId) -> &RobotState {
+        &self.robots[r.index()]
+    }
+
+    /// `m` has a wafer to hand out: a finished wafer, or at the load port an
+    /// unprocessed one (semantics §4.1 `ready_to_pick`).
+    pub fn ready_to_pick(&self, p: &Program, m: ModuleId) -> bool {
+        if m == p.loadport {
+            return self.before > 0;
+        }
+        let ms = self.module(m);
+        ms.slot.full() && ms.remaining == 0.0
+    }
+
+    /// `m` can take a wafer: empty and idle, or at the load port a free slot
+    /// (semantics §4.1 `ready_to_place`).
+    pub fn ready_to_place(&self, p: &Program, m: ModuleId) -> bool {
+        if m == p.loadport {
+            return self.before + self.after < p.wafers;
+        }
+        let ms = self.module(m);
+        !ms.slot.full() && ms.remaining == 0.0
+    }
+
+    /// `m` holds a wafer (at the load port: an unprocessed one is left), the
+    /// reference's `full` test of deadlock patterns.
+    pub fn holds(&self, p: &Program, m: ModuleId) -> bool {
+        if m == p.loadport {
+            self.before > 0
+        } else {
+            self.module(m).slot.full()
+        }
+    }
+
+    /// The step of the wafer a pick from `m` takes (the load port hands out
+    /// step-1 wafers).
+    pub fn pick_step(&self, p: &Program, m: ModuleId) -> u32 {
+        if m == p.loadport {
+            1
+        } else {
+            self.module(m).slot.step
+        }
+    }
+
+    /// Wafers in modules and on arms.
+    pub fn in_tool(&self, p: &Program) -> u32 {
+        let lp = p.loadport.index();
+        let in_modules = self.modules.iter().enumerate().filter(|(m, ms)| *m != lp && ms.slot.full()).count();
+        let on_arms: usize = self.robots.iter().map(|r| r.arms.iter().filter(|a| a.full()).count()).sum();
+        (in_modules + on_arms) as u32
+    }
+}
