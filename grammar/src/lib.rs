@@ -33,9 +33,11 @@
 pub mod ast;
 pub mod diag;
 pub mod fmt;
+mod keywords;
 pub mod lex;
 mod parse;
 
 pub use diag::{Diagnostic, Diagnostics, Label, Severity};
 pub use fmt::format;
+pub use keywords::KEYWORDS;
 pub use parse::{parse, parse_number};
