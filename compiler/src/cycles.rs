@@ -13,6 +13,7 @@
 //! by the deadlock analysis, so this pass only says which patterns mention
 //! the cycle's modules.
 
+use crate::codes;
 use crate::model::Tool;
 use crate::transfer::TransferGraph;
 use ctool_grammar::{Diagnostic, Diagnostics};
@@ -271,7 +272,7 @@ pub fn check(tool: &Tool, g: &TransferGraph) -> Diagnostics {
                 help.push_str(&format!("\n  ... and {rest} more"));
             }
         }
-        let mut d = Diagnostic::warning("ctool::check::cycle", message).with_help(help);
+        let mut d = Diagnostic::warning(codes::check::CYCLE, message).with_help(help);
         if !c.mentioned_by.is_empty() {
             d.severity = ctool_grammar::Severity::Advice;
         }

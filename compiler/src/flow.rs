@@ -2,6 +2,7 @@
 //! names can be reached by a wafer from the load port and can send it on
 //! towards the load port again, and every module serves some step.
 
+use crate::codes;
 use crate::model::{Command, ModuleKind, Tool};
 use crate::transfer::{source_steps, targets, TransferGraph};
 use ctool_grammar::{Diagnostic, Diagnostics};
@@ -37,7 +38,7 @@ pub fn shape(tool: &Tool, src: &str) -> Diagnostics {
         let n = tool.recipe.len();
         let example = tool.modules.iter().find(|m| m.kind != ModuleKind::LoadPort).map_or("PM", |m| m.name.as_str());
         diags.push(
-            Diagnostic::error("ctool::check::recipe-too-short", "the recipe has no process step")
+            Diagnostic::error(codes::check::RECIPE_TOO_SHORT, "the recipe has no process step")
                 .with_primary(
                     recipe_span.unwrap_or(tool.name_span),
                     format!("{n} step{}, {} the load port", if n == 1 { "" } else { "s" }, if n == 1 { "only" } else { "all" }),
@@ -82,8 +83,7 @@ pub fn shape(tool: &Tool, src: &str) -> Diagnostics {
             } else {
                 format!("the recipe must {end} at the load port `{lp_name}`")
             };
-            diags
-                .push(Diagnostic::error("ctool::check::recipe-ends", message).with_primary(span, what).with_help(help));
+            diags.push(Diagnostic::error(codes::check::RECIPE_ENDS, message).with_primary(span, what).with_help(help));
         }
     }
     for k in 2..k_max {
@@ -91,7 +91,7 @@ pub fn shape(tool: &Tool, src: &str) -> Diagnostics {
         if let Some(i) = step.modules.iter().position(|&m| m == lp) {
             diags.push(
                 Diagnostic::error(
-                    "ctool::check::loadport-mid-recipe",
+                    codes::check::LOADPORT_MID_RECIPE,
                     format!("the load port `{lp_name}` is in step {k}"),
                 )
                 .with_primary(step.spans[i], "the load port can only be the first and the last step")
@@ -106,7 +106,7 @@ pub fn shape(tool: &Tool, src: &str) -> Diagnostics {
         if module.steps.is_empty() && module.kind != ModuleKind::LoadPort {
             diags.push(
                 Diagnostic::warning(
-                    "ctool::check::unused-module",
+                    codes::check::UNUSED_MODULE,
                     format!("{} `{}` is in no recipe step", module.kind.keyword(), module.name),
                 )
                 .with_primary(module.span, "no wafer ever comes here")
@@ -168,7 +168,7 @@ pub fn reach(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
             if any_reached && !fwd.contains(&(m, k)) {
                 diags.push(
                     Diagnostic::error(
-                        "ctool::check::unreachable-module",
+                        codes::check::UNREACHABLE_MODULE,
                         format!("wafers can never reach `{name}` at step {k}"),
                     )
                     .with_primary(step.spans[i], format!("no robot places step-{} wafers into `{name}`", k - 1))
@@ -191,7 +191,7 @@ pub fn reach(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
             } else if any_leaves && fwd.contains(&(m, k)) && !bwd.contains(&(m, k)) {
                 diags.push(
                     Diagnostic::error(
-                        "ctool::check::dead-end-module",
+                        codes::check::DEAD_END_MODULE,
                         format!("wafers placed into `{name}` at step {k} can never leave"),
                     )
                     .with_primary(step.spans[i], format!("no robot picks from `{name}` and places into step {}", k + 1))

@@ -52,6 +52,7 @@
 
 pub mod bytecode;
 pub mod ceiling;
+pub mod codes;
 pub mod cycles;
 pub mod deadlock;
 pub mod flow;

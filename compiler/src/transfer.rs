@@ -7,6 +7,7 @@
 //! This pass reports recipe steps that no robot connects (errors) and reach
 //! clauses that no wafer can ever use (warnings).
 
+use crate::codes;
 use crate::model::{Command, ModuleKind, Tool};
 use ctool_grammar::ast::Span;
 use ctool_grammar::{Diagnostic, Diagnostics};
@@ -191,7 +192,7 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
         };
         diags.push(
             Diagnostic::error(
-                "ctool::check::unserved-step",
+                codes::check::UNSERVED_STEP,
                 format!("no robot can move wafers from step {k} (`{from_text}`) to step {} (`{to_text}`)", k + 1),
             )
             .with_primary(to.span, format!("step {} is never reached: {closest}", k + 1))
@@ -314,7 +315,7 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
                 },
             ),
         };
-        diags.push(Diagnostic::warning("ctool::check::unused-action", msg).with_primary(span, label).with_help(help));
+        diags.push(Diagnostic::warning(codes::check::UNUSED_ACTION, msg).with_primary(span, label).with_help(help));
     }
     diags
 }

@@ -31,7 +31,8 @@ pub struct Label {
 /// One diagnostic about a `.ctool` file.
 #[derive(Clone, Debug, PartialEq, Eq, Serialize)]
 pub struct Diagnostic {
-    /// Stable code such as `ctool::resolve::unknown-name`.
+    /// Stable code such as `ctool::syntax::unexpected`: one of [`crate::codes`]
+    /// or of the compiler's `codes`.
     pub code: String,
     /// Error, warning or advice.
     pub severity: Severity,

@@ -3,6 +3,7 @@
 //! brackets are open at this byte" for the syntax diagnostics.
 
 use crate::ast::Span;
+use crate::codes;
 use crate::diag::Diagnostic;
 
 /// Comments and brackets found by [`scan`].
@@ -55,7 +56,7 @@ pub fn scan(src: &str) -> Result<Scan, Diagnostic> {
                     }
                     None => {
                         return Err(Diagnostic::error(
-                            "ctool::syntax::unterminated-comment",
+                            codes::syntax::UNTERMINATED_COMMENT,
                             "unterminated block comment",
                         )
                         .with_primary(Span::new(start, start + 2), "this comment is never closed")
@@ -70,7 +71,7 @@ pub fn scan(src: &str) -> Result<Scan, Diagnostic> {
                     i += 1;
                 }
                 if i >= b.len() || b[i] == b'\n' {
-                    return Err(Diagnostic::error("ctool::syntax::unterminated-string", "unterminated string")
+                    return Err(Diagnostic::error(codes::syntax::UNTERMINATED_STRING, "unterminated string")
                         .with_primary(Span::new(start, i), "this string is never closed")
                         .with_help("end the string with `\"` on the same line"));
                 }

@@ -31,6 +31,7 @@
 #![forbid(unsafe_code)]
 
 pub mod ast;
+pub mod codes;
 pub mod diag;
 pub mod fmt;
 mod keywords;

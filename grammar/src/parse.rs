@@ -1,6 +1,7 @@
 //! pest parser and the conversion of its parse tree into the typed AST.
 
 use crate::ast::*;
+use crate::codes;
 use crate::diag::{did_you_mean, Diagnostic, Diagnostics};
 use crate::lex;
 use pest::iterators::Pair;
@@ -282,7 +283,7 @@ impl Builder {
             Some(v) => v,
             None => {
                 self.errors.push(
-                    Diagnostic::error("ctool::syntax::bad-number", format!("invalid number `{text}`"))
+                    Diagnostic::error(codes::syntax::BAD_NUMBER, format!("invalid number `{text}`"))
                         .with_primary(span, "not a number")
                         .with_help("write a decimal number such as `45`, `1.5` or `1_000`"),
                 );
@@ -504,7 +505,7 @@ fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
     let len = token_len(src, pos).max(if pos < src.len() { 1 } else { 0 });
     let label =
         if summary.is_empty() { "unexpected here".to_string() } else { format!("expected {}", join_or(&summary_refs)) };
-    let mut d = Diagnostic::error("ctool::syntax::unexpected", format!("unexpected {found}"))
+    let mut d = Diagnostic::error(codes::syntax::UNEXPECTED, format!("unexpected {found}"))
         .with_primary(Span::new(pos, pos + len), label);
 
     // Help: a misspelt keyword, an unclosed block, or the reference.
@@ -567,7 +568,7 @@ fn non_ascii(src: &str, pos: usize, c: char) -> Diagnostic {
     let end = pos + src[pos..].chars().take_while(|&c| is_name(c)).map(char::len_utf8).sum::<usize>();
     let end = end.max(pos + c.len_utf8());
     let word = &src[start..end];
-    let mut d = Diagnostic::error("ctool::syntax::unexpected", format!("unexpected non-ASCII character `{c}`"))
+    let mut d = Diagnostic::error(codes::syntax::UNEXPECTED, format!("unexpected non-ASCII character `{c}`"))
         .with_primary(Span::new(pos, pos + c.len_utf8()), "not an ASCII character");
     let rule = "names and keywords are ASCII (letters, digits, `_`, `.`)";
     d = match c {

@@ -2,6 +2,7 @@
 
 use super::model::{Setup, STEP};
 use super::{action_text, Analysis, Counterexample, Kind, Phase};
+use crate::codes;
 use crate::model::{StartState, Tool};
 use crate::program::Program;
 use crate::{Diagnostic, Diagnostics};
@@ -290,7 +291,7 @@ pub fn diagnostics(tool: &Tool, _p: &Program, s: &Setup, src: &str, a: &Analysis
     for cex in &a.deadlocks {
         let n = cex.steps.len();
         let d = Diagnostic::error(
-            "ctool::deadlock::reachable",
+            codes::deadlock::REACHABLE,
             format!(
                 "the tool can deadlock after {n} action{}: no wafer can ever return to `{lp}`",
                 if n == 1 { "" } else { "s" }
@@ -317,7 +318,7 @@ pub fn diagnostics(tool: &Tool, _p: &Program, s: &Setup, src: &str, a: &Analysis
                     })
                     .collect();
                 (
-                    "ctool::deadlock::stuck-wafer",
+                    codes::deadlock::STUCK_WAFER,
                     format!(
                         "after {n} action{} the wafer{} in {} can never finish, while others still can",
                         if n == 1 { "" } else { "s" },
@@ -328,7 +329,7 @@ pub fn diagnostics(tool: &Tool, _p: &Program, s: &Setup, src: &str, a: &Analysis
                 )
             }
             _ => (
-                "ctool::deadlock::blocked",
+                codes::deadlock::BLOCKED,
                 format!(
                     "after {n} action{} no wafer in the tool can move on; only new wafers can enter",
                     if n == 1 { "" } else { "s" }
@@ -347,7 +348,7 @@ pub fn diagnostics(tool: &Tool, _p: &Program, s: &Setup, src: &str, a: &Analysis
         diags.push(d.with_help(cex_help(tool, s, src, cex, what)));
     }
     if a.no_progress && a.deadlocks.is_empty() {
-        let mut d = Diagnostic::error("ctool::deadlock::no-progress", format!("no wafer can ever return to `{lp}`"));
+        let mut d = Diagnostic::error(codes::deadlock::NO_PROGRESS, format!("no wafer can ever return to `{lp}`"));
         let killers: Vec<usize> = (0..tool.deadlocks.len()).filter(|&i| a.patterns[i].kills).collect();
         let recipe = tool.recipe.first().map_or(tool.name_span, |f| f.span.join(tool.recipe.last().unwrap().span));
         d = d.with_primary(recipe, "no wafer completes this recipe from the initial state");
@@ -372,7 +373,7 @@ pub fn diagnostics(tool: &Tool, _p: &Program, s: &Setup, src: &str, a: &Analysis
         if u.forbids == 0 && (a.proved || !a.deadlocks.is_empty() || !a.livelocks.is_empty()) {
             diags.push(
                 Diagnostic::warning(
-                    "ctool::deadlock::unused-pattern",
+                    codes::deadlock::UNUSED_PATTERN,
                     format!("deadlock pattern {} never forbids a pick", pattern_name(tool, pi)),
                 )
                 .with_primary(pat.span, "it forbids no pick in any reachable state")
@@ -403,7 +404,7 @@ pub fn diagnostics(tool: &Tool, _p: &Program, s: &Setup, src: &str, a: &Analysis
             h.push_str("narrow its `full` or `step` clause so that it lets these picks through");
             diags.push(
                 Diagnostic::warning(
-                    "ctool::deadlock::blocking-pattern",
+                    codes::deadlock::BLOCKING_PATTERN,
                     format!("deadlock pattern {} makes the tool dead by itself", pattern_name(tool, pi)),
                 )
                 .with_primary(pat.span, "without this pattern no reachable state would be dead")
@@ -413,7 +414,7 @@ pub fn diagnostics(tool: &Tool, _p: &Program, s: &Setup, src: &str, a: &Analysis
     }
     if let Some(why) = &a.undecided {
         diags.push(
-            Diagnostic::warning("ctool::deadlock::not-proved", "the deadlock analysis could not decide this tool")
+            Diagnostic::warning(codes::deadlock::NOT_PROVED, "the deadlock analysis could not decide this tool")
                 .with_primary(tool.name_span, "not proved free of deadlocks")
                 .with_help(format!("{why}; run `ctoolc check --no-deadlock` to skip the analysis")),
         );

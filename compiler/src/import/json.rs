@@ -4,6 +4,7 @@
 //! byte span of every key and value (so that every diagnostic points at the
 //! offending JSON text). RFC 8259; a leading byte-order mark is skipped.
 
+use crate::codes;
 use ctool_grammar::ast::Span;
 use ctool_grammar::diag::Diagnostic;
 
@@ -75,9 +76,7 @@ pub fn parse(src: &str) -> Result<Value, Diagnostic> {
 }
 
 fn bad(span: Span, msg: &str, label: &str, help: &str) -> Diagnostic {
-    Diagnostic::error("ctool::import::bad-json", format!("invalid JSON: {msg}"))
-        .with_primary(span, label)
-        .with_help(help)
+    Diagnostic::error(codes::import::BAD_JSON, format!("invalid JSON: {msg}")).with_primary(span, label).with_help(help)
 }
 
 struct Parser<'a> {

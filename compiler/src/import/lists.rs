@@ -4,6 +4,7 @@
 use super::json::Value;
 use super::reader::{is_name, Reader};
 use super::spec::{Cmd, Deadlock, Entry, Num, Robot, RobotActions, Step, Str, Unit, UnitType};
+use crate::codes;
 use ctool_grammar::ast::Span;
 use ctool_grammar::diag::{did_you_mean, Diagnostic};
 
@@ -51,7 +52,7 @@ impl Reader {
                     };
                     self.push(
                         Diagnostic::error(
-                            "ctool::import::unknown-unit-type",
+                            codes::import::UNKNOWN_UNIT_TYPE,
                             format!("unknown unit type `{t}` for {what}"),
                         )
                         .with_primary(fields[0].span, "unknown type")
@@ -69,7 +70,7 @@ impl Reader {
             if kind == UnitType::LoadPort && time.v != 0.0 {
                 self.push(
                     Diagnostic::warning(
-                        "ctool::import::loadport-process",
+                        codes::import::LOADPORT_PROCESS,
                         format!("the process time of load port `{}` is ignored", m.key),
                     )
                     .with_primary(time.span, "not 0")
@@ -150,7 +151,7 @@ impl Reader {
             let Ok(k) = m.key.trim().parse::<u64>() else {
                 self.push(
                     Diagnostic::error(
-                        "ctool::import::bad-step",
+                        codes::import::BAD_STEP,
                         format!("waypoint key `{}` is not a step number", m.key),
                     )
                     .with_primary(m.key_span, "expected a step number")
@@ -165,7 +166,7 @@ impl Reader {
                 let first = first.key_span;
                 self.push(
                     Diagnostic::error(
-                        "ctool::import::duplicate-key",
+                        codes::import::DUPLICATE_KEY,
                         format!("step {k} appears twice in `waypoint_list`"),
                     )
                     .with_primary(m.key_span, "given again here")
@@ -182,7 +183,7 @@ impl Reader {
             };
             if items.is_empty() {
                 self.push(
-                    Diagnostic::error("ctool::import::empty-step", format!("step {k} lists no unit"))
+                    Diagnostic::error(codes::import::EMPTY_STEP, format!("step {k} lists no unit"))
                         .with_primary(m.value.span, "empty")
                         .with_help("list the units (names or patterns) a wafer visits at this step"),
                 );
@@ -196,7 +197,7 @@ impl Reader {
         }
         if out.is_empty() {
             self.push(
-                Diagnostic::error("ctool::import::empty-step", "`waypoint_list` lists no step")
+                Diagnostic::error(codes::import::EMPTY_STEP, "`waypoint_list` lists no step")
                     .with_primary(v.span, "no steps")
                     .with_help("list the recipe steps as \"1\": [...], \"2\": [...], ..."),
             );
@@ -212,7 +213,7 @@ impl Reader {
                     (format!("`waypoint_list` has no step {want}"), format!("the step after {i}"))
                 };
                 self.push(
-                    Diagnostic::error("ctool::import::step-gap", msg)
+                    Diagnostic::error(codes::import::STEP_GAP, msg)
                         .with_primary(s.key_span, label)
                         .with_help("number the steps 1, 2, ..., K without gaps (the recipe is 1 -> 2 -> ... -> K)"),
                 );
@@ -246,7 +247,7 @@ impl Reader {
                     };
                     self.push(
                         Diagnostic::error(
-                            "ctool::import::unknown-robot",
+                            codes::import::UNKNOWN_ROBOT,
                             format!(
                                 "`action_list` names robot `{}`, which transport_robot_list does not declare",
                                 m.key
@@ -262,7 +263,7 @@ impl Reader {
                             let lname = lname.clone();
                             self.push(
                                 Diagnostic::error(
-                                    "ctool::import::robot-order",
+                                    codes::import::ROBOT_ORDER,
                                     format!(
                                         "`action_list` lists robot `{}` after `{lname}`, but transport_robot_list declares it before",
                                         m.key
@@ -307,7 +308,7 @@ impl Reader {
                         };
                         self.push(
                             Diagnostic::error(
-                                "ctool::import::unknown-command",
+                                codes::import::UNKNOWN_COMMAND,
                                 format!("unknown command `{c}` in {what}"),
                             )
                             .with_primary(fields[0].span, "unknown command")
@@ -331,7 +332,7 @@ impl Reader {
                 if cmd == Cmd::Move && arm.v != 0.0 {
                     self.push(
                         Diagnostic::warning(
-                            "ctool::import::move-arm",
+                            codes::import::MOVE_ARM,
                             format!("the arm index of a move of `{}` is dropped", m.key),
                         )
                         .with_primary(arm.span, "not 0")
@@ -341,7 +342,7 @@ impl Reader {
                 if cmd != Cmd::NoOp && targets.is_empty() {
                     self.push(
                         Diagnostic::warning(
-                            "ctool::import::no-targets",
+                            codes::import::NO_TARGETS,
                             format!("an action entry of `{}` has no target and is skipped", m.key),
                         )
                         .with_primary(fields[2].span, "empty")
@@ -355,7 +356,7 @@ impl Reader {
             if noops.len() > 1 {
                 self.push(
                     Diagnostic::error(
-                        "ctool::import::duplicate-noop",
+                        codes::import::DUPLICATE_NOOP,
                         format!("robot `{}` has more than one `no_op`", m.key),
                     )
                     .with_primary(noops[1].span, "second `no_op`")
@@ -379,7 +380,7 @@ impl Reader {
             };
             self.push(
                 Diagnostic::warning(
-                    "ctool::import::implicit-noop",
+                    codes::import::IMPLICIT_NOOP,
                     format!("robot `{}` {what}; ctool gives it a no-op action", r.name),
                 )
                 .with_primary(span, "no `no_op`")
@@ -446,7 +447,7 @@ impl Reader {
             ] {
                 if !present {
                     self.push(
-                        Diagnostic::error("ctool::import::missing-key", format!("a deadlock entry has no `{key}`"))
+                        Diagnostic::error(codes::import::MISSING_KEY, format!("a deadlock entry has no `{key}`"))
                             .with_primary(e.span, format!("no `{key}`"))
                             .with_help(format!("add e.g. `{ex}`")),
                     );
@@ -467,7 +468,7 @@ impl Reader {
                 };
                 self.push(
                     Diagnostic::warning(
-                        "ctool::import::inert-deadlock",
+                        codes::import::INERT_DEADLOCK,
                         format!("a deadlock entry lists {what}, and is skipped"),
                     )
                     .with_primary(span, "empty")

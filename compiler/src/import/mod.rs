@@ -38,6 +38,7 @@ mod lists;
 mod reader;
 mod spec;
 
+use crate::codes;
 use crate::resolve;
 use ctool_grammar::ast::Span;
 use ctool_grammar::diag::{Diagnostic, Diagnostics};
@@ -102,7 +103,7 @@ fn import_inner(src: &str, tool: &str, file: &str) -> Result<Imported, Diagnosti
             for d in ds {
                 diags.push(
                     Diagnostic::error(
-                        "ctool::import::internal",
+                        codes::import::INTERNAL,
                         format!(
                             "the generated .ctool text does not parse ({}); this is a bug in ctoolc import",
                             d.message

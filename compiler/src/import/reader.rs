@@ -7,6 +7,7 @@
 
 use super::json::{Kind, Member, Value};
 use super::spec::{Args, Flag, Num, Spec, Str};
+use crate::codes;
 use ctool_grammar::ast::Span;
 use ctool_grammar::diag::{did_you_mean, Diagnostic, Diagnostics};
 use ctool_grammar::KEYWORDS;
@@ -90,7 +91,7 @@ impl Reader {
 
     fn wrong_type(&mut self, v: &Value, what: &str, expected: &str, example: &str) {
         self.push(
-            Diagnostic::error("ctool::import::wrong-type", format!("{what} must be {expected}, not {}", type_name(v)))
+            Diagnostic::error(codes::import::WRONG_TYPE, format!("{what} must be {expected}, not {}", type_name(v)))
                 .with_primary(v.span, format!("expected {expected}"))
                 .with_help(format!("write {what} as {expected}, e.g. {example}")),
         );
@@ -111,7 +112,7 @@ impl Reader {
             if let Some(first) = out.iter().find(|o| o.key == m.key) {
                 let first = first.key_span;
                 self.push(
-                    Diagnostic::error("ctool::import::duplicate-key", format!("`{}` appears twice in {what}", m.key))
+                    Diagnostic::error(codes::import::DUPLICATE_KEY, format!("`{}` appears twice in {what}", m.key))
                         .with_primary(m.key_span, "given again here")
                         .with_label(first, "first given here")
                         .with_help(format!("keep one `{}`; JSON keys must be unique", m.key)),
@@ -130,7 +131,7 @@ impl Reader {
             None => format!("{section} takes {list}"),
         };
         self.push(
-            Diagnostic::error("ctool::import::unknown-key", format!("unknown key `{}` in {section}", m.key))
+            Diagnostic::error(codes::import::UNKNOWN_KEY, format!("unknown key `{}` in {section}", m.key))
                 .with_primary(m.key_span, "unknown key")
                 .with_help(help),
         );
@@ -195,7 +196,7 @@ impl Reader {
                     if star + 1 != text.len() {
                         self.push(
                             Diagnostic::warning(
-                                "ctool::import::pattern-suffix",
+                                codes::import::PATTERN_SUFFIX,
                                 format!("the text after the `*` of `{text}` is ignored"),
                             )
                             .with_primary(it.span, "matched by the prefix before `*` only")
@@ -231,7 +232,7 @@ impl Reader {
         };
         self.push(
             Diagnostic::error(
-                "ctool::import::bad-name",
+                codes::import::BAD_NAME,
                 format!("`{text}` in {what} cannot be written as a .ctool name"),
             )
             .with_primary(span, "not a valid name")
@@ -247,7 +248,7 @@ impl Reader {
             let n = items.len();
             self.push(
                 Diagnostic::error(
-                    "ctool::import::arity",
+                    codes::import::ARITY,
                     format!("{what} has {n} coordinate{}, not 3", if n == 1 { "" } else { "s" }),
                 )
                 .with_primary(v.span, format!("{n} coordinate{}", if n == 1 { "" } else { "s" }))
@@ -265,7 +266,7 @@ impl Reader {
     pub(super) fn arity(&mut self, v: &Value, what: &str, n: usize, shape: &str, example: &str) {
         self.push(
             Diagnostic::error(
-                "ctool::import::arity",
+                codes::import::ARITY,
                 format!("{what} has {n} field{}, not 3", if n == 1 { "" } else { "s" }),
             )
             .with_primary(v.span, format!("{n} field{}", if n == 1 { "" } else { "s" }))
@@ -311,7 +312,7 @@ impl Reader {
         for (key, what) in [("unit_list", "the units"), ("waypoint_list", "the recipe")] {
             if !members.iter().any(|m| m.key == key) {
                 self.push(
-                    Diagnostic::error("ctool::import::missing-key", format!("the file has no `{key}` ({what})"))
+                    Diagnostic::error(codes::import::MISSING_KEY, format!("the file has no `{key}` ({what})"))
                         .with_primary(spec.top_span, format!("no `{key}` in this object"))
                         .with_help(format!("add `\"{key}\": {{...}}` (semantics.md §1 describes the format)")),
                 );
@@ -320,7 +321,7 @@ impl Reader {
         if spec.args_span.is_none() {
             self.push(
                 Diagnostic::warning(
-                    "ctool::import::missing-key",
+                    codes::import::MISSING_KEY,
                     "the file has no `args`; the reference's defaults are used",
                 )
                 .with_primary(spec.top_span, "no `args` in this object")
@@ -339,7 +340,7 @@ impl Reader {
         let missing = |this: &mut Self, present: bool, key: &str, what: &str| {
             if !present {
                 this.push(
-                    Diagnostic::warning("ctool::import::missing-arg", format!("`args` has no `{key}`"))
+                    Diagnostic::warning(codes::import::MISSING_ARG, format!("`args` has no `{key}`"))
                         .with_primary(span, format!("no `{key}` here"))
                         .with_help(what.to_string()),
                 );
@@ -378,7 +379,7 @@ impl Reader {
         if spec.args_span.is_some() && a.reward.is_none() {
             self.push(
                 Diagnostic::warning(
-                    "ctool::import::missing-arg",
+                    codes::import::MISSING_ARG,
                     "`args` has no `reward_functions`; every reward weight is written as 0",
                 )
                 .with_primary(span, "no `reward_functions` here")
@@ -408,7 +409,7 @@ impl Reader {
                         if n.v != 0.0 {
                             self.push(
                                 Diagnostic::warning(
-                                    "ctool::import::ignored-key",
+                                    codes::import::IGNORED_KEY,
                                     "`episode_log_periodic_count` is ignored",
                                 )
                                 .with_primary(val.span, "only controls the reference's logging")
@@ -445,7 +446,7 @@ impl Reader {
                     None => format!("the reward terms are {list}"),
                 };
                 self.push(
-                    Diagnostic::error("ctool::import::unknown-reward", format!("unknown reward term `{}`", m.key))
+                    Diagnostic::error(codes::import::UNKNOWN_REWARD, format!("unknown reward term `{}`", m.key))
                         .with_primary(m.key_span, "unknown term")
                         .with_help(help),
                 );
@@ -457,7 +458,7 @@ impl Reader {
             if n.v < 0.0 {
                 self.push(
                     Diagnostic::warning(
-                        "ctool::import::negative-weight",
+                        codes::import::NEGATIVE_WEIGHT,
                         format!("the weight of `{}` is negative; it is written as 0", m.key),
                     )
                     .with_primary(m.value.span, "negative")

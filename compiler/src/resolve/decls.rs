@@ -4,6 +4,7 @@
 
 use super::units::Dim;
 use super::{given_twice, Names, Resolver, Statements, MAX_ARMS};
+use crate::codes;
 use crate::model::{Module, ModuleKind, Robot, StartState, Step};
 use ctool_grammar::ast::{self, Ident, Item, Span};
 use ctool_grammar::diag::Diagnostic;
@@ -80,13 +81,13 @@ impl Resolver {
     fn one_loadport(&mut self, t: &ast::Tool, loadports: &[Span]) {
         if loadports.is_empty() {
             self.err(
-                Diagnostic::error("ctool::resolve::no-loadport", format!("tool `{}` has no load port", t.name.text))
+                Diagnostic::error(codes::resolve::NO_LOADPORT, format!("tool `{}` has no load port", t.name.text))
                     .with_primary(t.name.span, "declared here")
                     .with_help("declare the wafer supply, e.g. `loadport LoadPort at (0, 1000, 0)`"),
             );
         } else if loadports.len() > 1 {
             let mut d = Diagnostic::error(
-                "ctool::resolve::many-loadports",
+                codes::resolve::MANY_LOADPORTS,
                 format!(
                     "tool `{}` has {} load ports; the simulator supports exactly one",
                     t.name.text,
@@ -107,7 +108,7 @@ impl Resolver {
             format!("the name `{name}` of this {second_kind} is already the name of a {first_kind}")
         };
         self.err(
-            Diagnostic::error("ctool::resolve::duplicate", message)
+            Diagnostic::error(codes::resolve::DUPLICATE, message)
                 .with_primary(again, "declared again here")
                 .with_label(first, format!("first declared here, as a {first_kind}"))
                 .with_help("rename or remove one of the two; names of modules and robots must be unique"),
@@ -120,7 +121,7 @@ impl Resolver {
             return;
         }
         self.err(
-            Diagnostic::error("ctool::resolve::star-in-name", format!("the name of a {what} cannot contain `*`"))
+            Diagnostic::error(codes::resolve::STAR_IN_NAME, format!("the name of a {what} cannot contain `*`"))
                 .with_primary(name.span, "`*` is the wildcard of patterns")
                 .with_help(format!("rename it, e.g. `{}`", name.text.replace('*', "_"))),
         );
@@ -140,7 +141,7 @@ impl Resolver {
             };
             self.err(
                 Diagnostic::error(
-                    "ctool::resolve::position-arity",
+                    codes::resolve::POSITION_ARITY,
                     format!("the position of `{owner}` has {n} coordinate{}, not 3", if n == 1 { "" } else { "s" }),
                 )
                 .with_primary(p.span, format!("{n} coordinate{}", if n == 1 { "" } else { "s" }))
@@ -165,7 +166,7 @@ impl Resolver {
             };
             if let Some(first) = first {
                 let within = format!("for `{}`", m.name.text);
-                self.err(given_twice("ctool::resolve::duplicate-attribute", key, Some(&within), a.span(), first));
+                self.err(given_twice(codes::resolve::DUPLICATE_ATTRIBUTE, key, Some(&within), a.span(), first));
                 ok = false;
                 continue;
             }
@@ -174,7 +175,7 @@ impl Resolver {
                 ast::ModuleAttr::Process(q, s) => {
                     if m.kind == ast::ModuleKind::LoadPort {
                         self.err(
-                            Diagnostic::error("ctool::resolve::loadport-process", "a load port has no process time")
+                            Diagnostic::error(codes::resolve::LOADPORT_PROCESS, "a load port has no process time")
                                 .with_primary(*s, "not allowed on a load port")
                                 .with_help("remove `process ...`; wafers are handed out and taken back at once"),
                         );
@@ -195,7 +196,7 @@ impl Resolver {
                     if m.kind != ast::ModuleKind::LoadPort {
                         self.err(
                             Diagnostic::error(
-                                "ctool::resolve::wafers-not-loadport",
+                                codes::resolve::WAFERS_NOT_LOADPORT,
                                 "only the load port holds a wafer supply",
                             )
                             .with_primary(*s, format!("`{}` is a {}", m.name.text, m.kind.keyword()))
@@ -215,7 +216,7 @@ impl Resolver {
             None => {
                 self.err(
                     Diagnostic::error(
-                        "ctool::resolve::missing-position",
+                        codes::resolve::MISSING_POSITION,
                         format!("{} `{}` has no position", m.kind.keyword(), m.name.text),
                     )
                     .with_primary(m.name.span, "declared here")
@@ -231,7 +232,7 @@ impl Resolver {
             (kind, None) => {
                 self.err(
                     Diagnostic::error(
-                        "ctool::resolve::missing-process",
+                        codes::resolve::MISSING_PROCESS,
                         format!("{} `{}` has no process time", kind.keyword(), m.name.text),
                     )
                     .with_primary(m.name.span, "declared here")
@@ -276,7 +277,7 @@ impl Resolver {
             };
             if let Some(first) = first {
                 let within = format!("for `{}`", r.name.text);
-                self.err(given_twice("ctool::resolve::duplicate-attribute", key, Some(&within), a.span(), first));
+                self.err(given_twice(codes::resolve::DUPLICATE_ATTRIBUTE, key, Some(&within), a.span(), first));
                 ok = false;
                 continue;
             }
@@ -287,7 +288,7 @@ impl Resolver {
                         Some(v) if v > MAX_ARMS => {
                             self.err(
                                 Diagnostic::error(
-                                    "ctool::resolve::too-many-arms",
+                                    codes::resolve::TOO_MANY_ARMS,
                                     format!("robot `{}` has {v} arms; at most {MAX_ARMS} are supported", r.name.text),
                                 )
                                 .with_primary(n.span, "too many arms")
@@ -306,7 +307,7 @@ impl Resolver {
                         Some(v) if v <= 0.0 => {
                             self.err(
                                 Diagnostic::error(
-                                    "ctool::resolve::bad-speed",
+                                    codes::resolve::BAD_SPEED,
                                     format!("robot `{}` must have a positive speed", r.name.text),
                                 )
                                 .with_primary(q.span, if v == 0.0 { "zero speed" } else { "negative speed" })
@@ -325,7 +326,7 @@ impl Resolver {
             if !present {
                 this.err(
                     Diagnostic::error(
-                        "ctool::resolve::missing-attribute",
+                        codes::resolve::MISSING_ATTRIBUTE,
                         format!("robot `{}` has no {what}", r.name.text),
                     )
                     .with_primary(r.name.span, "declared here")
@@ -376,7 +377,7 @@ impl Resolver {
             Some(x) if !(0.0..1.0).contains(&x) => {
                 self.err(
                     Diagnostic::error(
-                        "ctool::resolve::out-of-range",
+                        codes::resolve::OUT_OF_RANGE,
                         "the process-time variation must be at least 0 % and below 100 %",
                     )
                     .with_primary(q.span, "out of range")
@@ -403,7 +404,7 @@ impl Resolver {
         if let Some((_, first)) = &s.recipe {
             let first = *first;
             self.err(
-                Diagnostic::error("ctool::resolve::many-recipes", "a tool has exactly one recipe")
+                Diagnostic::error(codes::resolve::MANY_RECIPES, "a tool has exactly one recipe")
                     .with_primary(rc.span, "second recipe")
                     .with_label(first, "first recipe")
                     .with_help("join the two into one linear recipe `A -> B -> ...`"),
@@ -428,7 +429,7 @@ impl Resolver {
                             if modules.contains(&m) {
                                 self.diags.push(
                                     Diagnostic::warning(
-                                        "ctool::resolve::duplicate-target",
+                                        codes::resolve::DUPLICATE_TARGET,
                                         format!("`{}` is listed twice in this step", names.modules[m].name),
                                     )
                                     .with_primary(p.span, "listed again")
@@ -457,7 +458,7 @@ impl Resolver {
         if !given {
             self.err(
                 Diagnostic::error(
-                    "ctool::resolve::missing-handling",
+                    codes::resolve::MISSING_HANDLING,
                     format!("tool `{}` has no handling time", t.name.text),
                 )
                 .with_primary(t.name.span, "declared here")
@@ -473,7 +474,7 @@ impl Resolver {
             return steps;
         }
         self.err(
-            Diagnostic::error("ctool::resolve::missing-recipe", format!("tool `{}` has no recipe", t.name.text))
+            Diagnostic::error(codes::resolve::MISSING_RECIPE, format!("tool `{}` has no recipe", t.name.text))
                 .with_primary(t.name.span, "declared here")
                 .with_help("add the flow, e.g. `recipe LoadPort -> Chamber* -> LoadPort`"),
         );

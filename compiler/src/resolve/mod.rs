@@ -18,6 +18,7 @@ mod reach;
 mod settings;
 mod units;
 
+use crate::codes;
 use crate::model::{Module, ModuleKind, Robot, StartState, Step, Tool};
 use ctool_grammar::ast::{self, Item, Span};
 use ctool_grammar::diag::{Diagnostic, Diagnostics};
@@ -133,7 +134,7 @@ impl Resolver {
     /// True the first time `key` is given; a repetition is reported.
     fn once(&mut self, seen: &mut IndexMap<&'static str, Span>, key: &'static str, span: Span) -> bool {
         if let Some(&first) = seen.get(key) {
-            self.err(given_twice("ctool::resolve::duplicate-setting", key, None, span, first));
+            self.err(given_twice(codes::resolve::DUPLICATE_SETTING, key, None, span, first));
             return false;
         }
         seen.insert(key, span);

@@ -5,6 +5,7 @@
 
 use super::reach::no_such_arm;
 use super::{given_twice, Names, Resolver};
+use crate::codes;
 use crate::model::{ArmRef, DeadlockPattern, ModuleRef};
 use ctool_grammar::ast::{self, Ident, Item, Span};
 use ctool_grammar::diag::{did_you_mean, Diagnostic};
@@ -15,7 +16,7 @@ impl Resolver {
         if let Some(star) = p.text.find('*') {
             if star + 1 != p.text.len() {
                 self.err(
-                    Diagnostic::error("ctool::resolve::bad-pattern", format!("`{}` has text after its `*`", p.text))
+                    Diagnostic::error(codes::resolve::BAD_PATTERN, format!("`{}` has text after its `*`", p.text))
                         .with_primary(p.span, "the `*` must come last")
                         .with_help(format!(
                             "a pattern matches by prefix: `{}*` matches every module whose name starts with `{}`",
@@ -29,9 +30,8 @@ impl Resolver {
             let hits: Vec<usize> =
                 names.modules.iter().enumerate().filter(|(_, m)| m.name.starts_with(prefix)).map(|(i, _)| i).collect();
             if hits.is_empty() {
-                let mut d =
-                    Diagnostic::error("ctool::resolve::empty-pattern", format!("`{}` matches no module", p.text))
-                        .with_primary(p.span, format!("no module name starts with `{prefix}`"));
+                let mut d = Diagnostic::error(codes::resolve::EMPTY_PATTERN, format!("`{}` matches no module", p.text))
+                    .with_primary(p.span, format!("no module name starts with `{prefix}`"));
                 let prefixes: Vec<String> = names.modules.iter().map(|m| m.name.clone()).collect();
                 d = match did_you_mean(
                     prefix,
@@ -51,7 +51,7 @@ impl Resolver {
         if let Some(i) = names.modules.iter().position(|m| m.name == p.text) {
             return Some(vec![i]);
         }
-        let mut d = Diagnostic::error("ctool::resolve::unknown-module", format!("unknown module `{}`", p.text));
+        let mut d = Diagnostic::error(codes::resolve::UNKNOWN_MODULE, format!("unknown module `{}`", p.text));
         if names.robots.iter().any(|r| r.name == p.text) {
             d = d
                 .with_primary(p.span, "this is a robot, not a module")
@@ -99,7 +99,7 @@ impl Resolver {
             if let Some(first) = first {
                 let within = Some("in this deadlock pattern");
                 self.err(
-                    given_twice("ctool::resolve::duplicate-clause", key, within, c.span(), first)
+                    given_twice(codes::resolve::DUPLICATE_CLAUSE, key, within, c.span(), first)
                         .with_help(format!("list everything in one `{key}` clause, separated by commas")),
                 );
                 ok = false;
@@ -134,7 +134,7 @@ impl Resolver {
                                 let n_steps = n_steps.unwrap_or(0);
                                 self.err(
                                     Diagnostic::error(
-                                        "ctool::resolve::no-such-step",
+                                        codes::resolve::NO_SUCH_STEP,
                                         format!("the recipe has no step {k}"),
                                     )
                                     .with_primary(n.span, format!("the recipe has {n_steps} steps"))
@@ -156,7 +156,7 @@ impl Resolver {
             .map_or("this deadlock pattern".to_string(), |l| format!("deadlock pattern \"{}\"", l.text));
         if holding.is_none() {
             self.err(
-                Diagnostic::error("ctool::resolve::deadlock-without-holding", format!("{what} names no robot arm"))
+                Diagnostic::error(codes::resolve::DEADLOCK_WITHOUT_HOLDING, format!("{what} names no robot arm"))
                     .with_primary(d.span.start_span(8), "here")
                     .with_help("add the arms it is about, e.g. `holding VTM.1, VTM.2`; a pattern applies to the robots it names"),
             );
@@ -164,7 +164,7 @@ impl Resolver {
         }
         if steps.is_none() {
             self.err(
-                Diagnostic::error("ctool::resolve::deadlock-without-step", format!("{what} has no `step` clause"))
+                Diagnostic::error(codes::resolve::DEADLOCK_WITHOUT_STEP, format!("{what} has no `step` clause"))
                     .with_primary(d.span.start_span(8), "here")
                     .with_help("add the recipe step of the wafer whose pick it forbids, e.g. `step 2`"),
             );
@@ -194,7 +194,7 @@ impl Resolver {
     fn arm_ref(&mut self, it: &Ident, names: &Names<'_>) -> Option<ArmRef> {
         let Some(dot) = it.text.rfind('.') else {
             self.err(
-                Diagnostic::error("ctool::resolve::bad-arm-ref", format!("`{}` is not an arm", it.text))
+                Diagnostic::error(codes::resolve::BAD_ARM_REF, format!("`{}` is not an arm", it.text))
                     .with_primary(it.span, "expected `ROBOT.ARM`")
                     .with_help(format!("name the robot and the arm number, e.g. `{}.1`", it.text)),
             );
@@ -202,7 +202,7 @@ impl Resolver {
         };
         let (rname, arm) = (&it.text[..dot], &it.text[dot + 1..]);
         let Some(ri) = names.robots.iter().position(|r| r.name == rname) else {
-            let mut d = Diagnostic::error("ctool::resolve::unknown-robot", format!("unknown robot `{rname}`"))
+            let mut d = Diagnostic::error(codes::resolve::UNKNOWN_ROBOT, format!("unknown robot `{rname}`"))
                 .with_primary(Span::new(it.span.start, it.span.start + dot), "no robot has this name");
             d = match did_you_mean(rname, names.robots.iter().map(|r| r.name.as_str())) {
                 Some(s) => d.with_help(format!("did you mean `{s}`?")),

@@ -4,6 +4,7 @@
 //! `noop` clause places it).
 
 use super::{Names, Resolver};
+use crate::codes;
 use crate::model::{Action, Command, Robot};
 use ctool_grammar::ast::{self, Span};
 use ctool_grammar::diag::Diagnostic;
@@ -34,7 +35,7 @@ impl Resolver {
         if noops.len() > 1 {
             self.err(
                 Diagnostic::error(
-                    "ctool::resolve::duplicate-noop",
+                    codes::resolve::DUPLICATE_NOOP,
                     format!("robot `{}` has more than one `noop`", r.name.text),
                 )
                 .with_primary(noops[1].span, "second `noop`")
@@ -101,7 +102,7 @@ impl Resolver {
                     if targets.iter().any(|t| t.0 == m) {
                         self.diags.push(
                             Diagnostic::warning(
-                                "ctool::resolve::duplicate-target",
+                                codes::resolve::DUPLICATE_TARGET,
                                 format!("`{}` is listed twice in this clause", names.modules[m].name),
                             )
                             .with_primary(p.span, "listed again; this creates a duplicate action")
@@ -127,7 +128,7 @@ impl Resolver {
 pub(super) fn no_such_arm(robot: &str, arm: &str, arms: u32, span: Span) -> Diagnostic {
     let help =
         if arms == 1 { format!("`{robot}` has one arm, arm `1`") } else { format!("arms are numbered 1 to {arms}") };
-    Diagnostic::error("ctool::resolve::no-such-arm", format!("robot `{robot}` has no arm `{arm}`"))
+    Diagnostic::error(codes::resolve::NO_SUCH_ARM, format!("robot `{robot}` has no arm `{arm}`"))
         .with_primary(span, format!("`{robot}` has {arms} arm{}", if arms == 1 { "" } else { "s" }))
         .with_help(help)
 }

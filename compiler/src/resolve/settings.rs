@@ -3,6 +3,7 @@
 
 use super::units::Dim;
 use super::{given_twice, Resolver, Statements};
+use crate::codes;
 use crate::model::{Options, Padding, RewardWeights, RunParams};
 use ctool_grammar::ast::{self, Span};
 use ctool_grammar::diag::{did_you_mean, Diagnostic};
@@ -38,7 +39,7 @@ impl Resolver {
             if (units as usize) < modules && units != 0 {
                 self.err(
                     Diagnostic::error(
-                        "ctool::resolve::padding-too-small",
+                        codes::resolve::PADDING_TOO_SMALL,
                         format!("padding for {units} modules is less than the {modules} declared"),
                     )
                     .with_primary(padding.units_span, "too small")
@@ -50,7 +51,7 @@ impl Resolver {
             if (n as usize) < robots && n != 0 {
                 self.err(
                     Diagnostic::error(
-                        "ctool::resolve::padding-too-small",
+                        codes::resolve::PADDING_TOO_SMALL,
                         format!("padding for {n} robots is less than the {robots} declared"),
                     )
                     .with_primary(padding.robots_span, "too small")
@@ -66,7 +67,7 @@ impl Resolver {
         for e in &b.entries {
             if !known.contains(&e.key.text.as_str()) {
                 let mut d = Diagnostic::error(
-                    "ctool::resolve::unknown-setting",
+                    codes::resolve::UNKNOWN_SETTING,
                     format!("unknown setting `{}` in `{}`", e.key.text, b.kind.keyword()),
                 )
                 .with_primary(e.key.span, "unknown");
@@ -77,7 +78,7 @@ impl Resolver {
                 };
                 self.err(d);
             } else if let Some(first) = seen.get(e.key.text.as_str()) {
-                self.err(given_twice("ctool::resolve::duplicate-setting", &e.key.text, None, e.key.span, *first));
+                self.err(given_twice(codes::resolve::DUPLICATE_SETTING, &e.key.text, None, e.key.span, *first));
             } else {
                 seen.insert(&e.key.text, e.key.span);
             }
@@ -90,7 +91,7 @@ impl Resolver {
             ast::SettingValue::Quantity(q) => Some(q),
             ast::SettingValue::Word(w) => {
                 self.err(
-                    Diagnostic::error("ctool::resolve::expected-number", format!("`{}` takes a number", e.key.text))
+                    Diagnostic::error(codes::resolve::EXPECTED_NUMBER, format!("`{}` takes a number", e.key.text))
                         .with_primary(w.span, "not a number")
                         .with_help(format!("write e.g. `{}`", number_example(&e.key.text))),
                 );
@@ -113,7 +114,7 @@ impl Resolver {
                 Some(v) if v < 0.0 => {
                     self.err(
                         Diagnostic::error(
-                            "ctool::resolve::negative-weight",
+                            codes::resolve::NEGATIVE_WEIGHT,
                             format!("reward weight `{}` is negative", e.key.text),
                         )
                         .with_primary(q.span, "negative")
@@ -169,7 +170,7 @@ impl Resolver {
             match self.quantity(q, Dim::Time, what) {
                 Some(v) if key == "horizon" && v <= 0.0 => {
                     self.err(
-                        Diagnostic::error("ctool::resolve::out-of-range", "the episode length must be positive")
+                        Diagnostic::error(codes::resolve::OUT_OF_RANGE, "the episode length must be positive")
                             .with_primary(q.span, "not positive")
                             .with_help("write e.g. `horizon 1000 s`"),
                     );
@@ -215,7 +216,7 @@ impl Resolver {
     /// A word that `key` does not take.
     fn bad_word(&mut self, span: Span, key: &str, allowed: &str) {
         self.err(
-            Diagnostic::error("ctool::resolve::bad-value", format!("`{key}` takes {allowed}"))
+            Diagnostic::error(codes::resolve::BAD_VALUE, format!("`{key}` takes {allowed}"))
                 .with_primary(span, "not allowed here")
                 .with_help(format!("write `{key}` followed by {allowed}")),
         );

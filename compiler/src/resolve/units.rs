@@ -3,6 +3,7 @@
 //! whole numbers are checked.
 
 use super::Resolver;
+use crate::codes;
 use ctool_grammar::ast;
 use ctool_grammar::diag::{did_you_mean, Diagnostic};
 
@@ -75,7 +76,7 @@ impl Resolver {
     pub(super) fn quantity(&mut self, q: &ast::Quantity, dim: Dim, what: &str) -> Option<f64> {
         let Some(unit) = &q.unit else {
             self.err(
-                Diagnostic::error("ctool::resolve::missing-unit", format!("{what} needs a unit"))
+                Diagnostic::error(codes::resolve::MISSING_UNIT, format!("{what} needs a unit"))
                     .with_primary(q.span, format!("expected {}", dim.what()))
                     .with_help(format!("write the unit after the number, e.g. {}", dim.example())),
             );
@@ -84,8 +85,7 @@ impl Resolver {
         if dim.factor(&unit.text).is_some() {
             return Some(scale(q.number.value, &unit.text));
         }
-        let mut d =
-            Diagnostic::error("ctool::resolve::bad-unit", format!("`{}` is not {}", unit.text, dim.unit_noun()));
+        let mut d = Diagnostic::error(codes::resolve::BAD_UNIT, format!("`{}` is not {}", unit.text, dim.unit_noun()));
         d = match unit_dim(&unit.text) {
             Some(other) => d.with_primary(unit.span, format!("this is {}", other.what())).with_help(format!(
                 "{what} is {}, e.g. {}",
@@ -119,7 +119,7 @@ impl Resolver {
     pub(super) fn plain(&mut self, q: &ast::Quantity, what: &str) -> Option<f64> {
         if let Some(u) = &q.unit {
             self.err(
-                Diagnostic::error("ctool::resolve::unexpected-unit", format!("{what} takes no unit"))
+                Diagnostic::error(codes::resolve::UNEXPECTED_UNIT, format!("{what} takes no unit"))
                     .with_primary(u.span, "remove this unit")
                     .with_help(format!("write {what} as a plain number, e.g. `{}`", q.number.text)),
             );
@@ -134,7 +134,7 @@ impl Resolver {
         if v.fract() != 0.0 || v < min as f64 || v > u32::MAX as f64 {
             let range = if min == 0 { "a whole number >= 0" } else { "a whole number >= 1" };
             self.err(
-                Diagnostic::error("ctool::resolve::bad-integer", format!("{what} must be {range}"))
+                Diagnostic::error(codes::resolve::BAD_INTEGER, format!("{what} must be {range}"))
                     .with_primary(n.span, format!("`{}` is not allowed here", n.text))
                     .with_help(format!("write {what} as {range}, e.g. `{min}`")),
             );
@@ -146,7 +146,7 @@ impl Resolver {
     /// `what` is negative but must be >= 0.
     pub(super) fn negative(&mut self, q: &ast::Quantity, what: &str) {
         self.err(
-            Diagnostic::error("ctool::resolve::negative", format!("{what} cannot be negative"))
+            Diagnostic::error(codes::resolve::NEGATIVE, format!("{what} cannot be negative"))
                 .with_primary(q.span, "negative")
                 .with_help(format!("write {what} as a value >= 0")),
         );
