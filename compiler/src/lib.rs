@@ -51,6 +51,7 @@
 #![forbid(unsafe_code)]
 
 pub mod ceiling;
+pub mod codes;
 pub mod cycles;
 pub mod deadlock;
 pub mod flow;

@@ -31,11 +31,14 @@
 #![forbid(unsafe_code)]
 
 pub mod ast;
+pub mod codes;
 pub mod diag;
 pub mod fmt;
+mod keywords;
 pub mod lex;
 mod parse;
 
 pub use diag::{Diagnostic, Diagnostics, Label, Severity};
 pub use fmt::format;
+pub use keywords::KEYWORDS;
 pub use parse::{parse, parse_number};
