@@ -18,305 +18,15 @@
 //! whole run (whatever window is drawn).
 
 use crate::svg::{self, Svg};
-use serde::Deserialize;
-use std::borrow::Cow;
-use std::collections::HashMap;
+use ctool_runtime::log::{Cmd, EventKind, Header};
+use ctool_runtime::RngMode;
 use std::fmt::Write as _;
 
-/// The log format this reader understands.
-pub const FORMAT: &str = "ctool-log/1";
+/// The log types and reader the charts are built from (the runtime's).
+pub use ctool_runtime::log::{parse as parse_log, Event, Footer, Log, LogError, FORMAT};
 
 /// The default window: the first 600 s, where bars are readable.
 pub const DEFAULT_WINDOW: f64 = 600.0;
-
-/// A module as the log header describes it.
-#[derive(Clone, Debug, Deserialize)]
-pub struct LogModule {
-    /// Name.
-    pub name: String,
-    /// `loadport`, `airlock`, `buffer` or `module`.
-    pub kind: String,
-    /// Recipe steps it serves (1-based).
-    #[serde(default)]
-    pub steps: Vec<u32>,
-    /// Nominal process time, s.
-    #[serde(default)]
-    pub process_time: f64,
-}
-
-/// A robot as the log header describes it.
-#[derive(Clone, Debug, Deserialize)]
-pub struct LogRobot {
-    /// Name.
-    pub name: String,
-    /// Number of arms.
-    pub arms: u32,
-}
-
-/// The header line of a log.
-#[derive(Clone, Debug, Deserialize)]
-pub struct LogHeader {
-    /// `ctool-log/1`.
-    pub format: String,
-    /// Tool name.
-    pub tool: String,
-    /// Policy name.
-    #[serde(default)]
-    pub policy: String,
-    /// Episode seed.
-    #[serde(default)]
-    pub seed: u64,
-    /// Time step, s (0 = event-driven).
-    #[serde(default)]
-    pub dt: f64,
-    /// Episode length, s.
-    pub horizon: f64,
-    /// Generator (`seeded` or `reference`).
-    #[serde(default)]
-    pub rng: Option<String>,
-    /// Handling time of a pick or place, s (older logs lack it: it is then
-    /// taken from the shortest pick or place, one issued at the target).
-    #[serde(default)]
-    pub handling: Option<f64>,
-    /// Program hash.
-    #[serde(default)]
-    pub program_hash: Option<String>,
-    /// Modules in declaration order.
-    pub modules: Vec<LogModule>,
-    /// Robots in decision order.
-    pub robots: Vec<LogRobot>,
-    /// Recipe: per step, module indices.
-    pub recipe: Vec<Vec<u32>>,
-}
-
-/// The footer line of a log.
-#[derive(Clone, Debug, Default, Deserialize)]
-pub struct LogFooter {
-    /// Wafers returned to the load port.
-    pub wafers: u32,
-    /// Simulated time at the end, s.
-    pub time: f64,
-    /// Sub-steps.
-    #[serde(default)]
-    pub substeps: u64,
-    /// Robot travel, mm.
-    #[serde(default)]
-    pub moving_dist: u64,
-    /// Sum of rewards.
-    #[serde(default)]
-    pub reward_sum: f64,
-}
-
-/// A robot command in the log.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Cmd {
-    /// Pick a wafer.
-    Pick,
-    /// Place a wafer.
-    Place,
-    /// Move without a wafer change.
-    Move,
-}
-
-/// What happened.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub enum EventKind {
-    /// A robot started an action of `duration` s (travel + handling).
-    Issue {
-        /// Robot index.
-        robot: u32,
-        /// Command.
-        command: Cmd,
-        /// Arm (0 for moves).
-        arm: u32,
-        /// Target module.
-        target: u32,
-        /// Busy time, s.
-        duration: f64,
-    },
-    /// A robot's action completed: the wafer changed hands.
-    Complete {
-        /// Robot index.
-        robot: u32,
-        /// Command.
-        command: Cmd,
-        /// Arm (0 for moves).
-        arm: u32,
-        /// Target module.
-        target: u32,
-        /// Wafer (0 for moves).
-        wafer: u32,
-    },
-    /// A module started processing a wafer (or, wafer 0, pumping back empty).
-    Process {
-        /// Module index.
-        module: u32,
-        /// Wafer (0 = none).
-        wafer: u32,
-        /// Duration, s.
-        duration: f64,
-    },
-    /// A wafer returned to the load port.
-    Done {
-        /// Wafer.
-        wafer: u32,
-    },
-}
-
-/// One event line.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Event {
-    /// Time, s (issue: when issued; others: after the sub-step).
-    pub t: f64,
-    /// Sub-step index.
-    pub i: u64,
-    /// What happened.
-    pub kind: EventKind,
-}
-
-/// A parsed log.
-#[derive(Clone, Debug)]
-pub struct Log {
-    /// Header.
-    pub header: LogHeader,
-    /// Events in order.
-    pub events: Vec<Event>,
-    /// Footer (absent when the log was cut short).
-    pub footer: Option<LogFooter>,
-}
-
-#[derive(Deserialize)]
-struct RawLine<'a> {
-    #[serde(default)]
-    footer: Option<bool>,
-    #[serde(default, borrow)]
-    ev: Option<Cow<'a, str>>,
-    #[serde(default)]
-    t: f64,
-    #[serde(default)]
-    i: u64,
-    #[serde(default, borrow)]
-    robot: Option<Cow<'a, str>>,
-    #[serde(default, borrow)]
-    command: Option<Cow<'a, str>>,
-    #[serde(default)]
-    arm: Option<u32>,
-    #[serde(default, borrow)]
-    target: Option<Cow<'a, str>>,
-    #[serde(default, borrow)]
-    module: Option<Cow<'a, str>>,
-    #[serde(default)]
-    duration: Option<f64>,
-    #[serde(default)]
-    wafer: Option<u32>,
-    // footer fields
-    #[serde(default)]
-    wafers: Option<u32>,
-    #[serde(default)]
-    time: Option<f64>,
-    #[serde(default)]
-    substeps: Option<u64>,
-    #[serde(default)]
-    moving_dist: Option<u64>,
-    #[serde(default)]
-    reward_sum: Option<f64>,
-}
-
-/// Why a log cannot be read.
-#[derive(Clone, Debug, PartialEq)]
-pub struct LogError {
-    /// 1-based line number (0: the whole file).
-    pub line: usize,
-    /// What is wrong.
-    pub message: String,
-}
-
-impl std::fmt::Display for LogError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        if self.line == 0 {
-            write!(f, "{}", self.message)
-        } else {
-            write!(f, "line {}: {}", self.line, self.message)
-        }
-    }
-}
-
-impl std::error::Error for LogError {}
-
-/// Parses a `ctool-log/1` event log.
-pub fn parse_log(text: &str) -> Result<Log, LogError> {
-    let mut lines = text.lines().enumerate().filter(|(_, l)| !l.trim().is_empty());
-    let (_, first) = lines.next().ok_or(LogError { line: 0, message: "the log is empty".into() })?;
-    let header: LogHeader = serde_json::from_str(first)
-        .map_err(|e| LogError { line: 1, message: format!("not a ctool-log/1 header: {e}") })?;
-    if header.format != FORMAT {
-        return Err(LogError { line: 1, message: format!("format `{}`, expected `{FORMAT}`", header.format) });
-    }
-    let modules: HashMap<&str, u32> =
-        header.modules.iter().enumerate().map(|(k, m)| (m.name.as_str(), k as u32)).collect();
-    let robots: HashMap<&str, u32> =
-        header.robots.iter().enumerate().map(|(k, r)| (r.name.as_str(), k as u32)).collect();
-    let mut events = Vec::with_capacity(text.len() / 120);
-    let mut footer = None;
-    for (n, line) in lines {
-        let ln = n + 1;
-        let err = |m: String| LogError { line: ln, message: m };
-        let raw: RawLine = serde_json::from_str(line).map_err(|e| err(format!("not JSON: {e}")))?;
-        if raw.footer == Some(true) {
-            footer = Some(LogFooter {
-                wafers: raw.wafers.unwrap_or(0),
-                time: raw.time.unwrap_or(0.0),
-                substeps: raw.substeps.unwrap_or(0),
-                moving_dist: raw.moving_dist.unwrap_or(0),
-                reward_sum: raw.reward_sum.unwrap_or(0.0),
-            });
-            continue;
-        }
-        let ev = raw.ev.as_deref().ok_or_else(|| err("an event without `ev`".into()))?;
-        let module_of = |name: &Option<Cow<str>>, field: &str| -> Result<u32, LogError> {
-            let name = name.as_deref().ok_or_else(|| err(format!("`{ev}` without `{field}`")))?;
-            modules.get(name).copied().ok_or_else(|| err(format!("unknown module `{name}`")))
-        };
-        let robot_of = || -> Result<u32, LogError> {
-            let name = raw.robot.as_deref().ok_or_else(|| err(format!("`{ev}` without `robot`")))?;
-            robots.get(name).copied().ok_or_else(|| err(format!("unknown robot `{name}`")))
-        };
-        let command = || -> Result<Cmd, LogError> {
-            match raw.command.as_deref() {
-                Some("pick") => Ok(Cmd::Pick),
-                Some("place") => Ok(Cmd::Place),
-                Some("move") => Ok(Cmd::Move),
-                Some(c) => Err(err(format!("unknown command `{c}`"))),
-                None => Err(err(format!("`{ev}` without `command`"))),
-            }
-        };
-        let kind = match ev {
-            "issue" => EventKind::Issue {
-                robot: robot_of()?,
-                command: command()?,
-                arm: raw.arm.unwrap_or(0),
-                target: module_of(&raw.target, "target")?,
-                duration: raw.duration.ok_or_else(|| err("`issue` without `duration`".into()))?,
-            },
-            "complete" => EventKind::Complete {
-                robot: robot_of()?,
-                command: command()?,
-                arm: raw.arm.unwrap_or(0),
-                target: module_of(&raw.target, "target")?,
-                wafer: raw.wafer.unwrap_or(0),
-            },
-            "process" => EventKind::Process {
-                module: module_of(&raw.module, "module")?,
-                wafer: raw.wafer.unwrap_or(0),
-                duration: raw.duration.ok_or_else(|| err("`process` without `duration`".into()))?,
-            },
-            "done" => EventKind::Done { wafer: raw.wafer.unwrap_or(0) },
-            other => return Err(err(format!("unknown event `{other}`"))),
-        };
-        events.push(Event { t: raw.t, i: raw.i, kind });
-    }
-    Ok(Log { header, events, footer })
-}
 
 /// What a bar shows.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
@@ -510,7 +220,7 @@ pub struct Stats {
 #[derive(Clone, Debug)]
 pub struct Chart {
     /// The log's header.
-    pub header: LogHeader,
+    pub header: Header,
     /// Handling time used to split issues into travel and pick/place, s.
     pub handling: f64,
     /// Rows, modules first.
@@ -549,7 +259,7 @@ pub fn group_name(names: &[&str]) -> String {
     }
 }
 
-fn loadport(h: &LogHeader) -> Option<u32> {
+fn loadport(h: &Header) -> Option<u32> {
     h.modules.iter().position(|m| m.kind == "loadport").map(|k| k as u32)
 }
 
@@ -716,7 +426,7 @@ pub fn build(log: &Log) -> Chart {
     for (n, e) in log.events.iter().enumerate() {
         let n = n as u32;
         match e.kind {
-            EventKind::Issue { robot, command, arm, target, duration } => {
+            EventKind::Issue { robot, command, arm, target, duration, .. } => {
                 let r = robot as usize;
                 if let Some(p) = pending[r].take() {
                     // An action replaced before it completed (not in
@@ -1001,7 +711,11 @@ pub fn default_title(chart: &Chart) -> String {
     } else {
         t.push_str(" · event-driven");
     }
-    if let Some(r) = &h.rng {
+    if let Some(r) = h.rng {
+        let r = match r {
+            RngMode::Seeded => "seeded",
+            RngMode::Reference => "reference",
+        };
         let _ = write!(t, " · rng {r}");
     }
     t

@@ -2,12 +2,22 @@
 //! one JSON line per event, and a footer with the totals. Enough to draw a
 //! Gantt chart, and to replay the run: every sub-step without an `issue`
 //! event was a no-op.
+//!
+//! The lines are the typed records of [`schema`]; [`EventLog`] writes them
+//! and [`parse`] reads them back.
 
-use crate::env::{Env, Event};
+use crate::env::{Env, Event as EnvEvent};
 use crate::eval::EpisodeStats;
-use ctool_compiler::model::Command;
-use serde_json::{json, Value};
+use serde::Serialize;
+use std::borrow::Cow;
+use std::fmt::Write as _;
 use std::io::Write;
+
+mod read;
+pub mod schema;
+
+pub use read::{parse, Event, EventKind, Log, LogError, LogErrorKind};
+pub use schema::{Cmd, EventLine, EventRecord, Footer, FooterLine, Header, ModuleEntry, RobotEntry};
 
 /// Format name in the header.
 pub const FORMAT: &str = "ctool-log/1";
@@ -18,8 +28,10 @@ pub struct EventLog<W: Write> {
     buf: String,
 }
 
-fn num(x: f64) -> Value {
-    json!(x)
+/// A record as the JSON value of its line. Going through a value keeps the
+/// byte layout logs always had: its map orders the keys by name.
+fn line(record: &impl Serialize) -> std::io::Result<serde_json::Value> {
+    serde_json::to_value(record).map_err(std::io::Error::other)
 }
 
 impl<W: Write> EventLog<W> {
@@ -27,25 +39,32 @@ impl<W: Write> EventLog<W> {
     pub fn new(mut out: W, env: &Env, policy: &str, seed: u64) -> std::io::Result<Self> {
         let p = env.program();
         let c = env.config();
-        let header = json!({
-            "format": FORMAT,
-            "program_hash": p.hash,
-            "tool": p.tool,
-            "policy": policy,
-            "seed": seed,
-            "dt": c.dt,
-            "horizon": c.horizon,
-            "rng": c.rng,
-            "variation": c.variation,
-            "handling": p.handling,
-            "modules": p.modules.iter().map(|m| json!({
-                "name": m.name, "kind": m.kind.keyword(), "steps": m.steps, "process_time": m.process_time
-            })).collect::<Vec<_>>(),
-            "robots": p.robots.iter().map(|r| json!({"name": r.name, "arms": r.arms})).collect::<Vec<_>>(),
-            "recipe": p.recipe,
-            "actions": p.actions.len(),
-        });
-        writeln!(out, "{header}")?;
+        let header = Header {
+            format: FORMAT.into(),
+            program_hash: Some(p.hash.clone()),
+            tool: p.tool.clone(),
+            policy: policy.into(),
+            seed,
+            dt: c.dt,
+            horizon: c.horizon,
+            rng: Some(c.rng),
+            variation: c.variation,
+            handling: Some(p.handling),
+            modules: p
+                .modules
+                .iter()
+                .map(|m| ModuleEntry {
+                    name: m.name.clone(),
+                    kind: m.kind.keyword().into(),
+                    steps: m.steps.clone(),
+                    process_time: m.process_time,
+                })
+                .collect(),
+            robots: p.robots.iter().map(|r| RobotEntry { name: r.name.clone(), arms: r.arms }).collect(),
+            recipe: p.recipe.clone(),
+            actions: p.actions.len() as u32,
+        };
+        writeln!(out, "{}", line(&header)?)?;
         Ok(EventLog { out, buf: String::new() })
     }
 
@@ -55,41 +74,44 @@ impl<W: Write> EventLog<W> {
         let p = env.program();
         let i = env.state().substeps - 1;
         let t_after = env.time();
+        let robot = |r: u32| Cow::Borrowed(p.robots[r as usize].name.as_str());
+        let module = |m: u32| Cow::Borrowed(p.modules[m as usize].name.as_str());
         self.buf.clear();
         for e in env.events() {
-            let v = match *e {
-                Event::Issued { robot, action, duration } => {
+            let (t, event) = match *e {
+                EnvEvent::Issued { robot: r, action, duration } => {
                     let a = &p.actions[action as usize];
-                    json!({
-                        "t": num(t_before), "i": i, "ev": "issue", "robot": p.robots[robot as usize].name,
-                        "action": action, "command": a.command.reference_name(), "arm": a.arm,
-                        "target": a.target.map(|m| p.modules[m as usize].name.clone()), "duration": num(duration)
-                    })
+                    // The env issues no no-ops (they are not logged).
+                    let Some(command) = Cmd::of(a.command) else { continue };
+                    let target = a.target.map(module);
+                    (t_before, EventRecord::Issue { robot: robot(r), action, command, arm: a.arm, target, duration })
                 }
-                Event::Completed { robot, command, arm, target, wafer } => json!({
-                    "t": num(t_after), "i": i, "ev": "complete", "robot": p.robots[robot as usize].name,
-                    "command": command.reference_name(), "arm": arm, "target": p.modules[target as usize].name,
-                    "wafer": if command == Command::Move { Value::Null } else { json!(wafer) }
-                }),
-                Event::ProcessStart { module, wafer, duration } => json!({
-                    "t": num(t_after), "i": i, "ev": "process", "module": p.modules[module as usize].name,
-                    "wafer": if wafer == 0 { Value::Null } else { json!(wafer) }, "duration": num(duration)
-                }),
-                Event::WaferDone { wafer } => json!({"t": num(t_after), "i": i, "ev": "done", "wafer": wafer}),
+                EnvEvent::Completed { robot: r, command, arm, target, wafer } => {
+                    let Some(command) = Cmd::of(command) else { continue };
+                    let wafer = if command == Cmd::Move { None } else { Some(wafer) };
+                    (t_after, EventRecord::Complete { robot: robot(r), command, arm, target: module(target), wafer })
+                }
+                EnvEvent::ProcessStart { module: m, wafer, duration } => {
+                    let wafer = if wafer == 0 { None } else { Some(wafer) };
+                    (t_after, EventRecord::Process { module: module(m), wafer, duration })
+                }
+                EnvEvent::WaferDone { wafer } => (t_after, EventRecord::Done { wafer }),
             };
-            self.buf.push_str(&v.to_string());
-            self.buf.push('\n');
+            let _ = writeln!(self.buf, "{}", line(&EventLine { t, i, event })?);
         }
         self.out.write_all(self.buf.as_bytes())
     }
 
     /// Writes the footer and flushes.
     pub fn finish(mut self, stats: &EpisodeStats) -> std::io::Result<W> {
-        let f = json!({
-            "footer": true, "wafers": stats.wafers, "time": stats.time, "substeps": stats.substeps,
-            "moving_dist": stats.moving_dist, "reward_sum": stats.reward_sum
-        });
-        writeln!(self.out, "{f}")?;
+        let totals = Footer {
+            wafers: stats.wafers,
+            time: stats.time,
+            substeps: stats.substeps,
+            moving_dist: stats.moving_dist,
+            reward_sum: stats.reward_sum,
+        };
+        writeln!(self.out, "{}", line(&FooterLine { footer: true, totals })?)?;
         self.out.flush()?;
         Ok(self.out)
     }
