@@ -17,6 +17,7 @@
 //! the blocking time per group, all computed from the same events over the
 //! whole run (whatever window is drawn).
 
+use crate::page;
 use crate::svg::{self, Svg};
 use ctool_runtime::log::{Cmd, EventKind, Header};
 use ctool_runtime::RngMode;
@@ -863,9 +864,7 @@ pub fn svg(c: &Chart, o: &RenderOptions) -> String {
     let id = o.id.as_str();
 
     let mut s = Svg::with_id(width, height, Some(id), Some("gantt"));
-    s.raw("<style>");
-    s.raw(&css(id));
-    s.raw("</style>\n");
+    s.style(&css(id));
     defs(&mut s, id);
     s.el("rect").n("width", width).n("height", height).a("fill", "#fff").end();
 
@@ -1112,50 +1111,15 @@ fn stats_svg(s: &mut Svg, c: &Chart, x: f64, y: f64, width: f64) {
     s.close();
 }
 
-/// The inline script of HTML pages: hovering a bar highlights every bar
-/// of its wafer (no network, no libraries).
-pub const HIGHLIGHT_JS: &str = r#"document.querySelectorAll('svg.gantt').forEach(function (svg) {
-  svg.addEventListener('mouseover', function (e) {
-    var w = e.target.getAttribute && e.target.getAttribute('data-w');
-    if (!w) return;
-    svg.classList.add('focus');
-    svg.querySelectorAll('[data-w="' + w + '"]').forEach(function (el) { el.classList.add('hl'); });
-  });
-  svg.addEventListener('mouseout', function () {
-    svg.classList.remove('focus');
-    svg.querySelectorAll('.hl').forEach(function (el) { el.classList.remove('hl'); });
-  });
-});"#;
-
-/// A self-contained HTML page around one or more SVG fragments.
-pub fn html_page(title: &str, body: &str) -> String {
-    let mut o = String::with_capacity(body.len() + 2048);
-    o.push_str("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>");
-    svg::escape_into(&mut o, title);
-    o.push_str("</title>\n<style>\nbody{font-family:DejaVu Sans,Helvetica,Arial,sans-serif;margin:16px;color:#222;background:#fff}\n");
-    o.push_str("h1{font-size:20px}h2{font-size:17px;margin-top:28px}p.note{color:#555;font-size:13px}\n");
-    o.push_str("svg{max-width:100%;height:auto;display:block}\n");
-    o.push_str("table{border-collapse:collapse;font-size:13px}td,th{padding:3px 10px;border-bottom:1px solid #ddd;text-align:right}td:first-child,th:first-child,.t{text-align:left}\n");
-    o.push_str(".pair{display:grid;grid-template-columns:repeat(auto-fit,minmax(820px,1fr));gap:16px}pre{font-size:12px;background:#f6f6f6;padding:8px;overflow-x:auto}\n");
-    o.push_str("</style>\n</head>\n<body>\n");
-    o.push_str(body);
-    o.push_str("\n<script>\n");
-    o.push_str(HIGHLIGHT_JS);
-    o.push_str("\n</script>\n</body>\n</html>\n");
-    o
-}
-
 /// The chart as a self-contained HTML page (wafer IDs on hover).
 pub fn html(c: &Chart, o: &RenderOptions) -> String {
     let title = o.title.clone().unwrap_or_else(|| default_title(c));
     let mut body = String::new();
-    body.push_str(
-        "<p class=\"note\">Hover a bar for its wafer and times; every bar of that wafer is highlighted.</p>\n",
-    );
+    page::note(&mut body, "Hover a bar for its wafer and times; every bar of that wafer is highlighted.");
     let mut o2 = o.clone();
     o2.title = Some(title.clone());
     body.push_str(&svg(c, &o2));
-    html_page(&title, &body)
+    page::html_page(&title, &body)
 }
 
 /// Runs `ctoolc gantt`.
@@ -1181,30 +1145,8 @@ pub fn gantt_cmd(input: &std::path::Path, output: Option<&std::path::Path>, o: &
         }
     }
     let chart = build(&log);
-    let html_out = output.is_some_and(|p| p.extension().is_some_and(|e| e == "html" || e == "htm"));
-    let text = if html_out { html(&chart, o) } else { svg(&chart, o) };
-    write_output(output, &text)
-}
-
-/// Writes `text` to `path`, or to stdout without one; returns the exit code.
-pub fn write_output(path: Option<&std::path::Path>, text: &str) -> i32 {
-    match path {
-        Some(p) => match std::fs::write(p, text) {
-            Ok(()) => crate::exit::OK,
-            Err(e) => {
-                eprintln!("error: cannot write `{}`: {e}", p.display());
-                crate::exit::USAGE
-            }
-        },
-        None => {
-            use std::io::Write as _;
-            let mut out = std::io::stdout().lock();
-            match out.write_all(text.as_bytes()).and_then(|_| out.flush()) {
-                Ok(()) => crate::exit::OK,
-                Err(_) => crate::exit::USAGE,
-            }
-        }
-    }
+    let text = if page::is_html(output) { html(&chart, o) } else { svg(&chart, o) };
+    page::write_output(output, &text)
 }
 
 #[cfg(test)]

@@ -11,6 +11,7 @@ pub mod check;
 pub mod deadlock;
 pub mod dump;
 pub mod gantt;
+pub mod page;
 pub mod plot;
 pub mod render;
 pub mod report;

@@ -14,6 +14,7 @@
 //! approx_kl,clip_frac,steps_per_s,wall_s` (found by name, in any order; empty
 //! fields are missing values). `eval.csv`: `step,upeh,wafers,wall_s`.
 
+use crate::page;
 use crate::svg::{self, PathData, Svg};
 use std::path::{Path, PathBuf};
 
@@ -481,10 +482,10 @@ pub fn plot_svg(exps: &[Experiment], o: &PlotOptions) -> String {
     let height = 34.0 + ph + legend_h;
     let id = o.id.as_str();
     let mut s = Svg::with_id(width, height, Some(id), Some("curves"));
-    s.raw(&format!(
-        "<style>#{id} text{{fill:#222}}#{id} .title{{font-size:15px;font-weight:bold}}#{id} .ptitle{{font-size:13px;font-weight:bold}}\
+    s.style(&format!(
+        "#{id} text{{fill:#222}}#{id} .title{{font-size:15px;font-weight:bold}}#{id} .ptitle{{font-size:13px;font-weight:bold}}\
 #{id} .tick{{font-size:10px;fill:#444}}#{id} .axl{{font-size:11px;fill:#333}}#{id} .leg{{font-size:12px}}\
-#{id} .grid{{stroke:#e2e2e2;stroke-width:.6}}#{id} .frame{{fill:none;stroke:#999;stroke-width:.8}}</style>\n"
+#{id} .grid{{stroke:#e2e2e2;stroke-width:.6}}#{id} .frame{{fill:none;stroke:#999;stroke-width:.8}}"
     ));
     s.el("rect").n("width", width).n("height", height).a("fill", "#fff").end();
     let title = o.title.clone().unwrap_or_else(|| {
@@ -534,14 +535,13 @@ pub fn plot_cmd(paths: &[PathBuf], output: Option<&Path>, o: &PlotOptions) -> i3
         }
     };
     let svg = plot_svg(&exps, o);
-    let html_out = output.is_some_and(|p| p.extension().is_some_and(|e| e == "html" || e == "htm"));
-    let text = if html_out {
+    let text = if page::is_html(output) {
         let title = o.title.clone().unwrap_or_else(|| "Training curves".into());
-        crate::gantt::html_page(&title, &svg)
+        page::html_page(&title, &svg)
     } else {
         svg
     };
-    crate::gantt::write_output(output, &text)
+    page::write_output(output, &text)
 }
 
 #[cfg(test)]

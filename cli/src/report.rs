@@ -12,6 +12,7 @@
 //! fills in) and is evaluated by [`evaluate`] exactly like the baselines.
 
 use crate::gantt::{self, RenderOptions};
+use crate::page;
 use crate::plot::{self, PlotOptions};
 use crate::render::{render_all, Style};
 use crate::svg::escape;
@@ -161,13 +162,9 @@ pub fn evaluate_baseline(program: &Arc<Program>, name: &str, o: &ReportOptions) 
     evaluate(program, p, o)
 }
 
-fn h(o: &mut String, tag: &str, text: &str) {
-    let _ = writeln!(o, "<{tag}>{}</{tag}>", escape(text));
-}
-
 fn spec_section(o: &mut String, c: &Compiled, src: &str, spec_path: &Path) {
     let s = crate::check::summary(&c.tool, src);
-    h(o, "h2", "Spec");
+    page::heading(o, "h2", "Spec");
     let _ = writeln!(
         o,
         "<p>Tool <b>{}</b> from <code>{}</code>: {} modules, {} robots, {} actions; program hash <code>{}</code>.</p>",
@@ -223,7 +220,7 @@ fn spec_section(o: &mut String, c: &Compiled, src: &str, spec_path: &Path) {
 
 fn ceiling_section(o: &mut String, c: &Compiled) {
     let ce = &c.ceiling;
-    h(o, "h2", "Throughput ceiling");
+    page::heading(o, "h2", "Throughput ceiling");
     let _ = writeln!(
         o,
         "<p><b>{:.1} wafers/h</b>, bottleneck {} (no schedule can beat this bound).</p>",
@@ -312,10 +309,9 @@ pub fn build_report(
 
     let mut body = String::new();
     let title = format!("ctool run report: {name}");
-    h(&mut body, "h1", &title);
-    let _ = writeln!(
-        body,
-        "<p class=\"note\">Evaluations here: {} episode{} per policy (seeds {}–{}), dt {} s, horizon {} s, rng {}; UPEH = wafers returned in the horizon × 3600 / horizon, mean ± 95% CI.</p>",
+    page::heading(&mut body, "h1", &title);
+    let settings = format!(
+        "Evaluations here: {} episode{} per policy (seeds {}–{}), dt {} s, horizon {} s, rng {}; UPEH = wafers returned in the horizon × 3600 / horizon, mean ± 95% CI.",
         o.seeds.max(1),
         if o.seeds.max(1) == 1 { "" } else { "s" },
         o.seed,
@@ -327,11 +323,12 @@ pub fn build_report(
             RngMode::Reference => "reference",
         }
     );
+    page::note(&mut body, &settings);
     spec_section(&mut body, &c, &src, &spec_path);
     ceiling_section(&mut body, &c);
 
     // Evaluation table.
-    h(&mut body, "h2", "Evaluation");
+    page::heading(&mut body, "h2", "Evaluation");
     body.push_str("<table><tr><th>policy</th><th class=\"t\">source</th><th>episodes</th><th>UPEH</th><th>of ceiling</th><th>wafers/episode</th><th>travel, m/episode</th></tr>\n");
     if let Some(e) = &trained_eval {
         eval_row(&mut body, &format!("trained ({})", e.policy), "evaluated here", e, ceiling);
@@ -364,11 +361,11 @@ pub fn build_report(
     let _ = writeln!(body, "<tr><td>ceiling</td><td class=\"t\">compiler bound</td><td>–</td><td><b>{ceiling:.1}</b></td><td>100 %</td><td>–</td><td>–</td></tr>");
     body.push_str("</table>\n");
     if trained_eval.is_none() {
-        body.push_str("<p class=\"note\"><b>Trained policy: not evaluated here.</b> The run folder holds no policy yet (no <code>best.json</code>, no checkpoint); the table shows the run's own <code>eval.csv</code> when present.</p>\n");
+        page::note(&mut body, "<b>Trained policy: not evaluated here.</b> The run folder holds no policy yet (no <code>best.json</code>, no checkpoint); the table shows the run's own <code>eval.csv</code> when present.");
     }
 
     // Training curves.
-    h(&mut body, "h2", "Training");
+    page::heading(&mut body, "h2", "Training");
     match plot::experiments(&[run_dir.to_path_buf()]) {
         Ok(exps) => {
             let po = PlotOptions {
@@ -379,29 +376,23 @@ pub fn build_report(
             body.push_str(&plot::plot_svg(&exps, &po));
         }
         Err(e) => {
-            let _ = writeln!(body, "<p class=\"note\">No training curves: {}.</p>", escape(&e));
+            page::note(&mut body, &format!("No training curves: {}.", escape(&e)));
         }
     }
 
     // Gantt charts.
-    h(&mut body, "h2", "Schedules");
-    let ro = |id: &str, title: String| RenderOptions {
-        from: o.from,
-        to: o.to,
-        width: 1000.0,
-        id: id.into(),
-        title: Some(title),
-        stats: true,
+    page::heading(&mut body, "h2", "Schedules");
+    let chart_svg = |log: &str, id: &str, title: String| -> Result<String, String> {
+        let ro =
+            RenderOptions { from: o.from, to: o.to, width: 1000.0, id: id.into(), title: Some(title), stats: true };
+        Ok(gantt::svg(&gantt::build(&gantt::parse_log(log).map_err(|x| x.to_string())?), &ro))
     };
-    body.push_str("<p class=\"note\">First episode of each evaluation, same window; hover a bar for its wafer.</p>\n<div class=\"pair\">\n");
+    page::note(&mut body, "First episode of each evaluation, same window; hover a bar for its wafer.");
+    body.push_str("<div class=\"pair\">\n");
     body.push_str("<div>\n");
     match &trained_eval {
         Some(e) => {
-            let chart = gantt::build(&gantt::parse_log(&e.log).map_err(|x| x.to_string())?);
-            body.push_str(&gantt::svg(
-                &chart,
-                &ro("gantt-trained", format!("trained ({}) · seed {}", e.policy, o.seed)),
-            ));
+            body.push_str(&chart_svg(&e.log, "gantt-trained", format!("trained ({}) · seed {}", e.policy, o.seed))?);
         }
         None => {
             body.push_str("<div style=\"border:2px dashed #999;padding:24px;color:#555\"><b>Trained policy</b>: the run folder holds no policy yet, so there is no chart.</div>\n");
@@ -409,13 +400,12 @@ pub fn build_report(
     }
     body.push_str("</div>\n<div>\n");
     if let Some(g) = baselines.iter().find(|e| e.policy == "greedy") {
-        let chart = gantt::build(&gantt::parse_log(&g.log).map_err(|x| x.to_string())?);
-        body.push_str(&gantt::svg(&chart, &ro("gantt-greedy", format!("greedy · seed {}", o.seed))));
+        body.push_str(&chart_svg(&g.log, "gantt-greedy", format!("greedy · seed {}", o.seed))?);
     } else {
-        body.push_str("<p class=\"note\">greedy was not evaluated (see --baselines).</p>\n");
+        page::note(&mut body, "greedy was not evaluated (see --baselines).");
     }
     body.push_str("</div>\n</div>\n");
-    Ok(gantt::html_page(&title, &body))
+    Ok(page::html_page(&title, &body))
 }
 
 /// Runs `ctoolc report`.
@@ -444,7 +434,7 @@ pub fn report_cmd(run_dir: &Path, output: Option<&Path>, o: &ReportOptions, styl
         }
     };
     match build_report(run_dir, o, trained, style) {
-        Ok(text) => gantt::write_output(output, &text),
+        Ok(text) => page::write_output(output, &text),
         Err(e) => {
             eprintln!("error: {e}");
             crate::exit::INVALID

@@ -129,9 +129,17 @@ impl Svg {
         self.buf.push_str(">\n");
     }
 
-    /// Raw markup (for `<style>` and `<defs>` content written by hand).
+    /// Raw markup (for `<defs>` content written by hand).
     pub fn raw(&mut self, s: &str) {
         self.buf.push_str(s);
+    }
+
+    /// A `<style>` element with `css` (not escaped: a stylesheet's `>` is a
+    /// selector).
+    pub fn style(&mut self, css: &str) {
+        self.buf.push_str("<style>");
+        self.buf.push_str(css);
+        self.buf.push_str("</style>\n");
     }
 
     /// Closes every open element and returns the text.
