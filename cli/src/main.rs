@@ -363,7 +363,7 @@ fn main() -> ExitCode {
             ctoolc::train::eval(&runs, dt, horizon, episodes, log.as_deref(), format == Format::Json, style)
         }
         Cmd::Gantt { log, output, from, to, width } => {
-            let o = ctoolc::gantt::RenderOptions { from, to, width, ..Default::default() };
+            let o = ctoolc::chart::RenderOptions { from, to, width, ..Default::default() };
             ctoolc::gantt::gantt_cmd(&log, output.as_deref(), &o)
         }
         Cmd::Plot { runs, output, band, smooth } => {

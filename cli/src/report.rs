@@ -6,12 +6,12 @@
 //! Inputs, all in the run directory: `spec.ctool` (required), `metrics.csv`
 //! and `eval.csv` (optional; written by the trainer). The baselines are
 //! simulated here, through the same runtime as `ctoolc simulate`, and their
-//! event logs are drawn with [`crate::gantt`].
+//! event logs are drawn with [`crate::chart`].
 //!
 //! The trained policy enters through [`trained_policy`] (the hook the trainer
 //! fills in) and is evaluated by [`evaluate`] exactly like the baselines.
 
-use crate::gantt::{self, RenderOptions};
+use crate::chart::{self, RenderOptions};
 use crate::page;
 use crate::plot::{self, PlotOptions};
 use crate::render::{render_all, Style};
@@ -385,7 +385,7 @@ pub fn build_report(
     let chart_svg = |log: &str, id: &str, title: String| -> Result<String, String> {
         let ro =
             RenderOptions { from: o.from, to: o.to, width: 1000.0, id: id.into(), title: Some(title), stats: true };
-        Ok(gantt::svg(&gantt::build(&gantt::parse_log(log).map_err(|x| x.to_string())?), &ro))
+        Ok(chart::svg(&chart::build(&chart::parse_log(log).map_err(|x| x.to_string())?), &ro))
     };
     page::note(&mut body, "First episode of each evaluation, same window; hover a bar for its wafer.");
     body.push_str("<div class=\"pair\">\n");

@@ -2,7 +2,7 @@
 //! SVG of a tiny hand-written log, every event drawn as a bar, statistics
 //! equal to the runtime's, and the `gantt`, `plot` and `report` commands.
 
-use ctoolc::gantt::{self, BarKind, Chart, RenderOptions, NO_EVENT};
+use ctoolc::chart::{self as gantt, BarKind, Chart, RenderOptions, NO_EVENT};
 use ctoolc::plot::{self, PlotOptions};
 use ctoolc::report::{self, ReportOptions};
 use std::path::{Path, PathBuf};
