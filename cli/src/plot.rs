@@ -481,10 +481,10 @@ pub fn plot_svg(exps: &[Experiment], o: &PlotOptions) -> String {
     let height = 34.0 + ph + legend_h;
     let id = o.id.as_str();
     let mut s = Svg::with_id(width, height, Some(id), Some("curves"));
-    s.raw(&format!(
-        "<style>#{id} text{{fill:#222}}#{id} .title{{font-size:15px;font-weight:bold}}#{id} .ptitle{{font-size:13px;font-weight:bold}}\
+    s.style(&format!(
+        "#{id} text{{fill:#222}}#{id} .title{{font-size:15px;font-weight:bold}}#{id} .ptitle{{font-size:13px;font-weight:bold}}\
 #{id} .tick{{font-size:10px;fill:#444}}#{id} .axl{{font-size:11px;fill:#333}}#{id} .leg{{font-size:12px}}\
-#{id} .grid{{stroke:#e2e2e2;stroke-width:.6}}#{id} .frame{{fill:none;stroke:#999;stroke-width:.8}}</style>\n"
+#{id} .grid{{stroke:#e2e2e2;stroke-width:.6}}#{id} .frame{{fill:none;stroke:#999;stroke-width:.8}}"
     ));
     s.el("rect").n("width", width).n("height", height).a("fill", "#fff").end();
     let title = o.title.clone().unwrap_or_else(|| {
@@ -522,26 +522,6 @@ pub fn plot_svg(exps: &[Experiment], o: &PlotOptions) -> String {
         s.el("text").class("leg").n("x", 108.0).n("y", y + 4.0).text(label).end();
     }
     s.finish()
-}
-
-/// Runs `ctoolc plot`.
-pub fn plot_cmd(paths: &[PathBuf], output: Option<&Path>, o: &PlotOptions) -> i32 {
-    let exps = match experiments(paths) {
-        Ok(e) => e,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return crate::exit::USAGE;
-        }
-    };
-    let svg = plot_svg(&exps, o);
-    let html_out = output.is_some_and(|p| p.extension().is_some_and(|e| e == "html" || e == "htm"));
-    let text = if html_out {
-        let title = o.title.clone().unwrap_or_else(|| "Training curves".into());
-        crate::gantt::html_page(&title, &svg)
-    } else {
-        svg
-    };
-    crate::gantt::write_output(output, &text)
 }
 
 #[cfg(test)]

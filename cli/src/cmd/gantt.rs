@@ -1,7 +1,10 @@
-//! `ctoolc gantt`: the Gantt chart of an event log.
+//! `ctoolc gantt`: the Gantt chart ([`crate::chart`]) of an event log, as
+//! SVG, or as a self-contained HTML page when the output ends in `.html`.
 
 use super::Ctx;
-use crate::error::CliError;
+use crate::chart;
+use crate::error::{read_text, write_output, CliError};
+use crate::page;
 use std::path::PathBuf;
 use std::process::ExitCode;
 
@@ -30,6 +33,18 @@ pub struct Args {
 
 /// Runs `gantt`.
 pub fn run(a: Args, _ctx: &Ctx) -> Result<ExitCode, CliError> {
-    let o = crate::gantt::RenderOptions { from: a.from, to: a.to, width: a.width, ..Default::default() };
-    Ok(ExitCode::from(crate::gantt::gantt_cmd(&a.log, a.output.as_deref(), &o) as u8))
+    let o = chart::RenderOptions { from: a.from, to: a.to, width: a.width, ..Default::default() };
+    let text = read_text(&a.log)?;
+    let log = ctool_runtime::log::parse(&text)
+        .map_err(|e| CliError::Input(format!("`{}` is not an event log: {e}", a.log.display())))?;
+    if let Some(to) = o.to {
+        if to <= o.from {
+            return Err(CliError::Usage(format!("--to ({to} s) must be after --from ({} s)", o.from)));
+        }
+    }
+    let chart = chart::build(&log);
+    let out = a.output.as_deref();
+    let text = if page::is_html(out) { chart::html(&chart, &o) } else { chart::svg(&chart, &o) };
+    write_output(out, &text)?;
+    Ok(ExitCode::SUCCESS)
 }

@@ -43,5 +43,15 @@ pub fn run(a: Args, _ctx: &Ctx) -> Result<ExitCode, CliError> {
         BandArg::Sd => crate::plot::Band::Sd,
     };
     let o = crate::plot::PlotOptions { band, smooth: a.smooth, ..Default::default() };
-    Ok(ExitCode::from(crate::plot::plot_cmd(&a.runs, a.output.as_deref(), &o) as u8))
+    let exps = crate::plot::experiments(&a.runs).map_err(CliError::Usage)?;
+    let svg = crate::plot::plot_svg(&exps, &o);
+    let out = a.output.as_deref();
+    let text = if crate::page::is_html(out) {
+        let title = o.title.clone().unwrap_or_else(|| "Training curves".into());
+        crate::page::html_page(&title, &svg)
+    } else {
+        svg
+    };
+    crate::error::write_output(out, &text)?;
+    Ok(ExitCode::SUCCESS)
 }

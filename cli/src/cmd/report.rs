@@ -48,5 +48,9 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         to: a.to,
         ..Default::default()
     };
-    Ok(ExitCode::from(crate::report::report_cmd(&a.run, a.output.as_deref(), &o, ctx.style) as u8))
+    let trained = crate::report::trained_policy(&a.run, &spec.program)
+        .map_err(|e| CliError::Input(format!("cannot load the trained policy of `{}`: {e}", a.run.display())))?;
+    let page = crate::report::build_report(&a.run, &o, trained, ctx.style).map_err(CliError::Input)?;
+    crate::error::write_output(a.output.as_deref(), &page)?;
+    Ok(ExitCode::SUCCESS)
 }
