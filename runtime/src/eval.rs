@@ -4,7 +4,7 @@
 //! `report`, the trainer's periodic evaluation) calls [`evaluate`].
 
 use crate::env::{Env, EnvConfig, EnvError};
-use crate::log::EventLog;
+use crate::log::{EventLog, Footer};
 use crate::policy::Policy;
 use crate::rng::RngMode;
 use crate::vec_env::{VecEnv, VecEnvOptions};
@@ -96,6 +96,19 @@ impl EpisodeStats {
             module_busy: s.modules.iter().map(|m| m.busy_time / t).collect(),
             robot_busy: s.robots.iter().map(|r| r.busy_time / t).collect(),
             invalid_actions,
+        }
+    }
+}
+
+impl EpisodeStats {
+    /// The totals an event log ends with.
+    pub fn footer(&self) -> Footer {
+        Footer {
+            wafers: self.wafers,
+            time: self.time,
+            substeps: self.substeps,
+            moving_dist: self.moving_dist,
+            reward_sum: self.reward_sum,
         }
     }
 }
@@ -228,7 +241,7 @@ pub fn evaluate(
         if let Some(e) = err {
             return Err(EvalError::Log(e));
         }
-        lg.finish(&episodes[0])?;
+        lg.finish(episodes[0].footer())?;
     }
     Ok(summarise(name, *protocol, episodes))
 }

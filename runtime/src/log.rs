@@ -7,7 +7,6 @@
 //! and [`parse`] reads them back.
 
 use crate::env::{Env, Event as EnvEvent};
-use crate::eval::EpisodeStats;
 use ctool_program::{ModuleId, RobotId};
 use serde::Serialize;
 use std::borrow::Cow;
@@ -107,14 +106,7 @@ impl<W: Write> EventLog<W> {
     }
 
     /// Writes the footer and flushes.
-    pub fn finish(mut self, stats: &EpisodeStats) -> std::io::Result<W> {
-        let totals = Footer {
-            wafers: stats.wafers,
-            time: stats.time,
-            substeps: stats.substeps,
-            moving_dist: stats.moving_dist,
-            reward_sum: stats.reward_sum,
-        };
+    pub fn finish(mut self, totals: Footer) -> std::io::Result<W> {
         writeln!(self.out, "{}", line(&FooterLine { footer: true, totals })?)?;
         self.out.flush()?;
         Ok(self.out)

@@ -22,7 +22,7 @@ fn log_replays_exactly() {
         log.record(e, t_before).unwrap();
         t_before = e.time();
     });
-    let text = String::from_utf8(log.finish(&stats).unwrap()).unwrap();
+    let text = String::from_utf8(log.finish(stats.footer()).unwrap()).unwrap();
     let mut issued = std::collections::BTreeMap::new();
     for line in text.lines().skip(1) {
         let v: serde_json::Value = serde_json::from_str(line).unwrap();

@@ -109,7 +109,7 @@ fn ppo_learns_to_beat_random_on_a_tiny_tool() {
     let mut random = 0.0;
     {
         let mut env =
-            ctool_runtime::Env::new(p.clone(), ctool_trainer::policy::env_config(&cfg, &p, 1.0, 200.0)).unwrap();
+            ctool_runtime::Env::new(p.clone(), ctool_trainer::config::env_config(&cfg, &p, 1.0, 200.0)).unwrap();
         for s in 0..3 {
             let mut pol = ctool_runtime::policy::RandomPolicy::new(s);
             random += ctool_runtime::eval::run_episode(&mut env, &mut pol, s, |_| {}).wafers as f64 / 3.0;

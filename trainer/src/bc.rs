@@ -5,9 +5,9 @@
 
 use crate::adam::Adam;
 use crate::buffer::MinibatchRows;
+use crate::config::env_config;
 use crate::error::TrainError;
 use crate::grad::{self, Minibatch};
-use crate::policy::env_config;
 use crate::ppo::{vec_options, Trainer};
 use ctool_runtime::VecEnv;
 

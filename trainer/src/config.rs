@@ -1,6 +1,8 @@
 //! Training configuration: the paper's Table VIII by default, overridable
 //! from a TOML file and from command-line flags.
 
+use ctool_program::{Program, RewardWeights};
+use ctool_runtime::{EnvConfig, ObsKind, RngMode};
 use serde::{Deserialize, Serialize};
 
 /// How rewards are discounted between two decisions.
@@ -212,6 +214,34 @@ impl TrainConfig {
         }
         Ok(())
     }
+}
+
+/// The reward weights of a run: its override, or the program's.
+pub fn reward_weights(cfg: &TrainConfig, p: &Program) -> RewardWeights {
+    match cfg.reward {
+        None => p.reward,
+        Some(r) => RewardWeights {
+            completion: r.completion,
+            progress: r.progress,
+            idle_move: r.idle_move,
+            prediction_move: r.prediction_move,
+            parallel_processing: r.parallel_processing,
+            pending_time: r.pending_time,
+        },
+    }
+}
+
+/// The environment a run trains in or is evaluated in: its observation
+/// layout and reward weights, the seeded generator, time step `dt` and
+/// episode length `horizon`.
+pub fn env_config(cfg: &TrainConfig, p: &Program, dt: f64, horizon: f64) -> EnvConfig {
+    let mut c = EnvConfig::from_program(p);
+    c.dt = dt;
+    c.horizon = horizon;
+    c.rng = RngMode::Seeded;
+    c.reward = reward_weights(cfg, p);
+    c.obs = ObsKind::parse(&cfg.obs).unwrap_or_default();
+    c
 }
 
 #[cfg(test)]

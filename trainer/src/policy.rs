@@ -4,42 +4,14 @@
 //! ([`LoadedPolicy`]).
 
 use crate::checkpoint::{self, Sidecar};
-use crate::config::TrainConfig;
+use crate::config::{env_config, TrainConfig};
 use crate::error::TrainError;
 use crate::net::{self, ActorCritic};
-use ctool_program::{ActionId, Program, RewardWeights};
+use ctool_program::{ActionId, Program};
 use ctool_runtime::eval::{evaluate, Hooks};
-use ctool_runtime::{Env, EnvConfig, Evaluation, ObsKind, Policy, Protocol, RngMode};
+use ctool_runtime::{Env, EnvConfig, Evaluation, Policy, Protocol};
 use std::path::Path;
 use std::sync::Arc;
-
-/// The reward weights of a run: its override, or the program's.
-pub fn reward_weights(cfg: &TrainConfig, p: &Program) -> RewardWeights {
-    match cfg.reward {
-        None => p.reward,
-        Some(r) => RewardWeights {
-            completion: r.completion,
-            progress: r.progress,
-            idle_move: r.idle_move,
-            prediction_move: r.prediction_move,
-            parallel_processing: r.parallel_processing,
-            pending_time: r.pending_time,
-        },
-    }
-}
-
-/// The environment a run trains in or is evaluated in: its observation
-/// layout and reward weights, the seeded generator, time step `dt` and
-/// episode length `horizon`.
-pub fn env_config(cfg: &TrainConfig, p: &Program, dt: f64, horizon: f64) -> EnvConfig {
-    let mut c = EnvConfig::from_program(p);
-    c.dt = dt;
-    c.horizon = horizon;
-    c.rng = RngMode::Seeded;
-    c.reward = reward_weights(cfg, p);
-    c.obs = ObsKind::parse(&cfg.obs).unwrap_or_default();
-    c
-}
 
 /// The deterministic policy: arg-max over the legal actions of the network's
 /// logits (forced decisions skip the network). Inference runs in plain Rust

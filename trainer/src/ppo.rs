@@ -4,11 +4,11 @@
 
 use crate::adam::Adam;
 use crate::buffer::{gae, normalise, Buffer, MinibatchRows};
+use crate::config::env_config;
 use crate::config::{Discount, TrainConfig};
 use crate::error::TrainError;
 use crate::grad::{self, Minibatch};
 use crate::net::{self, ActorCritic};
-use crate::policy::env_config;
 use crate::rng::Rng;
 use candle_core::{Device, Tensor};
 use ctool_program::{ActionId, Program};
