@@ -1,90 +1,40 @@
-//! Random numbers for the process-time variation (semantics §2.7).
+//! Random numbers for the process-time variation (semantics §2.7), from
+//! the `rand` ecosystem.
 //!
-//! Two generators: [`PyRandom`], a bit-exact re-implementation of CPython's
-//! `random` module (MT19937, `random()`, `uniform()`), for comparing numbers
-//! with the reference one to one; and [`Xoshiro`], the default, a fast
-//! seeded generator with independent streams for vectorised environments.
+//! Two generators: [`PyRandom`], CPython's `random` module bit for bit
+//! (`rand_mt`'s MT19937 seeded as CPython's `init_by_array`, with only
+//! CPython's `random()` and `uniform()` arithmetic on top), for comparing
+//! numbers with the reference one to one; and [`Xoshiro`], the default,
+//! `rand_xoshiro`'s xoshiro256++ with independent streams for vectorised
+//! environments.
 
-/// CPython's Mersenne Twister as used by `random.seed(int)` and `random.random()`.
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+use rand_core::{Rng as _, SeedableRng};
+use rand_mt::Mt;
+use rand_xoshiro::Xoshiro256PlusPlus;
+use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+/// CPython's Mersenne Twister as `random.seed(int)` seeds it, and
+/// `random.random()`. Serialised as its seed and the number of 32-bit
+/// outputs drawn (restoring replays them), since the twister's state is
+/// not exposed.
+#[derive(Clone, Debug, PartialEq)]
 pub struct PyRandom {
-    mt: Vec<u32>,
-    index: usize,
+    mt: Mt,
+    seed: u32,
+    draws: u64,
 }
 
 impl PyRandom {
     /// `random.seed(seed)` for a non-negative integer that fits in 32 bits
     /// (CPython feeds the absolute value's 32-bit words to `init_by_array`).
     pub fn new(seed: u32) -> Self {
-        let mut r = PyRandom { mt: vec![0; 624], index: 624 };
-        r.init_by_array(&[seed]);
-        r
-    }
-
-    fn init_genrand(&mut self, s: u32) {
-        self.mt[0] = s;
-        for i in 1..624 {
-            let prev = self.mt[i - 1];
-            self.mt[i] = 1_812_433_253u32.wrapping_mul(prev ^ (prev >> 30)).wrapping_add(i as u32);
-        }
-        self.index = 624;
-    }
-
-    fn init_by_array(&mut self, key: &[u32]) {
-        self.init_genrand(19_650_218);
-        let (mut i, mut j) = (1usize, 0usize);
-        let n = 624usize;
-        let mut k = n.max(key.len());
-        while k > 0 {
-            let prev = self.mt[i - 1];
-            self.mt[i] = (self.mt[i] ^ (prev ^ (prev >> 30)).wrapping_mul(1_664_525))
-                .wrapping_add(key[j])
-                .wrapping_add(j as u32);
-            i += 1;
-            j += 1;
-            if i >= n {
-                self.mt[0] = self.mt[n - 1];
-                i = 1;
-            }
-            if j >= key.len() {
-                j = 0;
-            }
-            k -= 1;
-        }
-        k = n - 1;
-        while k > 0 {
-            let prev = self.mt[i - 1];
-            self.mt[i] = (self.mt[i] ^ (prev ^ (prev >> 30)).wrapping_mul(1_566_083_941)).wrapping_sub(i as u32);
-            i += 1;
-            if i >= n {
-                self.mt[0] = self.mt[n - 1];
-                i = 1;
-            }
-            k -= 1;
-        }
-        self.mt[0] = 0x8000_0000;
+        PyRandom { mt: Mt::new_with_key([seed]), seed, draws: 0 }
     }
 
     /// The next 32-bit output (`genrand_uint32`).
     pub fn next_u32(&mut self) -> u32 {
-        if self.index >= 624 {
-            for i in 0..624 {
-                let y = (self.mt[i] & 0x8000_0000) | (self.mt[(i + 1) % 624] & 0x7fff_ffff);
-                let mut v = self.mt[(i + 397) % 624] ^ (y >> 1);
-                if y & 1 != 0 {
-                    v ^= 0x9908_b0df;
-                }
-                self.mt[i] = v;
-            }
-            self.index = 0;
-        }
-        let mut y = self.mt[self.index];
-        self.index += 1;
-        y ^= y >> 11;
-        y ^= (y << 7) & 0x9d2c_5680;
-        y ^= (y << 15) & 0xefc6_0000;
-        y ^= y >> 18;
-        y
+        self.draws += 1;
+        self.mt.next_u32()
     }
 
     /// `random.random()`: 53 bits from two outputs.
@@ -101,49 +51,51 @@ impl PyRandom {
     }
 }
 
-/// xoshiro256++ seeded through SplitMix64; `stream` selects an independent
-/// sequence for the same seed (one per vectorised environment).
-#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
-pub struct Xoshiro {
-    s: [u64; 4],
+#[derive(Serialize, Deserialize)]
+struct PyRandomState {
+    seed: u32,
+    draws: u64,
 }
 
-fn splitmix(x: &mut u64) -> u64 {
-    *x = x.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    let mut z = *x;
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
+impl Serialize for PyRandom {
+    fn serialize<S: Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
+        PyRandomState { seed: self.seed, draws: self.draws }.serialize(s)
+    }
 }
+
+impl<'de> Deserialize<'de> for PyRandom {
+    fn deserialize<D: Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let st = PyRandomState::deserialize(d)?;
+        let mut r = PyRandom::new(st.seed);
+        for _ in 0..st.draws {
+            r.next_u32();
+        }
+        Ok(r)
+    }
+}
+
+/// xoshiro256++ seeded through SplitMix64 (`seed_from_u64`); `stream`
+/// selects an independent sequence for the same seed (one per vectorised
+/// environment).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(transparent)]
+pub struct Xoshiro(Xoshiro256PlusPlus);
 
 impl Xoshiro {
     /// A generator for `(seed, stream)`.
     pub fn new(seed: u64, stream: u64) -> Self {
-        let mut x = seed ^ stream.wrapping_mul(0xd134_2543_de82_ef95).rotate_left(17);
-        let mut s = [0; 4];
-        for v in &mut s {
-            *v = splitmix(&mut x);
-        }
-        if s == [0; 4] {
-            s[0] = 1;
-        }
-        Xoshiro { s }
+        let x = seed ^ stream.wrapping_mul(0xd134_2543_de82_ef95).rotate_left(17);
+        Xoshiro(Xoshiro256PlusPlus::seed_from_u64(x))
     }
 
     /// The next 64-bit output.
+    #[inline]
     pub fn next_u64(&mut self) -> u64 {
-        let r = self.s[0].wrapping_add(self.s[3]).rotate_left(23).wrapping_add(self.s[0]);
-        let t = self.s[1] << 17;
-        self.s[2] ^= self.s[0];
-        self.s[3] ^= self.s[1];
-        self.s[1] ^= self.s[2];
-        self.s[0] ^= self.s[3];
-        self.s[2] ^= t;
-        self.s[3] = self.s[3].rotate_left(45);
-        r
+        self.0.next_u64()
     }
 
     /// Uniform in [0, 1) with 53 bits.
+    #[inline]
     pub fn random(&mut self) -> f64 {
         (self.next_u64() >> 11) as f64 * (1.0 / 9_007_199_254_740_992.0)
     }
@@ -191,6 +143,36 @@ mod tests {
         assert_eq!(r.random(), 0.6394267984578837);
         assert_eq!(r.random(), 0.025010755222666936);
         assert_eq!(r.random(), 0.27502931836911926);
+    }
+
+    #[test]
+    fn xoshiro_streams_are_the_documented_sequences() {
+        // xoshiro256++ over SplitMix64(seed ^ rotl(stream * 0xd1342543de82ef95, 17)):
+        // the sequences every seeded result in docs/results.md was drawn from.
+        let cases: [(u64, u64, [u64; 3]); 4] = [
+            (0, 0, [0x53175d61490b23df, 0x61da6f3dc380d507, 0x5c0fdf91ec9a7bfc]),
+            (7, 1, [0x98daf7fb1f634208, 0xa3feb0d8cc13e2bc, 0x6a92c95967876dfb]),
+            (1000, 0x5eed, [0x7747bf8f5b337832, 0xcd3a169d8d9c721a, 0xf54ff3eef18f8958]),
+            (0xfeedface, 19, [0x719e76e9d3fa30e8, 0x2743cd61cbae2036, 0x833bc8b9ec1fd554]),
+        ];
+        for (seed, stream, want) in cases {
+            let mut x = Xoshiro::new(seed, stream);
+            assert_eq!([x.next_u64(), x.next_u64(), x.next_u64()], want, "seed {seed} stream {stream}");
+        }
+    }
+
+    #[test]
+    fn generators_round_trip_through_serde() {
+        let mut x = Xoshiro::new(3, 4);
+        x.next_u64();
+        let mut y: Xoshiro = serde_json::from_str(&serde_json::to_string(&x).unwrap()).unwrap();
+        assert_eq!(x.next_u64(), y.next_u64());
+        let mut p = PyRandom::new(42);
+        for _ in 0..1000 {
+            p.random();
+        }
+        let mut q: PyRandom = serde_json::from_str(&serde_json::to_string(&p).unwrap()).unwrap();
+        assert_eq!(p.random(), q.random());
     }
 
     #[test]
