@@ -102,7 +102,7 @@ proptest! {
             prop_assert_eq!(ours.mask(), theirs.mask(), "masks differ at sub-step {}", step);
             prop_assert_eq!(ours.obs(), theirs.obs(), "observations differ at sub-step {}", step);
             prop_assert_eq!(ours.state().modules[p.loadport.index()].reserved_by, None);
-            let a = if coin.next_u64() % 4 == 0 { random.act(&ours) } else { greedy.act(&ours) };
+            let a = if coin.next_u64().is_multiple_of(4) { random.act(&ours) } else { greedy.act(&ours) };
             let (r1, r2) = (ours.step(a), theirs.step(a));
             prop_assert!(!r1.invalid);
             prop_assert_eq!(r1.reward.to_bits(), r2.reward.to_bits());

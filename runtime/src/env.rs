@@ -388,7 +388,7 @@ impl Env {
         self.ended = false;
         self.events.clear();
         self.noise = match self.cfg.rng {
-            RngMode::Reference => Noise::Py(PyRandom::new(42)),
+            RngMode::Reference => Noise::Py(Box::new(PyRandom::new(42))),
             RngMode::Seeded => Noise::Xo(Xoshiro::new(seed, self.cfg.stream)),
         };
         let s = &mut self.s;
@@ -456,7 +456,7 @@ impl Env {
     fn random_fill(&mut self) {
         let k_max = self.p.recipe.len();
         let lp = self.p.loadport;
-        let mut k = if k_max % 2 == 0 { k_max - 2 } else { k_max - 1 };
+        let mut k = if k_max.is_multiple_of(2) { k_max - 2 } else { k_max - 1 };
         while k >= 2 {
             let group: Vec<ModuleId> = self.p.recipe[k - 1].iter().copied().filter(|&m| m != lp).collect();
             let n = group.len() as u64;
@@ -561,7 +561,7 @@ impl Env {
             r += w.pending_time * (-(pending * frame));
         }
         if w.idle_move > 0.0 && note == MoveNote::IdleMove {
-            r += w.idle_move * -1.0;
+            r -= w.idle_move;
         }
         self.phi_prev = phi;
         self.done_prev = self.s.after;

@@ -223,7 +223,7 @@ pub fn evaluate(
         }
         if let Some(p) = progress {
             let n = counters[i].fetch_add(1, Ordering::Relaxed) + 1;
-            if n % PROGRESS_EVERY == 0 {
+            if n.is_multiple_of(PROGRESS_EVERY) {
                 p.fetch_add(PROGRESS_EVERY, Ordering::Relaxed);
             }
         }

@@ -115,8 +115,8 @@ pub enum RngMode {
 /// The variation generator of one environment.
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Noise {
-    /// CPython-compatible.
-    Py(PyRandom),
+    /// CPython-compatible (boxed: its state is 2.5 KB).
+    Py(Box<PyRandom>),
     /// Seeded xoshiro.
     Xo(Xoshiro),
 }

@@ -92,7 +92,7 @@ fn every_reported_trace_stops_the_tool_in_the_simulator() {
             let mut env = Env::new(program.clone(), cfg).unwrap();
             env.reset(1);
             for (i, x) in trace.actions.iter().enumerate() {
-                send(&mut env, ActionId(x.id as u32), &format!("{name} step {}", i + 1));
+                send(&mut env, ActionId(x.id), &format!("{name} step {}", i + 1));
             }
             // Let the last action complete.
             for _ in 0..100_000 {

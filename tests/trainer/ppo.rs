@@ -212,12 +212,28 @@ fn init_starts_from_another_runs_policy() {
     let _ = std::fs::remove_dir_all(&dir);
     let stop = AtomicBool::new(false);
     let cfg = TrainConfig { total_steps: 256 * 2, eval_every: 1, ..small_cfg() };
-    let a = run::train(p.clone(), TINY, "tiny.ctool", &dir.join("a"), cfg.clone(), false, &stop, |_| {}).unwrap();
+    let a = run::train(
+        run::RunSpec { program: &p, text: TINY, source: "tiny.ctool" },
+        &dir.join("a"),
+        cfg.clone(),
+        false,
+        &stop,
+        |_| {},
+    )
+    .unwrap();
     let best = ctool_trainer::LoadedPolicy::load(&dir.join("a"), &p).unwrap();
     drop(a);
     // No update: the new run holds exactly the other run's best weights.
     let b_cfg = TrainConfig { total_steps: 0, init: dir.join("a").display().to_string(), seed: 9, ..cfg.clone() };
-    let b = run::train(p.clone(), TINY, "tiny.ctool", &dir.join("b"), b_cfg.clone(), false, &stop, |_| {}).unwrap();
+    let b = run::train(
+        run::RunSpec { program: &p, text: TINY, source: "tiny.ctool" },
+        &dir.join("b"),
+        b_cfg.clone(),
+        false,
+        &stop,
+        |_| {},
+    )
+    .unwrap();
     let want: Vec<Vec<f32>> = best
         .net
         .named_vars()
@@ -227,9 +243,26 @@ fn init_starts_from_another_runs_policy() {
     assert_eq!(weights(&b), want);
     // Another observation layout or network shape is refused.
     let c_cfg = TrainConfig { obs: "time-left".into(), ..b_cfg.clone() };
-    let e = run::train(p.clone(), TINY, "tiny.ctool", &dir.join("c"), c_cfg, false, &stop, |_| {}).err().unwrap();
+    let e = run::train(
+        run::RunSpec { program: &p, text: TINY, source: "tiny.ctool" },
+        &dir.join("c"),
+        c_cfg,
+        false,
+        &stop,
+        |_| {},
+    )
+    .err()
+    .unwrap();
     assert!(e.to_string().contains("was trained with obs"), "{e}");
     let d_cfg = TrainConfig { hidden: vec![16], ..b_cfg };
-    assert!(run::train(p.clone(), TINY, "tiny.ctool", &dir.join("d"), d_cfg, false, &stop, |_| {}).is_err());
+    assert!(run::train(
+        run::RunSpec { program: &p, text: TINY, source: "tiny.ctool" },
+        &dir.join("d"),
+        d_cfg,
+        false,
+        &stop,
+        |_| {}
+    )
+    .is_err());
     let _ = std::fs::remove_dir_all(&dir);
 }

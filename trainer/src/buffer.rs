@@ -141,9 +141,9 @@ pub fn gae(b: &Buffer, n_envs: usize, last_values: &[f32], lambda: f32) -> (Vec<
     let n = b.len();
     let n_steps = n / n_envs;
     let mut adv = vec![0.0f32; n];
-    for i in 0..n_envs {
+    for (i, &last) in last_values.iter().enumerate().take(n_envs) {
         let mut next_adv = 0.0f32;
-        let mut next_value = last_values[i];
+        let mut next_value = last;
         for t in (0..n_steps).rev() {
             let k = t * n_envs + i;
             let d = b.discounts[k];

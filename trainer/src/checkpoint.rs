@@ -64,17 +64,36 @@ fn io(e: std::io::Error, what: &Path) -> TrainError {
     TrainError::io(what, e)
 }
 
-/// Writes `stem.safetensors` and `stem.json` atomically (temporary file, then rename).
-pub fn save(
+/// What a checkpoint or policy file holds.
+pub struct Contents<'a> {
+    /// The network.
+    pub net: &'a ActorCritic,
+    /// The optimiser (its moments), for resumable checkpoints.
+    pub opt: Option<&'a crate::adam::Adam>,
+    /// The program it is trained on.
+    pub program: &'a Program,
+    /// The run's configuration.
+    pub cfg: &'a TrainConfig,
+    /// The trainer's state, for resumable checkpoints.
+    pub state: Option<TrainerState>,
+    /// Evaluation UPEH of these weights, when known.
+    pub eval_upeh: Option<f64>,
+}
+
+/// Writes `dir/best` (a policy-only file) for `net`.
+pub fn save_best(
     dir: &Path,
-    stem: &str,
     net: &ActorCritic,
-    opt: Option<&crate::adam::Adam>,
     program: &Program,
     cfg: &TrainConfig,
-    state: Option<TrainerState>,
     eval_upeh: Option<f64>,
 ) -> Result<PathBuf, TrainError> {
+    save(dir, "best", Contents { net, opt: None, program, cfg, state: None, eval_upeh })
+}
+
+/// Writes `stem.safetensors` and `stem.json` atomically (temporary file, then rename).
+pub fn save(dir: &Path, stem: &str, c: Contents<'_>) -> Result<PathBuf, TrainError> {
+    let Contents { net, opt, program, cfg, state, eval_upeh } = c;
     std::fs::create_dir_all(dir).map_err(|e| io(e, dir))?;
     let mut tensors: BTreeMap<String, Tensor> = BTreeMap::new();
     for (name, var) in net.named_vars() {
@@ -137,14 +156,14 @@ pub fn load_sidecar(dir: &Path, stem: &str, program: Option<&Program>) -> Result
             } else {
                 "the same action table but other physics or settings"
             };
-            return Err(TrainError::WrongProgram {
+            return Err(TrainError::WrongProgram(Box::new(crate::error::WrongProgram {
                 path: json,
                 trained: s.program_hash.chars().take(12).collect(),
                 tool: s.tool.clone(),
                 given: p.hash.chars().take(12).collect(),
                 given_tool: p.tool.clone(),
                 why,
-            });
+            })));
         }
     }
     Ok(s)
@@ -204,7 +223,15 @@ pub fn list(dir: &Path) -> Vec<String> {
 /// newest `keep`.
 pub fn save_trainer(dir: &Path, t: &Trainer, state: TrainerState) -> Result<String, TrainError> {
     let stem = format!("ckpt-{:07}", state.updates);
-    save(dir, &stem, &t.net, Some(&t.opt), &t.program, &t.cfg, Some(state), None)?;
+    let c = Contents {
+        net: &t.net,
+        opt: Some(&t.opt),
+        program: &t.program,
+        cfg: &t.cfg,
+        state: Some(state),
+        eval_upeh: None,
+    };
+    save(dir, &stem, c)?;
     for old in list(dir).into_iter().skip(t.cfg.keep_checkpoints.max(1)) {
         let _ = std::fs::remove_file(dir.join(format!("{old}.json")));
         let _ = std::fs::remove_file(dir.join(format!("{old}.safetensors")));

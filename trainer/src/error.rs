@@ -7,7 +7,7 @@ use std::path::PathBuf;
 pub enum TrainError {
     /// A tensor operation failed.
     #[error("tensor error: {0}")]
-    Candle(#[from] candle_core::Error),
+    Candle(Box<candle_core::Error>),
     /// A bad configuration value (the message names the key).
     #[error("{0}")]
     Config(String),
@@ -24,24 +24,8 @@ pub enum TrainError {
     #[error("{0}")]
     Checkpoint(String),
     /// The checkpoint was trained on another program.
-    #[error(
-        "`{}` was trained on program {trained} of tool `{tool}`, not on this one ({given} of `{given_tool}`: {why}); train a new policy for this spec",
-        path.display()
-    )]
-    WrongProgram {
-        /// The sidecar.
-        path: PathBuf,
-        /// Its program hash (abbreviated).
-        trained: String,
-        /// Its tool.
-        tool: String,
-        /// The given program's hash (abbreviated).
-        given: String,
-        /// The given program's tool.
-        given_tool: String,
-        /// What differs.
-        why: &'static str,
-    },
+    #[error("{0}")]
+    WrongProgram(Box<WrongProgram>),
     /// The environment refused the configuration.
     #[error(transparent)]
     Env(#[from] ctool_runtime::EnvError),
@@ -55,4 +39,31 @@ impl TrainError {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> TrainError {
         TrainError::Io { path: path.into(), source }
     }
+}
+
+impl From<candle_core::Error> for TrainError {
+    fn from(e: candle_core::Error) -> Self {
+        TrainError::Candle(Box::new(e))
+    }
+}
+
+/// A checkpoint trained on another program than the one given.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "`{}` was trained on program {trained} of tool `{tool}`, not on this one ({given} of `{given_tool}`: {why}); train a new policy for this spec",
+    path.display()
+)]
+pub struct WrongProgram {
+    /// The sidecar.
+    pub path: PathBuf,
+    /// Its program hash (abbreviated).
+    pub trained: String,
+    /// Its tool.
+    pub tool: String,
+    /// The given program's hash (abbreviated).
+    pub given: String,
+    /// The given program's tool.
+    pub given_tool: String,
+    /// What differs.
+    pub why: &'static str,
 }

@@ -13,6 +13,9 @@
 
 use crate::fastmath::{masked_log_softmax_row, row_entropy};
 use crate::net::{ActorCritic, Mlp};
+
+/// Gradients of an MLP's layers (weight, bias) and of its input, when asked.
+pub type LayerGrads = (Vec<(Tensor, Tensor)>, Option<Tensor>);
 use candle_core::{bail, CpuStorage, CustomOp1, CustomOp2, Layout, Result, Shape, Tensor};
 
 /// `tanh(x + b)` for `x [batch, n]` and `b [n]`, in one pass.
@@ -122,13 +125,7 @@ impl Mlp {
 
     /// Backward pass from the gradient of the output: `(dW, db)` per layer,
     /// and the gradient of the input when `input_grad`.
-    pub fn backward(
-        &self,
-        cache: &Cache,
-        g_out: Tensor,
-        tanh_last: bool,
-        input_grad: bool,
-    ) -> Result<(Vec<(Tensor, Tensor)>, Option<Tensor>)> {
+    pub fn backward(&self, cache: &Cache, g_out: Tensor, tanh_last: bool, input_grad: bool) -> Result<LayerGrads> {
         let n = self.layers.len();
         let mut g = if tanh_last { crate::fastmath::tanh_grad(&cache.out, &g_out)? } else { g_out };
         let mut grads = Vec::with_capacity(n);

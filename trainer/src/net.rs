@@ -22,16 +22,19 @@ pub fn orthogonal(rows: usize, cols: usize, gain: f64, rng: &mut Rng) -> Vec<f32
     // on a (small x large) matrix with orthonormal rows, then transpose if needed.
     let (n, m) = if rows <= cols { (rows, cols) } else { (cols, rows) };
     let mut a: Vec<Vec<f64>> = (0..n).map(|_| (0..m).map(|_| rng.normal()).collect()).collect();
+    // Gram-Schmidt, row by row against the rows before it.
     for i in 0..n {
-        for j in 0..i {
-            let dot: f64 = (0..m).map(|k| a[i][k] * a[j][k]).sum();
-            for k in 0..m {
-                a[i][k] -= dot * a[j][k];
+        let (done, rest) = a.split_at_mut(i);
+        let row = &mut rest[0];
+        for prev in done.iter() {
+            let dot: f64 = row.iter().zip(prev).map(|(x, y)| x * y).sum();
+            for (x, y) in row.iter_mut().zip(prev) {
+                *x -= dot * y;
             }
         }
-        let norm = (0..m).map(|k| a[i][k] * a[i][k]).sum::<f64>().sqrt().max(1e-12);
-        for k in 0..m {
-            a[i][k] /= norm;
+        let norm = row.iter().map(|x| x * x).sum::<f64>().sqrt().max(1e-12);
+        for x in row.iter_mut() {
+            *x /= norm;
         }
     }
     let mut out = vec![0.0f32; rows * cols];

@@ -104,18 +104,28 @@ fn periodic_eval(t: &Trainer, cfg: &TrainConfig) -> Result<(f64, f64), TrainErro
     Ok((e.upeh_mean, e.wafers_mean()))
 }
 
-/// Trains (or resumes) a run. `stop` ends it cleanly: a final checkpoint is
-/// written and the metrics flushed.
+/// What a run trains on: the compiled program and the spec it came from.
+#[derive(Clone, Copy)]
+pub struct RunSpec<'a> {
+    /// The program.
+    pub program: &'a Arc<Program>,
+    /// The `.ctool` text (copied into the run folder).
+    pub text: &'a str,
+    /// Where it came from, as given on the command line.
+    pub source: &'a str,
+}
+
+/// Trains (or resumes) a run in `out`. `stop` ends it cleanly: a final
+/// checkpoint is written and the metrics flushed.
 pub fn train(
-    program: Arc<Program>,
-    spec_text: &str,
-    spec_source: &str,
+    spec: RunSpec<'_>,
     out: &Path,
     cfg: TrainConfig,
     resume: bool,
     stop: &AtomicBool,
     mut on: impl FnMut(Progress<'_>),
 ) -> Result<Trainer, TrainError> {
+    let (program, spec_text, spec_source) = (spec.program.clone(), spec.text, spec.source);
     let run = RunDir { dir: out.to_path_buf() };
     let ck = run.checkpoints();
     let mut trainer = if resume {
@@ -207,7 +217,7 @@ pub fn train(
                 std::fs::write(out.join("eval.csv"), format!("step,upeh,wafers,wall_s\n0,{upeh},{wafers},0\n"))
                     .map_err(|e| io(e, out))?;
                 t.best_upeh = Some(upeh);
-                checkpoint::save(out, "best", &t.net, None, &t.program, &cfg, None, Some(upeh))?;
+                checkpoint::save_best(out, &t.net, &t.program, &cfg, Some(upeh))?;
                 on(Progress::Eval { step: 0, upeh, best: true });
             }
         }
@@ -252,7 +262,7 @@ pub fn train(
             let best = trainer.best_upeh.is_none_or(|b| upeh > b);
             if best {
                 trainer.best_upeh = Some(upeh);
-                checkpoint::save(out, "best", &trainer.net, None, &trainer.program, &cfg, None, Some(upeh))?;
+                checkpoint::save_best(out, &trainer.net, &trainer.program, &cfg, Some(upeh))?;
             }
             on(Progress::Eval { step: trainer.steps, upeh, best });
         }
@@ -267,7 +277,7 @@ pub fn train(
         on(Progress::Checkpoint(&stem));
     }
     if !out.join("best.json").exists() {
-        checkpoint::save(out, "best", &trainer.net, None, &trainer.program, &cfg, None, None)?;
+        checkpoint::save_best(out, &trainer.net, &trainer.program, &cfg, None)?;
     }
     Ok(trainer)
 }

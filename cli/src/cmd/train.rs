@@ -168,41 +168,48 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     }
     pb.set_message(program.tool.clone());
     let mut last_line = std::time::Instant::now();
-    let result = run::train(program.clone(), &spec.src, &spec.name, out, cfg, a.resume, &STOP, |p| match p {
-        Progress::Update(s) => {
-            pb.set_position(s.step.min(total));
-            if !tty && last_line.elapsed().as_secs_f64() > 10.0 {
-                last_line = std::time::Instant::now();
-                eprintln!(
-                    "update {} step {} wafers/episode {} return {} entropy {:.3} kl {:.4} {:.0} transitions/s",
-                    s.update,
-                    s.step,
-                    s.wafers_mean.map_or("-".into(), |w| format!("{w:.1}")),
-                    s.return_mean.map_or("-".into(), |w| format!("{w:.2}")),
-                    s.entropy,
-                    s.approx_kl,
-                    s.steps_per_s
-                );
+    let result = run::train(
+        run::RunSpec { program: &program, text: &spec.src, source: &spec.name },
+        out,
+        cfg,
+        a.resume,
+        &STOP,
+        |p| match p {
+            Progress::Update(s) => {
+                pb.set_position(s.step.min(total));
+                if !tty && last_line.elapsed().as_secs_f64() > 10.0 {
+                    last_line = std::time::Instant::now();
+                    eprintln!(
+                        "update {} step {} wafers/episode {} return {} entropy {:.3} kl {:.4} {:.0} transitions/s",
+                        s.update,
+                        s.step,
+                        s.wafers_mean.map_or("-".into(), |w| format!("{w:.1}")),
+                        s.return_mean.map_or("-".into(), |w| format!("{w:.2}")),
+                        s.entropy,
+                        s.approx_kl,
+                        s.steps_per_s
+                    );
+                }
             }
-        }
-        Progress::Eval { step, upeh, best } => {
-            let line =
-                format!("eval at {step} transitions: {upeh:.1} UPEH{}", if best { " (best so far)" } else { "" });
-            if tty {
-                pb.println(line);
-            } else {
-                eprintln!("{line}");
+            Progress::Eval { step, upeh, best } => {
+                let line =
+                    format!("eval at {step} transitions: {upeh:.1} UPEH{}", if best { " (best so far)" } else { "" });
+                if tty {
+                    pb.println(line);
+                } else {
+                    eprintln!("{line}");
+                }
             }
-        }
-        Progress::Checkpoint(stem) => pb.set_message(format!("{} ({stem})", program.tool)),
-        Progress::Warning(w) => {
-            if tty {
-                pb.println(format!("note: {w}"));
-            } else {
-                eprintln!("note: {w}");
+            Progress::Checkpoint(stem) => pb.set_message(format!("{} ({stem})", program.tool)),
+            Progress::Warning(w) => {
+                if tty {
+                    pb.println(format!("note: {w}"));
+                } else {
+                    eprintln!("note: {w}");
+                }
             }
-        }
-    });
+        },
+    );
     pb.finish_and_clear();
     let t = result.map_err(|e| CliError::Input(e.to_string()))?;
     let interrupted = STOP.load(Ordering::SeqCst);
