@@ -14,6 +14,7 @@
 //! approx_kl,clip_frac,steps_per_s,wall_s` (found by name, in any order; empty
 //! fields are missing values). `eval.csv`: `step,upeh,wafers,wall_s`.
 
+use crate::error::CliError;
 use crate::svg::{self, PathData, Svg};
 use std::path::{Path, PathBuf};
 
@@ -28,15 +29,20 @@ pub struct Table {
 
 impl Table {
     /// Parses CSV text with a header line (no quoting; numbers only).
-    pub fn parse(text: &str) -> Result<Table, String> {
+    pub fn parse(text: &str) -> Result<Table, CliError> {
         let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-        let head = lines.next().ok_or("empty file (no header line)")?;
+        let head = lines.next().ok_or_else(|| CliError::Input("empty file (no header line)".into()))?;
         let columns: Vec<String> = head.split(',').map(|c| c.trim().to_string()).collect();
         let mut rows = Vec::new();
         for (k, line) in lines.enumerate() {
             let mut row: Vec<f64> = line.split(',').map(|f| f.trim().parse::<f64>().unwrap_or(f64::NAN)).collect();
             if row.len() > columns.len() {
-                return Err(format!("line {}: {} fields, the header has {}", k + 2, row.len(), columns.len()));
+                return Err(CliError::Input(format!(
+                    "line {}: {} fields, the header has {}",
+                    k + 2,
+                    row.len(),
+                    columns.len()
+                )));
             }
             row.resize(columns.len(), f64::NAN);
             rows.push(row);
@@ -78,9 +84,9 @@ pub struct Experiment {
     pub runs: Vec<Run>,
 }
 
-fn read_table(path: &Path) -> Result<Table, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read `{}`: {e}", path.display()))?;
-    Table::parse(&text).map_err(|e| format!("`{}`: {e}", path.display()))
+fn read_table(path: &Path) -> Result<Table, CliError> {
+    let text = std::fs::read_to_string(path).map_err(|e| CliError::read(path, e))?;
+    Table::parse(&text).map_err(|e| CliError::Input(format!("`{}`: {e}", path.display())))
 }
 
 fn dir_name(p: &Path) -> String {
@@ -88,7 +94,7 @@ fn dir_name(p: &Path) -> String {
 }
 
 /// Reads one run directory (or its `metrics.csv`).
-pub fn read_run(path: &Path) -> Result<Run, String> {
+pub fn read_run(path: &Path) -> Result<Run, CliError> {
     let dir = if path.is_file() { path.parent().unwrap_or(Path::new(".")).to_path_buf() } else { path.to_path_buf() };
     let metrics = read_table(&dir.join("metrics.csv"))?;
     let eval_path = dir.join("eval.csv");
@@ -119,7 +125,7 @@ fn common_name(names: &[String]) -> String {
 /// The experiments the paths name: run directories given together are the
 /// seeds of one experiment; a directory of run directories is one
 /// experiment; several of those are compared.
-pub fn experiments(paths: &[PathBuf]) -> Result<Vec<Experiment>, String> {
+pub fn experiments(paths: &[PathBuf]) -> Result<Vec<Experiment>, CliError> {
     let mut plain = Vec::new();
     let mut nested = Vec::new();
     for p in paths {
@@ -128,16 +134,19 @@ pub fn experiments(paths: &[PathBuf]) -> Result<Vec<Experiment>, String> {
             continue;
         }
         if !p.is_dir() {
-            return Err(format!("`{}`: no such run directory", p.display()));
+            return Err(CliError::Usage(format!("`{}`: no such run directory", p.display())));
         }
         let mut subs: Vec<PathBuf> = std::fs::read_dir(p)
-            .map_err(|e| format!("cannot read `{}`: {e}", p.display()))?
+            .map_err(|e| CliError::read(p, e))?
             .filter_map(|e| e.ok().map(|e| e.path()))
             .filter(|d| d.join("metrics.csv").exists())
             .collect();
         subs.sort();
         if subs.is_empty() {
-            return Err(format!("`{}` has no metrics.csv (nor sub-directories with one)", p.display()));
+            return Err(CliError::Usage(format!(
+                "`{}` has no metrics.csv (nor sub-directories with one)",
+                p.display()
+            )));
         }
         let runs = subs.iter().map(|d| read_run(d)).collect::<Result<Vec<_>, _>>()?;
         nested.push(Experiment { name: dir_name(p), runs });

@@ -4,17 +4,17 @@
 //! next to one of the `greedy` baseline.
 //!
 //! Inputs, all in the run directory: `spec.ctool` (required), `metrics.csv`
-//! and `eval.csv` (optional; written by the trainer). The baselines are
-//! simulated here, through the same runtime as `ctoolc simulate`, and their
-//! event logs are drawn with [`crate::chart`].
-//!
-//! The trained policy enters through [`trained_policy`] (the hook the trainer
-//! fills in) and is evaluated by [`evaluate`] exactly like the baselines.
+//! and `eval.csv` (optional; written by the trainer), the trained policy
+//! (optional; [`trained_policy`]). The policy and the baselines are evaluated
+//! with the runtime's one evaluation protocol ([`evaluate_with`]), as
+//! `ctoolc simulate` and `ctoolc eval` do, and their event logs are drawn with
+//! [`crate::chart`].
 
 use crate::chart::{self, RenderOptions};
+use crate::error::CliError;
 use crate::page;
 use crate::plot::{self, PlotOptions};
-use crate::render::{render_all, Style};
+use crate::spec::Spec;
 use crate::svg::escape;
 use ctool_compiler::{Compiled, Program};
 use ctool_runtime::eval::{evaluate, EpisodeStats, Hooks};
@@ -96,12 +96,12 @@ pub struct Trained {
 /// policy. The report evaluates it with [`evaluate_with`] under the same
 /// seeds and settings as the baselines, adds it to the evaluation table and
 /// draws its Gantt chart next to `greedy`'s.
-pub fn trained_policy(run_dir: &Path, program: &Arc<Program>) -> Result<Option<Trained>, String> {
+pub fn trained_policy(run_dir: &Path, program: &Arc<Program>) -> Result<Option<Trained>, CliError> {
     let has_policy = run_dir.join("best.json").exists() || run_dir.join("checkpoints").exists();
     if !has_policy {
         return Ok(None);
     }
-    let loaded = ctool_trainer::LoadedPolicy::load(run_dir, program).map_err(|e| e.to_string())?;
+    let loaded = ctool_trainer::LoadedPolicy::load(run_dir, program).map_err(|e| CliError::Input(e.to_string()))?;
     let (dt, horizon) = loaded.eval_protocol();
     let env = loaded.env_config(program, dt, horizon);
     let base = loaded.policy();
@@ -116,24 +116,24 @@ pub fn evaluate_with(
     make: &(dyn Fn() -> Box<dyn Policy> + Sync),
     cfg: EnvConfig,
     o: &ReportOptions,
-) -> Result<Evaluation, String> {
+) -> Result<Evaluation, CliError> {
     let protocol = Protocol { dt: o.dt, horizon: o.horizon, episodes: o.seeds.max(1), first_seed: o.seed, rng: o.rng };
     let mut log = Vec::new();
     let hooks = Hooks { progress: None, log: Some(Box::new(&mut log)) };
-    let e = evaluate(program, &cfg, &protocol, make, hooks).map_err(|e| e.to_string())?;
+    let e = evaluate(program, &cfg, &protocol, make, hooks).map_err(|e| CliError::Input(e.to_string()))?;
     Ok(Evaluation {
         policy: e.policy.clone(),
         upeh: (e.upeh_mean, e.upeh_ci95),
         episodes: e.episodes,
-        log: String::from_utf8(log).map_err(|e| e.to_string())?,
+        log: String::from_utf8(log).map_err(|e| CliError::Input(e.to_string()))?,
     })
 }
 
 /// Evaluates a baseline by name.
-pub fn evaluate_baseline(program: &Arc<Program>, name: &str, o: &ReportOptions) -> Result<Evaluation, String> {
+pub fn evaluate_baseline(program: &Arc<Program>, name: &str, o: &ReportOptions) -> Result<Evaluation, CliError> {
     if policy::by_name(name, program, o.seed).is_none() {
         let names: Vec<&str> = policy::BASELINES.iter().map(|b| b.0).collect();
-        return Err(format!("unknown policy `{name}`; baselines: {}", names.join(", ")));
+        return Err(CliError::Usage(format!("unknown policy `{name}`; baselines: {}", names.join(", "))));
     }
     let (n, p, seed) = (name.to_string(), program.clone(), o.seed);
     let make = move || policy::by_name(&n, &p, seed).expect("a known baseline");
@@ -250,19 +250,14 @@ fn eval_row(o: &mut String, name: &str, source: &str, e: &Evaluation, ceiling: f
 /// trainer's own `eval.csv` and leaves the chart's place marked.
 pub fn build_report(
     run_dir: &Path,
+    spec: &Spec,
     o: &ReportOptions,
     trained: Option<Trained>,
-    style: Style,
-) -> Result<String, String> {
+) -> Result<String, CliError> {
     let name = run_dir.file_name().map_or_else(|| run_dir.display().to_string(), |n| n.to_string_lossy().into_owned());
     let spec_path = run_dir.join("spec.ctool");
-    let src = std::fs::read_to_string(&spec_path).map_err(|e| format!("cannot read `{}`: {e}", spec_path.display()))?;
-    let c = ctool_compiler::compile_source(&src).map_err(|d| {
-        let file = spec_path.display().to_string();
-        eprint!("{}", render_all(&d, &file, &src, style));
-        format!("`{file}` does not compile")
-    })?;
-    let program = Arc::new(c.program.clone());
+    let (src, c) = (&spec.src, &spec.compiled);
+    let program = spec.program.clone();
     let ceiling = c.ceiling.wafers_per_hour;
 
     let mut baselines = Vec::new();
@@ -279,8 +274,8 @@ pub fn build_report(
     let eval_csv = run_dir.join("eval.csv");
     let eval_table = if eval_csv.exists() {
         Some(
-            plot::Table::parse(&std::fs::read_to_string(&eval_csv).map_err(|e| e.to_string())?)
-                .map_err(|e| format!("`{}`: {e}", eval_csv.display()))?,
+            plot::Table::parse(&std::fs::read_to_string(&eval_csv).map_err(|e| CliError::read(&eval_csv, e))?)
+                .map_err(|e| CliError::Input(format!("`{}`: {e}", eval_csv.display())))?,
         )
     } else {
         None
@@ -303,8 +298,8 @@ pub fn build_report(
         }
     );
     page::note(&mut body, &settings);
-    spec_section(&mut body, &c, &src, &spec_path);
-    ceiling_section(&mut body, &c);
+    spec_section(&mut body, c, src, &spec_path);
+    ceiling_section(&mut body, c);
 
     // Evaluation table.
     page::heading(&mut body, "h2", "Evaluation");
@@ -355,16 +350,16 @@ pub fn build_report(
             body.push_str(&plot::plot_svg(&exps, &po));
         }
         Err(e) => {
-            page::note(&mut body, &format!("No training curves: {}.", escape(&e)));
+            page::note(&mut body, &format!("No training curves: {}.", escape(&e.to_string())));
         }
     }
 
     // Gantt charts.
     page::heading(&mut body, "h2", "Schedules");
-    let chart_svg = |log: &str, id: &str, title: String| -> Result<String, String> {
+    let chart_svg = |log: &str, id: &str, title: String| -> Result<String, CliError> {
         let ro =
             RenderOptions { from: o.from, to: o.to, width: 1000.0, id: id.into(), title: Some(title), stats: true };
-        Ok(chart::svg(&chart::build(&chart::parse_log(log).map_err(|x| x.to_string())?), &ro))
+        Ok(chart::svg(&chart::build(&chart::parse_log(log).map_err(|x| CliError::Input(x.to_string()))?), &ro))
     };
     page::note(&mut body, "First episode of each evaluation, same window; hover a bar for its wafer.");
     body.push_str("<div class=\"pair\">\n");

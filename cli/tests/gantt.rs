@@ -231,7 +231,8 @@ fn report_of_a_run_folder() {
         ..Default::default()
     };
     let style = ctoolc::render::Style { color: false, width: 100 };
-    let page = report::build_report(&runs("demo"), &o, None, style).unwrap();
+    let spec = ctoolc::spec::Spec::load(&runs("demo").join("spec.ctool"), style).unwrap();
+    let page = report::build_report(&runs("demo"), &spec, &o, None).unwrap();
     for needle in [
         "<!DOCTYPE html>",
         "Throughput ceiling",
@@ -248,11 +249,10 @@ fn report_of_a_run_folder() {
     assert!(!page.contains("https://") && !page.contains("<script src"));
 
     // The hook: a policy given to the report is evaluated and drawn.
-    let src = std::fs::read_to_string(runs("demo").join("spec.ctool")).unwrap();
-    let program = ctool_compiler::compile_source(&src).unwrap().program;
+    let program = spec.program.clone();
     let make = move || ctool_runtime::policy::by_name("greedy", &program, 0).unwrap();
     let trained = report::Trained { make: Box::new(make), env: None };
-    let page = report::build_report(&runs("demo"), &o, Some(trained), style).unwrap();
+    let page = report::build_report(&runs("demo"), &spec, &o, Some(trained)).unwrap();
     assert!(page.contains("trained (greedy)") && page.contains("id=\"gantt-trained\""));
     assert!(!page.contains("its Gantt chart goes here"));
 }

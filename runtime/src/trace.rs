@@ -70,6 +70,16 @@ pub struct Footer {
     pub reward_sum: f64,
 }
 
+/// Why a trace file cannot be read.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("line {line}: {message}")]
+pub struct TraceError {
+    /// 1-based line of the file (0: the file as a whole).
+    pub line: usize,
+    /// What is wrong.
+    pub message: String,
+}
+
 fn f(v: &Value, k: &str) -> Result<f64, String> {
     v.get(k).and_then(Value::as_f64).ok_or_else(|| format!("missing number `{k}`"))
 }
@@ -93,17 +103,19 @@ pub fn encode_mask(mask: &[bool]) -> String {
 
 impl Trace {
     /// Parses a trace file's text.
-    pub fn parse(text: &str) -> Result<Trace, String> {
-        let mut lines = text.lines().filter(|l| !l.trim().is_empty());
-        let header: Value = serde_json::from_str(lines.next().ok_or("empty trace")?).map_err(|e| e.to_string())?;
+    pub fn parse(text: &str) -> Result<Trace, TraceError> {
+        let at = |line: usize| move |message: String| TraceError { line, message };
+        let mut lines = text.lines().enumerate().map(|(k, l)| (k + 1, l)).filter(|(_, l)| !l.trim().is_empty());
+        let (hl, first) = lines.next().ok_or(TraceError { line: 0, message: "empty trace".into() })?;
+        let header: Value = serde_json::from_str(first).map_err(|e| at(hl)(e.to_string()))?;
         if header.get("format").and_then(Value::as_str) != Some("ctool-reference-trace/1") {
-            return Err("not a ctool-reference-trace/1 file".into());
+            return Err(at(hl)("not a ctool-reference-trace/1 file".into()));
         }
-        let strings = |k: &str| -> Result<Vec<String>, String> {
+        let strings = |k: &str| -> Result<Vec<String>, TraceError> {
             Ok(header
                 .get(k)
                 .and_then(Value::as_array)
-                .ok_or_else(|| format!("missing `{k}`"))?
+                .ok_or_else(|| at(hl)(format!("missing `{k}`")))?
                 .iter()
                 .map(|v| v.as_str().unwrap_or_default().to_string())
                 .collect())
@@ -113,49 +125,53 @@ impl Trace {
         let obs_reset = header
             .get("obs_reset")
             .and_then(Value::as_array)
-            .ok_or("missing `obs_reset`")?
+            .ok_or_else(|| at(hl)("missing `obs_reset`".into()))?
             .iter()
             .map(|v| v.as_f64().unwrap_or(f64::NAN))
             .collect();
         let mut records = Vec::new();
         let mut footer = None;
-        for line in lines {
-            let v: Value = serde_json::from_str(line).map_err(|e| e.to_string())?;
+        for (ln, line) in lines {
+            let v: Value = serde_json::from_str(line).map_err(|e| at(ln)(e.to_string()))?;
+            let e = at(ln);
             if v.get("footer").is_some() {
                 footer = Some(Footer {
-                    done: f(&v, "done")? as u32,
-                    steps: f(&v, "steps")? as u64,
-                    t_end: f(&v, "t_end")?,
-                    moving_dist: f(&v, "moving_dist")? as u64,
-                    reward_sum: f(&v, "reward_sum")?,
+                    done: f(&v, "done").map_err(e)? as u32,
+                    steps: f(&v, "steps").map_err(e)? as u64,
+                    t_end: f(&v, "t_end").map_err(e)?,
+                    moving_dist: f(&v, "moving_dist").map_err(e)? as u64,
+                    reward_sum: f(&v, "reward_sum").map_err(e)?,
                 });
                 continue;
             }
+            let mask = v.get("mask").and_then(Value::as_str).ok_or_else(|| e("missing `mask`".into()))?;
             records.push(Record {
-                i: f(&v, "i")? as u64,
-                t: f(&v, "t")?,
-                robot: RobotId(f(&v, "robot")? as u32),
-                mask: decode_mask(v.get("mask").and_then(Value::as_str).ok_or("missing `mask`")?, n)?,
-                a: ActionId(f(&v, "a")? as u32),
-                r: f(&v, "r")?,
-                done: f(&v, "done")? as u32,
-                dist: f(&v, "dist")? as u64,
-                term: v.get("term").and_then(Value::as_bool).ok_or("missing `term`")?,
+                i: f(&v, "i").map_err(e)? as u64,
+                t: f(&v, "t").map_err(e)?,
+                robot: RobotId(f(&v, "robot").map_err(e)? as u32),
+                mask: decode_mask(mask, n).map_err(e)?,
+                a: ActionId(f(&v, "a").map_err(e)? as u32),
+                r: f(&v, "r").map_err(e)?,
+                done: f(&v, "done").map_err(e)? as u32,
+                dist: f(&v, "dist").map_err(e)? as u64,
+                term: v.get("term").and_then(Value::as_bool).ok_or_else(|| e("missing `term`".into()))?,
                 obs: v
                     .get("obs")
                     .and_then(Value::as_array)
                     .map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect()),
             });
         }
+        let last = text.lines().count();
+        let eh = at(hl);
         Ok(Trace {
-            dt: f(&header, "dt")?,
-            horizon: f(&header, "horizon_s")?,
+            dt: f(&header, "dt").map_err(eh)?,
+            horizon: f(&header, "horizon_s").map_err(eh)?,
             variation: header.get("variation").and_then(Value::as_str).unwrap_or("ref").to_string(),
             actions,
             robots: strings("robots")?,
             obs_reset,
             records,
-            footer: footer.ok_or("missing footer")?,
+            footer: footer.ok_or(TraceError { line: last, message: "missing footer (truncated trace?)".into() })?,
         })
     }
 

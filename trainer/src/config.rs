@@ -184,12 +184,16 @@ impl TrainConfig {
     }
 
     /// Reads a TOML file's text (every key optional).
-    pub fn from_toml(text: &str) -> Result<Self, String> {
-        toml::from_str(text).map_err(|e| e.to_string())
+    pub fn from_toml(text: &str) -> Result<Self, ConfigError> {
+        toml::from_str(text).map_err(|e| ConfigError::Toml(e.to_string()))
     }
 
     /// Checks the values.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        self.check().map_err(ConfigError::Value)
+    }
+
+    fn check(&self) -> Result<(), String> {
         let pos =
             |x: f64, what: &str| if x > 0.0 && x.is_finite() { Ok(()) } else { Err(format!("{what} must be > 0")) };
         if self.n_envs == 0 || self.n_steps == 0 || self.batch_size == 0 || self.n_epochs == 0 {
@@ -214,6 +218,17 @@ impl TrainConfig {
         }
         Ok(())
     }
+}
+
+/// Why a configuration cannot be used.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum ConfigError {
+    /// Not valid TOML for a configuration (the message has the line and column).
+    #[error("{0}")]
+    Toml(String),
+    /// A value out of range (the message names the key).
+    #[error("{0}")]
+    Value(String),
 }
 
 /// The reward weights of a run: its override, or the program's.
@@ -259,7 +274,7 @@ mod tests {
         assert_eq!(c.lr_at(1000), 0.0);
         assert_eq!(c.lr_at(5000), 0.0);
         c.lr_schedule = "cosine".into();
-        assert!(c.validate().unwrap_err().contains("lr_schedule"));
+        assert!(c.validate().unwrap_err().to_string().contains("lr_schedule"));
         let t: TrainConfig = TrainConfig::from_toml("lr_schedule = \"linear\"").unwrap();
         assert_eq!(t.lr_schedule, "linear");
     }

@@ -118,7 +118,7 @@ pub fn vec_options(cfg: &TrainConfig) -> VecEnvOptions {
 impl Trainer {
     /// A fresh trainer: networks initialised from the seed, envs reset.
     pub fn new(program: Arc<Program>, cfg: TrainConfig) -> Result<Self, TrainError> {
-        cfg.validate().map_err(TrainError::Config)?;
+        cfg.validate().map_err(|e| TrainError::Config(e.to_string()))?;
         let dev = Device::Cpu;
         let mut rng = Rng::new(cfg.seed, 0x7a1);
         let obs_len = program.observation.len as usize;

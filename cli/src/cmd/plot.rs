@@ -43,7 +43,7 @@ pub fn run(a: Args, _ctx: &Ctx) -> Result<ExitCode, CliError> {
         BandArg::Sd => crate::plot::Band::Sd,
     };
     let o = crate::plot::PlotOptions { band, smooth: a.smooth, ..Default::default() };
-    let exps = crate::plot::experiments(&a.runs).map_err(CliError::Usage)?;
+    let exps = crate::plot::experiments(&a.runs)?;
     let svg = crate::plot::plot_svg(&exps, &o);
     let out = a.output.as_deref();
     let text = if crate::page::is_html(out) {

@@ -50,7 +50,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     };
     let trained = crate::report::trained_policy(&a.run, &spec.program)
         .map_err(|e| CliError::Input(format!("cannot load the trained policy of `{}`: {e}", a.run.display())))?;
-    let page = crate::report::build_report(&a.run, &o, trained, ctx.style).map_err(CliError::Input)?;
+    let page = crate::report::build_report(&a.run, &spec, &o, trained)?;
     crate::error::write_output(a.output.as_deref(), &page)?;
     Ok(ExitCode::SUCCESS)
 }

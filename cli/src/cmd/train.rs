@@ -148,7 +148,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         }
     }
     a.ov.apply(&mut cfg)?;
-    cfg.validate().map_err(CliError::Usage)?;
+    cfg.validate().map_err(|e| CliError::Usage(e.to_string()))?;
     if let Err(e) = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst)) {
         eprintln!("warning: cannot catch Ctrl-C: {e}");
     }

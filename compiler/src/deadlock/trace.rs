@@ -147,11 +147,22 @@ impl Trace {
     }
 
     /// Reads a trace, refusing other formats.
-    pub fn from_json(text: &str) -> Result<Trace, String> {
-        let t: Trace = serde_json::from_str(text).map_err(|e| format!("not a deadlock trace: {e}"))?;
+    pub fn from_json(text: &str) -> Result<Trace, TraceError> {
+        let t: Trace = serde_json::from_str(text).map_err(|e| TraceError::Json(e.to_string()))?;
         if t.format != FORMAT {
-            return Err(format!("trace format `{}` is not `{FORMAT}`", t.format));
+            return Err(TraceError::Format(t.format));
         }
         Ok(t)
     }
+}
+
+/// Why a deadlock trace cannot be read.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum TraceError {
+    /// Not JSON of a trace (the message has serde's line and column).
+    #[error("not a deadlock trace: {0}")]
+    Json(String),
+    /// Another format.
+    #[error("trace format `{0}` is not `{FORMAT}`")]
+    Format(String),
 }
