@@ -267,6 +267,7 @@ impl Env {
             cfg,
             p: program,
         };
+        obs::write_static(&env.p, &mut env.obs);
         env.reset(0);
         Ok(env)
     }

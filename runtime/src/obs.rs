@@ -36,9 +36,24 @@ pub fn len(p: &Program, _kind: ObsKind) -> usize {
     p.observation.len as usize
 }
 
+/// `rint`: round half to even, as `f64::round_ties_even`, without the libm
+/// call (a quarter of the simulator's instructions went to it). Adding
+/// 1.5 * 2^52 rounds to an integer in the default rounding mode for
+/// |y| < 2^51; the sign is copied back so that -0.3 gives -0.0 as rint does.
+#[inline]
+pub fn rint(y: f64) -> f64 {
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 * 2^52
+    if y.abs() < 2_251_799_813_685_248.0 {
+        ((y + MAGIC) - MAGIC).copysign(y)
+    } else {
+        y.round_ties_even()
+    }
+}
+
+/// numpy's `round(x, 4)`: `rint(x * 1e4) / 1e4`.
 #[inline]
 fn r4(x: f64) -> f64 {
-    (x * 10000.0).round_ties_even() / 10000.0
+    rint(x * 10000.0) / 10000.0
 }
 
 /// Python's `round(x, 2)` (correctly rounded): the fast product rounding is
@@ -53,9 +68,22 @@ fn py_round2(x: f64) -> f64 {
     }
 }
 
+/// Writes the values that never change into `o` (of length [`len`]): the
+/// module positions (values 5..8 of each module row). [`write`] leaves them
+/// as they are; padding rows stay zero.
+pub fn write_static(p: &Program, o: &mut [f64]) {
+    let ps = p.observation.position_scale;
+    for (m, md) in p.modules.iter().enumerate() {
+        let row = &mut o[m * 8..m * 8 + 8];
+        for i in 0..3 {
+            row[5 + i] = r4(md.position[i] * ps);
+        }
+    }
+}
+
 /// Writes the observation of state `s` of program `p` in layout `kind`
-/// into `o` (of length [`len`]); `horizon` is the episode length (the
-/// `time-left` value). Padding rows are never written: they stay zero.
+/// into `o`, which [`write_static`] has prepared; `horizon` is the episode
+/// length (the `time-left` value).
 pub fn write(p: &Program, s: &State, kind: ObsKind, horizon: f64, o: &mut [f64]) {
     let lay = &p.observation;
     let ts = lay.time_scale;
@@ -65,8 +93,7 @@ pub fn write(p: &Program, s: &State, kind: ObsKind, horizon: f64, o: &mut [f64])
     let lp = p.loadport.index();
     let bool01 = |b: bool| if b { 1.0 } else { 0.0 };
     for (m, ms) in s.modules.iter().enumerate() {
-        let row = &mut o[m * 8..m * 8 + 8];
-        let pos = p.modules[m].position;
+        let row = &mut o[m * 8..m * 8 + 5];
         if m == lp {
             row[0] = 0.0;
             row[1] = if s.before > 0 { r4(ws) } else { 0.0 };
@@ -81,12 +108,14 @@ pub fn write(p: &Program, s: &State, kind: ObsKind, horizon: f64, o: &mut [f64])
             row[3] = bool01(!ms.slot.full() && idle);
             row[4] = r4(ms.slot.wafer as f64 * ids);
         }
-        row[5] = r4(pos[0] * ps);
-        row[6] = r4(pos[1] * ps);
-        row[7] = r4(pos[2] * ps);
     }
     let base = lay.robot_offset as usize;
     for (r, rs) in s.robots.iter().enumerate() {
+        // The target's position is its module row's (static) position.
+        let target = rs.action.map(|a| {
+            let t = a.target.index() * 8 + 5;
+            [o[t], o[t + 1], o[t + 2]]
+        });
         let row = &mut o[base + r * 20..base + r * 20 + 20];
         let arms = p.robots[r].arms as usize;
         row[0] = bool01(rs.selected);
@@ -96,19 +125,7 @@ pub fn write(p: &Program, s: &State, kind: ObsKind, horizon: f64, o: &mut [f64])
         row[3] = bool01(cmd == Command::Pick);
         row[4] = bool01(cmd == Command::Place);
         row[5] = bool01(cmd == Command::Move);
-        match rs.action {
-            Some(a) => {
-                let q = p.module(a.target).position;
-                row[6] = r4(q[0] * ps);
-                row[7] = r4(q[1] * ps);
-                row[8] = r4(q[2] * ps);
-            }
-            None => {
-                row[6] = 0.0;
-                row[7] = 0.0;
-                row[8] = 0.0;
-            }
-        }
+        row[6..9].copy_from_slice(&target.unwrap_or([0.0; 3]));
         row[9] = r4(rs.pos[0] * ps);
         row[10] = r4(rs.pos[1] * ps);
         row[11] = r4(rs.pos[2] * ps);
@@ -127,4 +144,34 @@ pub fn write(p: &Program, s: &State, kind: ObsKind, horizon: f64, o: &mut [f64])
         ObsKind::Reference => r4(py_round2(s.time / 10.0)),
         ObsKind::TimeLeft => r4(((horizon - s.time) / horizon).clamp(0.0, 1.0)),
     };
+}
+
+#[cfg(test)]
+mod tests {
+    use super::rint;
+
+    #[test]
+    fn rint_is_round_half_to_even() {
+        let mut x = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let check = |y: f64| assert_eq!(rint(y).to_bits(), y.round_ties_even().to_bits(), "{y:e}");
+        for y in [0.0, -0.0, 0.5, 1.5, 2.5, -0.5, -1.5, -2.5, 0.49999999999999994, 4503599627370495.5, 1e300, -1e300] {
+            check(y);
+        }
+        for _ in 0..1_000_000 {
+            let r = next();
+            // Halves, small values with many fractional bits, any bit pattern.
+            check((r % 20_000_001) as f64 / 2.0 - 5_000_000.0);
+            check(((r >> 11) as f64 / (1u64 << 53) as f64 - 0.5) * 1e7);
+            let y = f64::from_bits(r);
+            if y.is_finite() {
+                check(y);
+            }
+        }
+    }
 }

@@ -325,53 +325,68 @@ impl VecEnv {
         Ok(())
     }
 
-    /// Runs `f(i, env, outputs)` for every env in parallel.
+    /// Runs `f(i, env, outputs)` for every env: in parallel, or on this
+    /// thread when the pool has one thread (a hand-off to a single worker
+    /// per step costs more than it saves, and moves the envs' memory
+    /// between cores).
     fn for_each_env(&mut self, f: impl Fn(usize, &mut Env, Out<'_>) + Sync + Send) {
         let (ol, na) = (self.obs_len.max(1), self.n_actions.max(1));
-        self.envs
-            .par_iter_mut()
-            .zip(self.obs.par_chunks_mut(ol))
-            .zip(self.final_obs.par_chunks_mut(ol))
-            .zip(self.masks.par_chunks_mut(na))
-            .zip(self.robots.par_iter_mut())
-            .zip(self.rewards.par_iter_mut().zip(self.discounts.par_iter_mut()))
-            .zip(self.terminated.par_iter_mut().zip(self.truncated.par_iter_mut()))
-            .zip(self.final_wafers.par_iter_mut().zip(self.final_returns.par_iter_mut()))
-            .zip(self.substeps.par_iter_mut())
-            .zip(self.episodes.par_iter_mut().zip(self.returns.par_iter_mut()))
-            .enumerate()
-            .for_each(
-                |(
-                    i,
-                    (
-                        (
+        macro_rules! each {
+            ($iter:ident, $chunks:ident) => {
+                self.envs
+                    .$iter()
+                    .zip(self.obs.$chunks(ol))
+                    .zip(self.final_obs.$chunks(ol))
+                    .zip(self.masks.$chunks(na))
+                    .zip(self.robots.$iter())
+                    .zip(self.rewards.$iter().zip(self.discounts.$iter()))
+                    .zip(self.terminated.$iter().zip(self.truncated.$iter()))
+                    .zip(self.final_wafers.$iter().zip(self.final_returns.$iter()))
+                    .zip(self.substeps.$iter())
+                    .zip(self.episodes.$iter().zip(self.returns.$iter()))
+                    .enumerate()
+                    .for_each(
+                        |(
+                            i,
                             (
-                                ((((((e, obs), final_obs), mask), robot), (reward, discount)), (terminated, truncated)),
-                                (final_wafers, final_return),
+                                (
+                                    (
+                                        (
+                                            (((((e, obs), final_obs), mask), robot), (reward, discount)),
+                                            (terminated, truncated),
+                                        ),
+                                        (final_wafers, final_return),
+                                    ),
+                                    substeps,
+                                ),
+                                (episode, ret),
                             ),
-                            substeps,
-                        ),
-                        (episode, ret),
-                    ),
-                )| {
-                    let o = Out {
-                        obs,
-                        mask,
-                        robot,
-                        reward,
-                        discount,
-                        terminated,
-                        truncated,
-                        final_obs,
-                        final_wafers,
-                        final_return,
-                        substeps,
-                        episode,
-                        ret,
-                    };
-                    f(i, e, o)
-                },
-            );
+                        )| {
+                            let o = Out {
+                                obs,
+                                mask,
+                                robot,
+                                reward,
+                                discount,
+                                terminated,
+                                truncated,
+                                final_obs,
+                                final_wafers,
+                                final_return,
+                                substeps,
+                                episode,
+                                ret,
+                            };
+                            f(i, e, o)
+                        },
+                    )
+            };
+        }
+        if rayon::current_num_threads() > 1 && self.envs.len() > 1 {
+            each!(par_iter_mut, par_chunks_mut);
+        } else {
+            each!(iter_mut, chunks_mut);
+        }
     }
 }
 

@@ -266,3 +266,32 @@ fn init_starts_from_another_runs_policy() {
     .is_err());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Every truncated transition of a rollout, and only those, gets the final
+/// observation of its own env (envs end their episodes at different rounds).
+#[test]
+fn truncated_transitions_bootstrap_from_their_own_final_observation() {
+    let p = tiny();
+    let cfg = TrainConfig { horizon: 37.0, n_envs: 3, total_steps: 64 * 3 * 3, obs: "time-left".into(), ..small_cfg() };
+    let mut t = Trainer::new(p.clone(), cfg.clone()).unwrap();
+    let stop = AtomicBool::new(false);
+    let l = p.observation.len as usize;
+    let mut seen = 0;
+    while t.steps < cfg.total_steps {
+        t.update(&stop).unwrap().unwrap();
+        let b = t.buffer();
+        let rows: Vec<usize> = t.final_observations().iter().map(|(k, _)| *k).collect();
+        let flagged: Vec<usize> = (0..b.len()).filter(|&k| b.truncated[k]).collect();
+        assert_eq!(rows, flagged);
+        for (k, obs) in t.final_observations() {
+            // time-left is 0 at the end; the next row of the same env starts
+            // a new episode (time left 1).
+            assert_eq!(obs.len(), l);
+            if k + cfg.n_envs < b.len() {
+                assert_eq!(b.obs[(k + cfg.n_envs) * l + l - 1], 1.0, "row {k}");
+            }
+        }
+        seen += rows.len();
+    }
+    assert!(seen >= 3, "too few truncated episodes to test ({seen})");
+}

@@ -161,6 +161,17 @@ impl Trainer {
         &self.dev
     }
 
+    /// The last rollout's transitions.
+    pub fn buffer(&self) -> &Buffer {
+        &self.buf
+    }
+
+    /// The last rollout's truncated transitions and the final observation of
+    /// each (the value bootstrapped there).
+    pub fn final_observations(&self) -> &[(usize, Vec<f32>)] {
+        &self.final_obs
+    }
+
     /// The state to checkpoint.
     pub fn state(&self) -> TrainerState {
         let v = self.vec.snapshot();
@@ -238,6 +249,8 @@ impl Trainer {
                 self.ids[i] = ActionId::from_index(a);
             }
             self.vec.step(&self.ids);
+            // Transition `base + i` is env `i`'s decision of this round.
+            let base = self.buf.len() - n;
             for i in 0..n {
                 self.substeps += self.vec.substeps[i] as u64;
                 let (term, trunc) = (self.vec.terminated[i], self.vec.truncated[i]);
@@ -247,8 +260,7 @@ impl Trainer {
                 self.buf.truncated.push(trunc);
                 self.buf.final_values.push(0.0);
                 if trunc {
-                    let k = self.buf.len() - 1;
-                    self.final_obs.push((k, self.vec.final_obs[i * l..(i + 1) * l].to_vec()));
+                    self.final_obs.push((base + i, self.vec.final_obs[i * l..(i + 1) * l].to_vec()));
                 }
                 if term || trunc {
                     self.finished.push((self.vec.final_returns[i], self.vec.final_wafers[i]));
