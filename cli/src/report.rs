@@ -261,8 +261,12 @@ pub fn build_report(
     let ceiling = c.ceiling.wafers_per_hour;
 
     let mut baselines = Vec::new();
+    let mut unfit = Vec::new();
     for b in &o.baselines {
-        baselines.push(evaluate_baseline(&program, b, o)?);
+        match policy::fits(b, &program) {
+            Ok(()) => baselines.push(evaluate_baseline(&program, b, o)?),
+            Err(why) => unfit.push(format!("{b}: {why}")),
+        }
     }
     let trained_eval = match trained {
         Some(t) => {
@@ -334,6 +338,12 @@ pub fn build_report(
     }
     let _ = writeln!(body, "<tr><td>ceiling</td><td class=\"t\">compiler bound</td><td>–</td><td><b>{ceiling:.1}</b></td><td>100 %</td><td>–</td><td>–</td></tr>");
     body.push_str("</table>\n");
+    if !unfit.is_empty() {
+        page::note(
+            &mut body,
+            &escape(&format!("Not evaluated (the rule set does not fit this tool): {}.", unfit.join("; "))),
+        );
+    }
     if trained_eval.is_none() {
         page::note(&mut body, "<b>Trained policy: not evaluated here.</b> The run folder holds no policy yet (no <code>best.json</code>, no checkpoint); the table shows the run's own <code>eval.csv</code> when present.");
     }

@@ -1,7 +1,9 @@
 //! Loading a spec: the one validation path every command that takes a
 //! spec goes through. A `.ctool` file, or a reference `.json` config
-//! imported on the fly, is read, checked and compiled; its warnings are
-//! printed once; a spec with errors is refused with its diagnostics.
+//! imported on the fly, is read, checked and compiled, and the deadlock
+//! analysis runs as `ctoolc check` runs it; the warnings are printed once; a
+//! spec with errors (a deadlock included) is refused with its diagnostics,
+//! so that every command accepts exactly what `check` accepts.
 
 use crate::args::Defaults;
 use crate::error::{read_text, CliError};
@@ -24,18 +26,34 @@ pub struct Spec {
     pub run: Defaults,
 }
 
+/// What [`Spec::load_with`] checks.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Checks {
+    /// Everything `check` checks, the deadlock analysis included.
+    Full,
+    /// Everything but the deadlock analysis: for `replay`, which reproduces
+    /// the reference simulator on its own configurations (some of which can
+    /// deadlock; the reference has no such analysis).
+    NoDeadlock,
+}
+
 impl Spec {
-    /// Reads, imports (`.json`), checks and compiles `path`; prints the
-    /// diagnostics (warnings too) to stderr.
+    /// Reads, imports (`.json`), checks (as `check` does) and compiles
+    /// `path`; prints the diagnostics (warnings too) to stderr.
     pub fn load(path: &Path, style: Style) -> Result<Spec, CliError> {
-        let name = path.display().to_string();
-        let text = read_text(path)?;
-        Spec::from_text(name, text, path.extension().is_some_and(|e| e == "json"), style)
+        Spec::load_with(path, style, Checks::Full)
     }
 
-    /// As [`Spec::load`] for a text already read; `json` says whether it is a
-    /// reference config.
-    pub fn from_text(name: String, text: String, json: bool, style: Style) -> Result<Spec, CliError> {
+    /// As [`Spec::load`], with the given checks.
+    pub fn load_with(path: &Path, style: Style, checks: Checks) -> Result<Spec, CliError> {
+        let name = path.display().to_string();
+        let text = read_text(path)?;
+        Spec::from_text(name, text, path.extension().is_some_and(|e| e == "json"), style, checks)
+    }
+
+    /// As [`Spec::load_with`] for a text already read; `json` says whether it
+    /// is a reference config.
+    pub fn from_text(name: String, text: String, json: bool, style: Style, checks: Checks) -> Result<Spec, CliError> {
         let src = if json {
             match ctool_compiler::import::import_json_file(&text, &name) {
                 Ok(i) => {
@@ -54,8 +72,17 @@ impl Spec {
         };
         match ctool_compiler::compile_source(&src) {
             Ok(compiled) => {
-                if !compiled.warnings.is_empty() {
-                    eprint!("{}", render_all(&compiled.warnings, &name, &src, style));
+                let mut diags = compiled.warnings.clone();
+                if checks == Checks::Full {
+                    let opts = ctool_compiler::deadlock::Options::default();
+                    let a = ctool_compiler::deadlock::analyse(&compiled.tool, &compiled.program, &src, &opts);
+                    diags.extend(a.diagnostics);
+                }
+                if !diags.is_empty() {
+                    eprint!("{}", render_all(&diags, &name, &src, style));
+                }
+                if diags.has_errors() {
+                    return Err(CliError::Spec { name, count: diags.error_count() });
                 }
                 let program = Arc::new(compiled.program.clone());
                 let run = run_block(&src, compiled.program.run);

@@ -307,8 +307,16 @@ fn compile_of_an_invalid_file_exits_1() {
 
 #[test]
 fn import_prints_a_spec_that_checks() {
-    let o = ctoolc(&["--color", "never", "import", "tests/data/reference/radial.json"]);
+    // track.json describes a tool that passes every check.
+    let o = ctoolc(&["--color", "never", "import", "tests/data/reference/track.json"]);
     assert_eq!(code(&o), 0, "stderr: {}", stderr(&o));
+    assert!(stdout(&o).contains("tool track"));
+    // radial.json's own deadlock patterns are not enough (docs/analysis.md):
+    // the import says so and exits 1, and still prints the spec to fix.
+    let o = ctoolc(&["--color", "never", "import", "tests/data/reference/radial.json"]);
+    assert_eq!(code(&o), 1, "stderr: {}", stderr(&o));
+    assert!(stderr(&o).contains("ctool::deadlock::reachable"), "stderr: {}", stderr(&o));
+    assert!(stderr(&o).contains("does not pass `ctoolc check`"), "stderr: {}", stderr(&o));
     let spec = stdout(&o);
     assert!(spec.contains("tool radial"), "stdout: {spec}");
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ctoolc-cli-{}-import", std::process::id()));

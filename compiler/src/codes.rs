@@ -110,6 +110,14 @@ ctool_grammar::diagnostic_codes! {
         CYCLE = "ctool::check::cycle";
     }
 
+    /// What ctool supports ([`crate::limits`]): sizes and magnitudes.
+    mod limits {
+        /// a size or value beyond what ctool supports (too many modules, robots, actions or recipe steps; a coordinate, time, speed, wafer supply, padding or reward weight out of range); the message gives the limit
+        TOO_LARGE = "ctool::limits::too-large";
+        /// `random_init_states` on a tool whose even recipe steps do not all have two modules
+        RANDOM_INIT_STATES = "ctool::limits::random-init-states";
+    }
+
     /// The deadlock analysis ([`crate::deadlock`]; docs/analysis.md, section 7).
     mod deadlock {
         /// a deadlock is reachable: no wafer can ever return to the load port
@@ -196,7 +204,7 @@ mod tests {
             assert!(seen.insert(c.code), "`{}` is defined twice", c.code);
             let family = c.code.strip_prefix("ctool::").and_then(|r| r.split_once("::")).map(|(f, _)| f);
             assert!(
-                matches!(family, Some("resolve" | "check" | "deadlock" | "import")),
+                matches!(family, Some("resolve" | "limits" | "check" | "deadlock" | "import")),
                 "`{}` is not a compiler code",
                 c.code
             );

@@ -56,6 +56,7 @@ pub mod cycles;
 pub mod deadlock;
 pub mod flow;
 pub mod import;
+pub mod limits;
 pub mod lower;
 pub mod model;
 pub mod resolve;
@@ -79,7 +80,12 @@ pub struct Checked {
 /// Parses and resolves a `.ctool` source text (the first pass only).
 pub fn check_source(src: &str) -> Result<Checked, Diagnostics> {
     let file = ctool_grammar::parse(src)?;
-    let (tool, warnings) = resolve::resolve(&file)?;
+    let (tool, mut warnings) = resolve::resolve(&file)?;
+    let limits = limits::check(&tool);
+    if limits.has_errors() {
+        warnings.extend(limits);
+        return Err(warnings);
+    }
     Ok(Checked { tool, warnings })
 }
 

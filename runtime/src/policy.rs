@@ -51,6 +51,15 @@ pub fn by_name(name: &str, program: &Program, seed: u64) -> Option<Box<dyn Polic
     }
 }
 
+/// Whether baseline `name` can schedule `program` (`paper-track` is written
+/// for the reference's track tools); `Err` says why not.
+pub fn fits(name: &str, program: &Program) -> Result<(), String> {
+    match name {
+        "paper-track" => PaperTrack::fits(program),
+        _ => Ok(()),
+    }
+}
+
 /// Uniform over the valid actions of the current robot.
 #[derive(Clone, Debug)]
 pub struct RandomPolicy {
@@ -307,6 +316,27 @@ impl PaperTrack {
             transfers.push(list);
         }
         PaperTrack { transfers, lookup, masked: 0 }
+    }
+
+    /// Whether the rule set fits the tool: it moves wafers in pairs, so every
+    /// robot with a transfer needs two arms, and every recipe transition must
+    /// be some robot's transfer. `Err` says what does not fit.
+    pub fn fits(p: &Program) -> Result<(), String> {
+        let rules = PaperTrack::new(p);
+        for (r, ts) in rules.transfers.iter().enumerate() {
+            if !ts.is_empty() && p.robots[r].arms < 2 {
+                return Err(format!(
+                    "it moves wafers in pairs, but robot `{}` has {} arm",
+                    p.robots[r].name, p.robots[r].arms
+                ));
+            }
+        }
+        for k in 1..p.recipe.len() as u32 {
+            if !rules.transfers.iter().flatten().any(|t| t.from_step == k) {
+                return Err(format!("no robot has a transfer from recipe step {k} to step {}", k + 1));
+            }
+        }
+        Ok(())
     }
 
     /// How many chosen actions were masked and replaced by a no-op.

@@ -37,13 +37,10 @@ pub struct Args {
     pub format: Format,
 }
 
-/// Baselines `eval` and `report` show beside a trained policy, for `program`
-/// (`paper-track` needs the track roles of three or more robots).
+/// Baselines `eval` shows beside a trained policy, for `program` (those that
+/// fit it: `paper-track` is written for the reference's track tools).
 pub fn comparison_baselines(program: &ctool_compiler::Program) -> Vec<&'static str> {
-    ["greedy", "lookahead", "paper-track"]
-        .into_iter()
-        .filter(|&n| n != "paper-track" || program.robots.len() >= 3)
-        .collect()
+    ["greedy", "lookahead", "paper-track"].into_iter().filter(|&n| policy::fits(n, program).is_ok()).collect()
 }
 
 /// `± 1.2`, aligned; `±  n/a` for one episode.

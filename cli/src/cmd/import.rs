@@ -28,8 +28,18 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
             if !imported.warnings.is_empty() {
                 eprint!("{}", render_all(&imported.warnings, &name, &src, ctx.style));
             }
+            // The text is written even when it does not pass `check`, so
+            // that it can be fixed (a missing deadlock pattern, say).
             write_output(a.output.as_deref(), &imported.text)?;
-            Ok(ExitCode::SUCCESS)
+            if imported.check_errors.is_empty() {
+                return Ok(ExitCode::SUCCESS);
+            }
+            eprint!("{}", render_all(&imported.check_errors, &name, &src, ctx.style));
+            let to = a.output.as_ref().map_or("stdout".to_string(), |o| format!("`{}`", o.display()));
+            eprintln!(
+                "{name}: the imported spec does not pass `ctoolc check`; it was written to {to} so that it can be fixed"
+            );
+            Err(CliError::Spec { name, count: imported.check_errors.error_count() })
         }
         Err(d) => {
             eprint!("{}", render_all(&d, &name, &src, ctx.style));

@@ -3,7 +3,7 @@
 
 use super::Ctx;
 use crate::error::{read_text, CliError};
-use crate::spec::Spec;
+use crate::spec::{Checks, Spec};
 use ctool_runtime::trace::{replay, Tolerance, Trace};
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -22,7 +22,9 @@ pub struct Args {
 
 /// Runs `replay`.
 pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
-    let spec = Spec::load(&a.spec, ctx.style)?;
+    // The reference's own configurations may deadlock; a replay reproduces
+    // them as they are.
+    let spec = Spec::load_with(&a.spec, ctx.style, Checks::NoDeadlock)?;
     let text = read_text(&a.trace)?;
     let trace = Trace::parse(&text)
         .map_err(|e| CliError::Input(format!("`{}` is not a reference trace: {e}", a.trace.display())))?;

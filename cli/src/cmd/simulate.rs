@@ -103,6 +103,9 @@ pub fn choose(name: &str, spec: &Spec, seed: u64) -> Result<Chosen, CliError> {
             names.join(", ")
         )));
     }
+    policy::fits(name, &program).map_err(|why| {
+        CliError::Usage(format!("`{name}` does not fit `{}`: {why}; use greedy or lookahead", program.tool))
+    })?;
     let n = name.to_string();
     let p = program.clone();
     Ok(Chosen {

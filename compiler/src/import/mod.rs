@@ -51,6 +51,11 @@ pub struct Imported {
     pub text: String,
     /// Warnings about the JSON (never errors); spans point into the JSON.
     pub warnings: Diagnostics,
+    /// Errors that `ctoolc check` finds in the generated text (the graph
+    /// checks and the deadlock analysis): the JSON describes a tool that
+    /// names and numbers alone do not make invalid, but that does not pass.
+    /// Spans point into the JSON. Empty when the result passes.
+    pub check_errors: Diagnostics,
 }
 
 /// Converts the reference JSON `src` into `.ctool` text. The tool is named
@@ -117,9 +122,11 @@ fn import_inner(src: &str, tool: &str, file: &str) -> Result<Imported, Diagnosti
         }
     };
     let fallback = spec.units_span.unwrap_or(spec.top_span);
+    let mut resolve_warnings = Vec::new();
     match resolve::resolve(&file_ast) {
         Ok((_, warnings)) => {
             for w in warnings {
+                resolve_warnings.push(w.clone());
                 diags.push(remap(w, &out.map, fallback));
             }
         }
@@ -130,8 +137,22 @@ fn import_inner(src: &str, tool: &str, file: &str) -> Result<Imported, Diagnosti
             return Err(diags);
         }
     }
+    // The rest of `check`: graph checks, limits, the deadlock analysis.
+    let mut check_errors = Diagnostics::new();
+    let checked = match crate::analyse_source(&out.text, &crate::deadlock::Options::default()) {
+        Ok(a) => a.compiled.warnings.into_iter().chain(a.analysis.diagnostics).collect::<Vec<_>>(),
+        Err(ds) => ds.into_iter().collect(),
+    };
+    for d in checked {
+        // Resolution warnings were reported above already.
+        if d.is_error() {
+            check_errors.push(remap(d, &out.map, fallback));
+        } else if !resolve_warnings.contains(&d) {
+            diags.push(remap(d, &out.map, fallback));
+        }
+    }
     let text = ctool_grammar::format(&file_ast, &out.text);
-    Ok(Imported { text, warnings: diags })
+    Ok(Imported { text, warnings: diags, check_errors })
 }
 
 /// Moves the labels of a diagnostic about the generated text onto the JSON.

@@ -1,0 +1,117 @@
+//! One validation path: every command that takes a spec accepts exactly
+//! what `ctoolc check` accepts. A spec with an error (a graph-check error or
+//! a reachable deadlock) is refused by all of them with the same
+//! diagnostic; a spec with only warnings runs, its warnings printed once.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
+
+fn ctoolc(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_ctoolc"))
+        .args(args)
+        .current_dir(ROOT)
+        .env_remove("NO_COLOR")
+        .output()
+        .expect("ctoolc runs")
+}
+
+fn scratch(name: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("ctoolc-validation-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// Every command that reads a spec, run on `spec`.
+fn every_command(spec: &str, dir: &Path) -> Vec<(&'static str, Output)> {
+    let run = dir.join("run");
+    let out = dir.join("program.json");
+    vec![
+        ("check", ctoolc(&["--color", "never", "check", spec])),
+        ("compile", ctoolc(&["--color", "never", "compile", spec, "-o", out.to_str().unwrap()])),
+        ("simulate", ctoolc(&["--color", "never", "simulate", spec, "--horizon", "20", "--episodes", "1"])),
+        ("bench", ctoolc(&["--color", "never", "bench", spec, "--steps", "1000"])),
+        (
+            "train",
+            ctoolc(&[
+                "--color",
+                "never",
+                "train",
+                spec,
+                "--out",
+                run.to_str().unwrap(),
+                "--steps",
+                "64",
+                "--envs",
+                "1",
+                "--eval-every",
+                "0",
+            ]),
+        ),
+    ]
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn a_spec_with_a_graph_error_is_refused_by_every_command() {
+    let dir = scratch("graph");
+    for (cmd, o) in every_command("tests/fixtures/fail/check-unserved-step.ctool", &dir) {
+        assert_eq!(o.status.code(), Some(1), "{cmd}: {}", stderr(&o));
+        assert!(stderr(&o).contains("ctool::check::unserved-step"), "{cmd}: {}", stderr(&o));
+    }
+    assert!(!dir.join("run").exists(), "train made a run folder for an invalid spec");
+}
+
+#[test]
+fn a_spec_that_can_deadlock_is_refused_by_every_command() {
+    let dir = scratch("deadlock");
+    for (cmd, o) in every_command("tests/fixtures/deadlock/single-arm-two-stages.ctool", &dir) {
+        assert_eq!(o.status.code(), Some(1), "{cmd}: {}", stderr(&o));
+        assert!(stderr(&o).contains("ctool::deadlock::reachable"), "{cmd}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn a_spec_with_only_warnings_runs_everywhere_with_each_warning_once() {
+    let dir = scratch("warn");
+    // The radial example with a module that no recipe step uses.
+    let src = std::fs::read_to_string(Path::new(ROOT).join("examples/radial.ctool")).unwrap();
+    let src = src.replacen("    module Chamber1.1", "    buffer Spare at (4000, 4000, 0)\n    module Chamber1.1", 1);
+    let spec = dir.join("radial-spare.ctool");
+    std::fs::write(&spec, src).unwrap();
+    for (cmd, o) in every_command(spec.to_str().unwrap(), &dir) {
+        assert_eq!(o.status.code(), Some(0), "{cmd}: {}", stderr(&o));
+        let warnings = stderr(&o).matches("ctool::check::unused-module").count();
+        assert_eq!(warnings, 1, "{cmd} printed the warning {warnings} times: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn paper_track_refuses_a_tool_it_was_not_written_for() {
+    let o = ctoolc(&["simulate", "examples/radial.ctool", "--policy", "paper-track", "--episodes", "1"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("`paper-track` does not fit `radial`"), "{}", stderr(&o));
+    let o =
+        ctoolc(&["simulate", "examples/track.ctool", "--policy", "paper-track", "--episodes", "1", "--horizon", "60"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+#[test]
+fn replay_reproduces_reference_configs_that_can_deadlock() {
+    // The reference's radial config lacks a deadlock pattern (docs/analysis.md);
+    // a replay reproduces the reference as it is.
+    let traces = Path::new(ROOT).join("tests/data/reference/traces");
+    let trace = std::fs::read_dir(&traces)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .find(|p| p.file_name().unwrap().to_string_lossy().starts_with("radial"))
+        .expect("a radial trace");
+    let o = ctoolc(&["replay", "tests/data/reference/radial.json", trace.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("identical"));
+}
