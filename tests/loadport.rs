@@ -52,7 +52,8 @@ fn program(src: &str) -> Arc<ctool_compiler::Program> {
     }
 }
 
-/// Robots with a pick or place in flight at the load port.
+/// Robots with a pick or place in flight at the load port (before a pick or
+/// place, the deciding robot is idle: this counts the others).
 fn in_flight_at_lp(env: &Env) -> usize {
     let lp = env.program().loadport;
     env.state().robots.iter().filter(|r| r.action.is_some_and(|a| a.command != Command::Move && a.target == lp)).count()
@@ -103,12 +104,15 @@ proptest! {
             prop_assert_eq!(ours.obs(), theirs.obs(), "observations differ at sub-step {}", step);
             prop_assert_eq!(ours.state().modules[p.loadport.index()].reserved_by, None);
             let a = if coin.next_u64().is_multiple_of(4) { random.act(&ours) } else { greedy.act(&ours) };
+            // A pick or place at the load port issued while another robot has
+            // one in flight there: what a reservation would have masked.
+            let act = p.action(a);
+            if act.command != Command::Move && act.target == Some(p.loadport) && in_flight_at_lp(&ours) >= 1 {
+                overlap += 1;
+            }
             let (r1, r2) = (ours.step(a), theirs.step(a));
             prop_assert!(!r1.invalid);
             prop_assert_eq!(r1.reward.to_bits(), r2.reward.to_bits());
-            if in_flight_at_lp(&ours) >= 2 {
-                overlap += 1;
-            }
             if r1.terminated || r1.truncated {
                 break;
             }
