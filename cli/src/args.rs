@@ -55,7 +55,14 @@ pub struct EpisodeArgs {
     /// Variation generator [default: seeded]
     #[arg(long, value_enum)]
     pub rng: Option<RngArg>,
+    /// Run even when an episode would take more than 100 million sub-steps.
+    #[arg(long)]
+    pub force: bool,
 }
+
+/// Sub-steps of one episode above which a run needs `--force`: about a
+/// minute or more of simulation (a tiny `--dt` by mistake runs for hours).
+pub const MAX_SUBSTEPS_WITHOUT_FORCE: u64 = 100_000_000;
 
 /// Where the default time step and horizon come from.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -141,6 +148,26 @@ impl EpisodeArgs {
             }
         );
         Ok(Resolved { protocol, header })
+    }
+
+    /// Refuses a protocol whose episodes would take more than
+    /// [`MAX_SUBSTEPS_WITHOUT_FORCE`] sub-steps each, unless `--force`.
+    pub fn check_cost(&self, protocol: &Protocol, program: &ctool_compiler::Program) -> Result<(), CliError> {
+        // Saturating: a dt of 1e-300 must not overflow the estimate.
+        let rounds = (protocol.horizon / protocol.dt.max(f64::MIN_POSITIVE)).ceil();
+        let per_episode = rounds * program.robots.len() as f64;
+        if protocol.dt > 0.0 && per_episode > MAX_SUBSTEPS_WITHOUT_FORCE as f64 && !self.force {
+            return Err(CliError::Usage(format!(
+                "an episode of {} s at dt {} s is {:.3e} sub-steps ({} robots); that is more than {:e}: \
+                 use a larger --dt, a shorter --horizon, or --force to run it anyway",
+                protocol.horizon,
+                protocol.dt,
+                per_episode,
+                program.robots.len(),
+                MAX_SUBSTEPS_WITHOUT_FORCE as f64
+            )));
+        }
+        Ok(())
     }
 }
 

@@ -58,7 +58,11 @@ fn class_names(tool: &Tool, a: &Analysis) -> String {
 pub fn summary_text(tool: &Tool, r: &Report) -> String {
     let a = &r.analysis;
     let mut o = String::new();
-    let verdict = if a.proved {
+    let random = tool.options.random_init_states > 0 && tool.start == ctool_compiler::model::StartState::Empty;
+    let verdict = if a.proved && random {
+        "proved free of deadlocks and stuck wafers from the empty start; random initial states are NOT covered"
+            .to_string()
+    } else if a.proved {
         "proved free of deadlocks and stuck wafers".to_string()
     } else if !a.deadlocks.is_empty() {
         "the tool can deadlock (see the error)".to_string()

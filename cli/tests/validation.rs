@@ -115,3 +115,41 @@ fn replay_reproduces_reference_configs_that_can_deadlock() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).starts_with("identical"));
 }
+
+#[test]
+fn honest_summaries_and_bounded_runs() {
+    // A tiny time step would run for hours: refused unless --force.
+    let o = ctoolc(&["simulate", "examples/radial.ctool", "--dt", "1e-9", "--horizon", "3600"]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--force"), "{}", stderr(&o));
+    // Negative numbers reach our own range check (not clap's `-- -1` tip).
+    let o = ctoolc(&["simulate", "examples/radial.ctool", "--dt", "-1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--dt must be a time step >= 0 s"), "{}", stderr(&o));
+    // No episode, no mean.
+    let o = ctoolc(&["simulate", "examples/radial.ctool", "--episodes", "0"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--episodes must be at least 1"), "{}", stderr(&o));
+    // One episode has no confidence interval.
+    let o = ctoolc(&["simulate", "examples/radial.ctool", "--episodes", "1", "--horizon", "300"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(out.contains("± n/a"), "{out}");
+    assert!(out.lines().next().unwrap().contains("dt 1 s (the spec's run block)"), "{out}");
+}
+
+#[test]
+fn a_dry_load_port_is_reported() {
+    let dir = scratch("dry");
+    let src = std::fs::read_to_string(Path::new(ROOT).join("examples/radial.ctool")).unwrap();
+    let spec = dir.join("radial-5.ctool");
+    std::fs::write(&spec, src.replace("wafers 1000", "wafers 5")).unwrap();
+    let o = ctoolc(&["simulate", spec.to_str().unwrap(), "--episodes", "2", "--horizon", "600"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(out.contains("wafer supply exhausted"), "{out}");
+    let o = ctoolc(&["simulate", spec.to_str().unwrap(), "--episodes", "1", "--format", "json"]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["episodes"][0]["supply_exhausted_at"].as_f64().is_some(), "{v}");
+    assert!(v["upeh_ci95"].is_null());
+}

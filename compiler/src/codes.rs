@@ -134,6 +134,8 @@ ctool_grammar::diagnostic_codes! {
         BLOCKING_PATTERN = "ctool::deadlock::blocking-pattern";
         /// warning: the analysis hit a limit or could not confirm a candidate; nothing is claimed
         NOT_PROVED = "ctool::deadlock::not-proved";
+        /// warning: the analysis covers the empty start only; `random_init_states` starts are not analysed
+        RANDOM_STARTS = "ctool::deadlock::random-starts-not-covered";
     }
 
     /// `ctoolc import` of the reference JSON ([`crate::import`]); spans point into the JSON.

@@ -182,6 +182,8 @@ pub struct Env {
     lp: usize,
     /// Each robot's no-op.
     noops: Vec<ActionId>,
+    /// Picks and places completed (to date the last handover).
+    handovers: u64,
     seed: u64,
     record: bool,
     events: Vec<Event>,
@@ -260,6 +262,7 @@ impl Env {
             carried,
             lp,
             noops,
+            handovers: 0,
             seed: 0,
             record: false,
             events: Vec::new(),
@@ -399,6 +402,8 @@ impl Env {
         s.after = 0;
         s.moving_dist = 0;
         s.substeps = 0;
+        s.last_handover = 0.0;
+        s.supply_exhausted_at = (self.p.wafers == 0).then_some(0.0);
         for m in &mut s.modules {
             *m = ModuleState::default();
         }
@@ -536,9 +541,16 @@ impl Env {
         self.s.current = RobotId::from_index((self.s.current.index() + 1) % n);
         let all = self.s.robots.iter().all(|r| r.selected);
         let frame = if all { self.frame_length() } else { 0.0 };
+        let handovers = self.handovers;
         self.advance(frame);
         self.s.time += frame;
         self.s.substeps += 1;
+        if self.handovers != handovers {
+            self.s.last_handover = self.s.time;
+            if self.s.before == 0 && self.s.supply_exhausted_at.is_none() {
+                self.s.supply_exhausted_at = Some(self.s.time);
+            }
+        }
 
         // Reward, in the reference's order of terms.
         let w = self.cfg.reward;
@@ -716,6 +728,9 @@ impl Env {
 
     /// A pick or place completes: the wafer changes hands.
     fn complete(&mut self, r: usize, run: Running) {
+        if run.command != Command::Move {
+            self.handovers = self.handovers.wrapping_add(1);
+        }
         let t = run.target.index();
         let mut wafer = 0;
         match run.command {
@@ -772,6 +787,25 @@ impl Env {
                 wafer,
             });
         }
+    }
+
+    /// True when the tool is frozen with wafers in it: every robot idle, no
+    /// module processing or pumping, and no pick or place valid for any
+    /// robot (whatever the turn): nothing can ever move again, a deadlock.
+    pub fn stuck(&self) -> bool {
+        let s = &self.s;
+        if self.tool_empty()
+            || s.robots.iter().any(|r| r.remaining > 0.0)
+            || s.modules.iter().any(|m| m.remaining > 0.0)
+        {
+            return false;
+        }
+        !self
+            .p
+            .actions
+            .iter()
+            .enumerate()
+            .any(|(a, act)| matches!(act.command, Command::Pick | Command::Place) && vm::eval(&self.p, s, a).is_ok())
     }
 
     /// Recomputes the mask of the current decision (benchmarks); returns the

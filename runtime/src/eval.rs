@@ -78,6 +78,13 @@ pub struct EpisodeStats {
     pub robot_busy: Vec<f64>,
     /// Actions the policy chose that were masked (taken as ignored).
     pub invalid_actions: u64,
+    /// When the episode ended frozen with wafers in the tool (no action
+    /// possible: a deadlock), the time of the last handover, s.
+    #[serde(default)]
+    pub deadlocked_at: Option<f64>,
+    /// When the load port ran out of unprocessed wafers, s.
+    #[serde(default)]
+    pub supply_exhausted_at: Option<f64>,
 }
 
 impl EpisodeStats {
@@ -96,6 +103,8 @@ impl EpisodeStats {
             module_busy: s.modules.iter().map(|m| m.busy_time / t).collect(),
             robot_busy: s.robots.iter().map(|r| r.busy_time / t).collect(),
             invalid_actions,
+            deadlocked_at: env.stuck().then_some(s.last_handover),
+            supply_exhausted_at: s.supply_exhausted_at,
         }
     }
 }

@@ -106,6 +106,13 @@ pub struct State {
     pub moving_dist: u64,
     /// Sub-steps since reset.
     pub substeps: u64,
+    /// Simulated time of the last pick or place that completed (a wafer
+    /// changed hands), s; 0 before the first.
+    #[serde(default)]
+    pub last_handover: f64,
+    /// When the load port handed out its last unprocessed wafer, s.
+    #[serde(default)]
+    pub supply_exhausted_at: Option<f64>,
 }
 
 impl State {
@@ -120,6 +127,8 @@ impl State {
             robots: p.robots.iter().map(|r| RobotState::at(r.position)).collect(),
             moving_dist: 0,
             substeps: 0,
+            last_handover: 0.0,
+            supply_exhausted_at: (p.wafers == 0).then_some(0.0),
         }
     }
 

@@ -112,3 +112,31 @@ fn random_policy_only_takes_valid_actions() {
     assert_eq!(st.invalid_actions, 0);
     assert_eq!(st.substeps, 2000);
 }
+
+/// An episode that ends frozen with wafers in the tool says when it froze,
+/// and one whose load port ran dry says when (`simulate` prints both).
+#[test]
+fn deadlocks_and_an_empty_supply_are_reported() {
+    let p = program("tests/fixtures/deadlock/single-arm-two-stages.ctool");
+    let mut cfg = EnvConfig::from_program(&p);
+    cfg.dt = 1.0;
+    cfg.horizon = 3000.0;
+    let mut env = Env::new(p.clone(), cfg.clone()).unwrap();
+    let mut dead = 0;
+    for seed in 0..8 {
+        let st = run_episode(&mut env, &mut RandomPolicy::new(seed), seed, |_| {});
+        if let Some(t) = st.deadlocked_at {
+            dead += 1;
+            assert!(env.stuck() && t <= st.time, "seed {seed}");
+            assert!(st.wafers < p.wafers);
+        }
+    }
+    assert!(dead > 0, "the random policy never deadlocked the single-arm tool");
+    // Greedy on radial never freezes; a supply of 5 wafers runs out early.
+    let src = std::fs::read_to_string(root("examples/radial.ctool")).unwrap().replace("wafers 1000", "wafers 5");
+    let p = Arc::new(ctool_compiler::compile_source(&src).unwrap().program);
+    let mut env = Env::new(p.clone(), EnvConfig::from_program(&p)).unwrap();
+    let st = run_episode(&mut env, &mut Greedy::new(&p), 0, |_| {});
+    assert_eq!(st.deadlocked_at, None);
+    assert!(st.supply_exhausted_at.is_some_and(|t| t > 0.0 && t < 200.0), "{:?}", st.supply_exhausted_at);
+}

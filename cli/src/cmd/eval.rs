@@ -2,7 +2,7 @@
 //! under one protocol; several runs of one program (training seeds) also
 //! give their mean and the 95% CI over the runs.
 
-use super::simulate::{run_protocol, Chosen};
+use super::simulate::{episode_notes, run_protocol, Chosen};
 use super::Ctx;
 use crate::args::{Defaults, EpisodeArgs, Format};
 use crate::error::CliError;
@@ -71,6 +71,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     let (dt, horizon) = loaded[0].1.eval_protocol();
     let resolved = a.episodes.resolve(Defaults::Run { dt, horizon })?;
     let protocol = resolved.protocol;
+    a.episodes.check_cost(&protocol, &program)?;
     let start = Instant::now();
     let mut rows: Vec<(String, Evaluation)> = Vec::new();
     for (k, (dir, l)) in loaded.iter().enumerate() {
@@ -122,6 +123,9 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
             let width = rows.iter().chain(&baselines).map(|(n, _)| n.chars().count()).max().unwrap_or(20).max(20);
             for (n, e) in &rows {
                 println!("  {n:<width$} {:6.1} {} UPEH", e.upeh_mean, pm(e.upeh_ci95));
+                for line in episode_notes(&e.episodes) {
+                    println!("  {:<width$}   note: {line}", "");
+                }
             }
             if let Some((n, v)) = &across {
                 let (m, ci) = mean_ci95(v);

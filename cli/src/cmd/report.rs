@@ -38,6 +38,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         Err(_) => spec.run,
     };
     let p = a.episodes.resolve(defaults)?.protocol;
+    a.episodes.check_cost(&p, &spec.program)?;
     let o = crate::report::ReportOptions {
         seeds: p.episodes,
         seed: p.first_seed,

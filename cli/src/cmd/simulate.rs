@@ -145,6 +145,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     let spec = Spec::load(&a.spec, ctx.style)?;
     let resolved = a.episodes.resolve(spec.run)?;
     let protocol = resolved.protocol;
+    a.episodes.check_cost(&protocol, &spec.program)?;
     let chosen = choose(&a.policy, &spec, protocol.first_seed)?;
     let start = Instant::now();
     let label = format!("{} {}", spec.program.tool, a.policy);
@@ -202,6 +203,32 @@ fn step_text(c: &ctool_compiler::Compiled, k: usize) -> String {
     }
 }
 
+/// What ended an episode early or starved it, one line per kind: deadlocks
+/// (frozen with wafers in the tool) and the wafer supply running out.
+pub fn episode_notes(episodes: &[EpisodeStats]) -> Vec<String> {
+    let mut out = Vec::new();
+    let dead: Vec<String> =
+        episodes.iter().filter_map(|e| e.deadlocked_at.map(|t| format!("seed {} at t = {t:.1} s", e.seed))).collect();
+    if !dead.is_empty() {
+        out.push(format!(
+            "deadlocked (no action possible since the last handover): {}; `ctoolc check` finds such states",
+            dead.join(", ")
+        ));
+    }
+    let dry: Vec<String> = episodes
+        .iter()
+        .filter(|e| e.supply_exhausted_at.is_some_and(|t| t < e.time))
+        .map(|e| format!("seed {} at t = {:.1} s", e.seed, e.supply_exhausted_at.unwrap_or(0.0)))
+        .collect();
+    if !dry.is_empty() {
+        out.push(format!(
+            "wafer supply exhausted (the load port had no unprocessed wafer left): {}; raise `wafers` on the load port",
+            dry.join(", ")
+        ));
+    }
+    out
+}
+
 /// `± 1.2` or `± n/a` (one episode has no confidence interval).
 pub fn ci_text(ci: Option<f64>) -> String {
     ci.map_or("± n/a".to_string(), |c| format!("± {c:.1}"))
@@ -225,6 +252,9 @@ fn report_text(r: &SimReport, spec: &Spec, header: &str) -> String {
         spec.compiled.ceiling.bottleneck.join(", "),
         100.0 * r.upeh_mean / r.ceiling
     );
+    for line in episode_notes(&r.episodes) {
+        let _ = writeln!(o, "  note        {line}");
+    }
     let _ = writeln!(o, "  moving      {:.0} mm per episode", r.moving_dist_mean);
     let _ = writeln!(o, "  utilisation (share of the episode busy)");
     let w = r.groups.iter().map(|g| g.0.len()).chain(r.robots.iter().map(|g| g.0.len())).max().unwrap_or(0);

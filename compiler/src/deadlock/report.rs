@@ -412,6 +412,19 @@ pub fn diagnostics(tool: &Tool, _p: &Program, s: &Setup, src: &str, a: &Analysis
             );
         }
     }
+    if tool.options.random_init_states > 0 && tool.start == crate::model::StartState::Empty {
+        diags.push(
+            Diagnostic::warning(
+                codes::deadlock::RANDOM_STARTS,
+                "the deadlock analysis covers the empty start only, not the random initial states",
+            )
+            .with_primary(tool.name_span, "random initial states not analysed")
+            .with_help(
+                "`options { random_init_states N }` starts episodes with wafers in the tool; a random start can \
+                 deadlock even when the empty start cannot (simulations report it)",
+            ),
+        );
+    }
     if let Some(why) = &a.undecided {
         diags.push(
             Diagnostic::warning(codes::deadlock::NOT_PROVED, "the deadlock analysis could not decide this tool")
