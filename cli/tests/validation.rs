@@ -153,3 +153,30 @@ fn a_dry_load_port_is_reported() {
     assert!(v["episodes"][0]["supply_exhausted_at"].as_f64().is_some(), "{v}");
     assert!(v["upeh_ci95"].is_null());
 }
+
+#[test]
+fn train_names_the_config_line_and_rounds_steps_up_out_loud() {
+    let dir = scratch("train-cfg");
+    let cfg = dir.join("bad.toml");
+    std::fs::write(&cfg, "n_envs = 2\nlr = -0.001\n").unwrap();
+    let run = dir.join("run");
+    let o =
+        ctoolc(&["train", "examples/radial.ctool", "--config", cfg.to_str().unwrap(), "--out", run.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("line 2 (`lr = -0.001`): lr must be a number > 0"), "{}", stderr(&o));
+    let o = ctoolc(&[
+        "train",
+        "examples/radial.ctool",
+        "--out",
+        run.to_str().unwrap(),
+        "--envs",
+        "1",
+        "--steps",
+        "100",
+        "--eval-every",
+        "0",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).contains("256 transitions instead of 100"), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("256 transitions"));
+}

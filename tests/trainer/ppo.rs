@@ -295,3 +295,42 @@ fn truncated_transitions_bootstrap_from_their_own_final_observation() {
     }
     assert!(seen >= 3, "too few truncated episodes to test ({seen})");
 }
+
+/// A policy file whose weights hold NaN is refused at load, even when its
+/// sidecar's hash was recomputed to match (a diverged run, a hand edit).
+#[test]
+fn nan_weights_are_refused_at_load() {
+    use sha2::Digest;
+    let p = tiny();
+    let dir = std::env::temp_dir().join(format!("ctool-nan-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    let stop = AtomicBool::new(false);
+    let cfg = TrainConfig { total_steps: 256, eval_every: 1, ..small_cfg() };
+    ctool_trainer::run::train(
+        ctool_trainer::run::RunSpec { program: &p, text: TINY, source: "tiny.ctool" },
+        &dir,
+        cfg,
+        false,
+        &stop,
+        |_| {},
+    )
+    .unwrap();
+    assert!(ctool_trainer::LoadedPolicy::load(&dir, &p).is_ok());
+    let weights = dir.join("best.safetensors");
+    let dev = candle_core::Device::Cpu;
+    let mut tensors = candle_core::safetensors::load(&weights, &dev).unwrap();
+    let (name, t) = tensors.iter().next().map(|(k, v)| (k.clone(), v.clone())).unwrap();
+    let mut v = t.flatten_all().unwrap().to_vec1::<f32>().unwrap();
+    v[0] = f32::NAN;
+    tensors.insert(name, candle_core::Tensor::from_vec(v, t.dims(), &dev).unwrap());
+    candle_core::safetensors::save(&tensors, &weights).unwrap();
+    let sha: String =
+        sha2::Sha256::digest(std::fs::read(&weights).unwrap()).iter().map(|b| format!("{b:02x}")).collect();
+    let side = dir.join("best.json");
+    let mut j: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&side).unwrap()).unwrap();
+    j["weights_sha256"] = serde_json::Value::String(sha);
+    std::fs::write(&side, serde_json::to_string(&j).unwrap()).unwrap();
+    let err = ctool_trainer::LoadedPolicy::load(&dir, &p).err().expect("NaN weights are refused").to_string();
+    assert!(err.contains("non-finite"), "{err}");
+    let _ = std::fs::remove_dir_all(&dir);
+}

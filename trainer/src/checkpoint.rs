@@ -199,6 +199,16 @@ pub fn load_net(
                 weights.display()
             )));
         }
+        // NaN or infinite weights (a diverged run, a corrupted file whose
+        // hash was recomputed) would evaluate to nonsense without a word.
+        let values = t.flatten_all()?.to_dtype(candle_core::DType::F32)?.to_vec1::<f32>()?;
+        if let Some(k) = values.iter().position(|v| !v.is_finite()) {
+            return Err(TrainError::Checkpoint(format!(
+                "`{}`: tensor `{name}` holds a non-finite value ({} at index {k}); the run diverged or the file is corrupted",
+                weights.display(),
+                values[k]
+            )));
+        }
         var.set(t)?;
     }
     Ok((net, tensors.into_iter().collect()))

@@ -190,31 +190,59 @@ impl TrainConfig {
 
     /// Checks the values.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        self.check().map_err(ConfigError::Value)
+        self.check().map_err(|(key, message)| ConfigError::Value { key, message })
     }
 
-    fn check(&self) -> Result<(), String> {
-        let pos =
-            |x: f64, what: &str| if x > 0.0 && x.is_finite() { Ok(()) } else { Err(format!("{what} must be > 0")) };
-        if self.n_envs == 0 || self.n_steps == 0 || self.batch_size == 0 || self.n_epochs == 0 {
-            return Err("n_envs, n_steps, batch_size and n_epochs must be >= 1".into());
+    fn check(&self) -> Result<(), (&'static str, String)> {
+        let pos = |x: f64, key: &'static str| {
+            if x > 0.0 && x.is_finite() {
+                Ok(())
+            } else {
+                Err((key, format!("{key} must be a number > 0, not {x}")))
+            }
+        };
+        for (key, v) in [
+            ("n_envs", self.n_envs),
+            ("n_steps", self.n_steps),
+            ("batch_size", self.batch_size),
+            ("n_epochs", self.n_epochs),
+        ] {
+            if v == 0 {
+                return Err((key, format!("{key} must be >= 1")));
+            }
         }
         pos(self.lr, "lr")?;
         if !matches!(self.lr_schedule.as_str(), "constant" | "linear") {
-            return Err(format!("lr_schedule must be `constant` or `linear`, not `{}`", self.lr_schedule));
+            return Err((
+                "lr_schedule",
+                format!("lr_schedule must be `constant` or `linear`, not `{}`", self.lr_schedule),
+            ));
         }
         pos(self.horizon, "horizon")?;
-        if !(0.0..=1.0).contains(&self.gamma) || !(0.0..=1.0).contains(&self.gae_lambda) {
-            return Err("gamma and gae_lambda must be in [0, 1]".into());
+        pos(self.eval_horizon, "eval_horizon")?;
+        for (key, v) in [("gamma", self.gamma), ("gae_lambda", self.gae_lambda)] {
+            if !(0.0..=1.0).contains(&v) {
+                return Err((key, format!("{key} must be in [0, 1], not {v}")));
+            }
         }
-        if self.dt < 0.0 || self.eval_dt < 0.0 {
-            return Err("dt must be >= 0".into());
+        for (key, v) in [("dt", self.dt), ("eval_dt", self.eval_dt)] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err((key, format!("{key} must be >= 0 s (0 = event-driven), not {v}")));
+            }
+        }
+        for (key, v) in [("clip", self.clip), ("max_grad_norm", self.max_grad_norm), ("adam_eps", self.adam_eps)] {
+            pos(v, key)?;
+        }
+        for (key, v) in [("ent_coef", self.ent_coef), ("vf_coef", self.vf_coef)] {
+            if !(v >= 0.0 && v.is_finite()) {
+                return Err((key, format!("{key} must be a number >= 0, not {v}")));
+            }
         }
         if ctool_runtime::ObsKind::parse(&self.obs).is_none() {
-            return Err(format!("obs must be `reference` or `time-left`, not `{}`", self.obs));
+            return Err(("obs", format!("obs must be `reference` or `time-left`, not `{}`", self.obs)));
         }
-        if self.hidden.is_empty() {
-            return Err("hidden needs at least one layer".into());
+        if self.hidden.is_empty() || self.hidden.contains(&0) {
+            return Err(("hidden", "hidden needs at least one layer, each of at least one unit".into()));
         }
         Ok(())
     }
@@ -226,9 +254,14 @@ pub enum ConfigError {
     /// Not valid TOML for a configuration (the message has the line and column).
     #[error("{0}")]
     Toml(String),
-    /// A value out of range (the message names the key).
-    #[error("{0}")]
-    Value(String),
+    /// A value out of range.
+    #[error("{message}")]
+    Value {
+        /// The key.
+        key: &'static str,
+        /// What is wrong, naming the key.
+        message: String,
+    },
 }
 
 /// The reward weights of a run: its override, or the program's.

@@ -26,6 +26,16 @@ pub enum TrainError {
     /// The checkpoint was trained on another program.
     #[error("{0}")]
     WrongProgram(Box<WrongProgram>),
+    /// The losses became NaN or infinite: the run diverged.
+    #[error(
+        "training diverged at update {update}: {what}; lower the learning rate (`lr`) or check the reward weights and the spec's magnitudes"
+    )]
+    Diverged {
+        /// The update (1-based) whose minibatch gave the non-finite loss.
+        update: u64,
+        /// The losses.
+        what: String,
+    },
     /// The environment refused the configuration.
     #[error(transparent)]
     Env(#[from] ctool_runtime::EnvError),

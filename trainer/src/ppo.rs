@@ -318,6 +318,13 @@ impl Trainer {
                 }
                 let (grads, st) =
                     grad::ppo_grads(&self.net, &mb.view(), clip, self.cfg.ent_coef as f32, self.cfg.vf_coef as f32)?;
+                if !(st.policy_loss.is_finite() && st.value_loss.is_finite()) {
+                    // Stop before the update writes NaN into the weights.
+                    return Err(TrainError::Diverged {
+                        update: self.updates + 1,
+                        what: format!("policy loss {}, value loss {}", st.policy_loss, st.value_loss),
+                    });
+                }
                 self.opt.step_flat(grads.into_iter().map(Some).collect(), Some(self.cfg.max_grad_norm))?;
                 pl += st.policy_loss;
                 vl += st.value_loss;

@@ -130,13 +130,33 @@ impl Overrides {
 
 static STOP: AtomicBool = AtomicBool::new(false);
 
+/// A configuration error; a value out of range names the file and the line
+/// that sets it (the key may come from a flag instead, then it says so).
+fn config_error(e: &ctool_trainer::config::ConfigError, file: Option<(&std::path::Path, &str)>) -> CliError {
+    use ctool_trainer::config::ConfigError;
+    let ConfigError::Value { key, message } = e else { return CliError::Usage(e.to_string()) };
+    let line = file.and_then(|(p, text)| {
+        text.lines()
+            .position(|l| l.trim_start().strip_prefix(key).is_some_and(|r| r.trim_start().starts_with('=')))
+            .map(|k| (p, k + 1, text.lines().nth(k).unwrap_or("").trim().to_string()))
+    });
+    match line {
+        Some((p, n, written)) => CliError::Usage(format!("`{}` line {n} (`{written}`): {message}", p.display())),
+        None => CliError::Usage(format!("{message} (set by a flag or the default)")),
+    }
+}
+
 /// Runs `train`.
 pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     let spec = Spec::load(&a.spec, ctx.style)?;
-    let mut cfg = match &a.config {
+    let config_text = match &a.config {
+        Some(p) => Some((p, read_text(p)?)),
+        None => None,
+    };
+    let mut cfg = match &config_text {
         None => TrainConfig::default(),
-        Some(p) => {
-            TrainConfig::from_toml(&read_text(p)?).map_err(|e| CliError::Usage(format!("`{}`: {e}", p.display())))?
+        Some((p, text)) => {
+            TrainConfig::from_toml(text).map_err(|e| CliError::Usage(format!("`{}`: {e}", p.display())))?
         }
     };
     if a.resume {
@@ -148,7 +168,15 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         }
     }
     a.ov.apply(&mut cfg)?;
-    cfg.validate().map_err(|e| CliError::Usage(e.to_string()))?;
+    cfg.validate().map_err(|e| config_error(&e, config_text.as_ref().map(|(p, t)| (p.as_path(), t.as_str()))))?;
+    let rollout = (cfg.n_envs * cfg.n_steps) as u64;
+    if !a.resume && cfg.total_steps % rollout != 0 {
+        let runs = cfg.total_steps.div_ceil(rollout) * rollout;
+        eprintln!(
+            "note: training runs whole rollouts of {} envs x {} decisions = {rollout} transitions: {} transitions instead of {}",
+            cfg.n_envs, cfg.n_steps, runs, cfg.total_steps
+        );
+    }
     if let Err(e) = ctrlc::set_handler(|| STOP.store(true, Ordering::SeqCst)) {
         eprintln!("warning: cannot catch Ctrl-C: {e}");
     }
@@ -159,7 +187,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     let pb = indicatif::ProgressBar::new(total);
     if tty {
         pb.set_style(
-            indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {pos}/{len} transitions, {per_sec}, ETA {eta}")
+            indicatif::ProgressStyle::with_template("{msg} [{bar:30}] {human_pos}/{human_len} transitions, ETA {eta}")
                 .expect("valid template")
                 .progress_chars("=> "),
         );
@@ -177,6 +205,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         |p| match p {
             Progress::Update(s) => {
                 pb.set_position(s.step.min(total));
+                pb.set_message(format!("{} {:.0} transitions/s", program.tool, s.steps_per_s));
                 if !tty && last_line.elapsed().as_secs_f64() > 10.0 {
                     last_line = std::time::Instant::now();
                     eprintln!(
