@@ -180,3 +180,77 @@ fn train_names_the_config_line_and_rounds_steps_up_out_loud() {
     assert!(stderr(&o).contains("256 transitions instead of 100"), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("256 transitions"));
 }
+
+#[test]
+fn gantt_refuses_what_it_cannot_draw_honestly() {
+    let dir = scratch("gantt");
+    let log = dir.join("run.jsonl");
+    let o = ctoolc(&[
+        "simulate",
+        "examples/radial.ctool",
+        "--episodes",
+        "1",
+        "--horizon",
+        "200",
+        "--log",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let l = log.to_str().unwrap();
+    let svg = dir.join("chart.svg");
+    let o = ctoolc(&["gantt", l, "-o", svg.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    for (args, code, needle) in [
+        (vec!["-o", "chart.pdf"], 2, "not `.pdf`"),
+        (vec!["--width", "0"], 2, "--width must be"),
+        (vec!["--from", "5000"], 2, "past the end of the log"),
+        (vec!["--from", "-5"], 2, "--from must be"),
+    ] {
+        let mut a = vec!["gantt", l];
+        a.extend(args);
+        let o = ctoolc(&a);
+        assert_eq!(o.status.code(), Some(code), "{a:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(needle), "{a:?}: {}", stderr(&o));
+    }
+    // Swap two event lines far apart: time goes back.
+    let text = std::fs::read_to_string(&log).unwrap();
+    let mut lines: Vec<&str> = text.lines().collect();
+    let n = lines.len();
+    lines.swap(2, n - 3);
+    let bad = dir.join("shuffled.jsonl");
+    std::fs::write(&bad, lines.join("\n")).unwrap();
+    let o = ctoolc(&["gantt", bad.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("out of order"), "{}", stderr(&o));
+}
+
+#[test]
+fn replay_reads_check_traces_and_says_what_differs_in_plain_words() {
+    let dir = scratch("replay");
+    let spec = "tests/fixtures/deadlock/single-arm-two-stages.ctool";
+    let trace = dir.join("dead.json");
+    let o = ctoolc(&["check", spec, "--trace", trace.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let o = ctoolc(&["replay", spec, trace.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("identical (3 actions"), "{:?}", o);
+    // The counterexample of another spec is refused with both names.
+    let o = ctoolc(&["replay", "examples/radial.ctool", trace.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("was written for another program"), "{}", stderr(&o));
+    // A reference trace against the wrong spec: plain values, no Rust syntax.
+    let traces = Path::new(ROOT).join("tests/data/reference/traces");
+    let track = traces.join("track_ref_dt1.jsonl");
+    let o = ctoolc(&["replay", "examples/radial.ctool", track.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1));
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert!(out.contains("action table") && !out.contains("Some(") && !out.contains("\\\""), "{out}");
+    // A truncated trace: the error names the last line of the file.
+    let text = std::fs::read_to_string(&track).unwrap();
+    let kept: Vec<&str> = text.lines().take(50).collect();
+    let cut = dir.join("cut.jsonl");
+    std::fs::write(&cut, kept.join("\n")).unwrap();
+    let o = ctoolc(&["replay", "tests/data/reference/track.json", cut.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("line 50: missing footer"), "{}", stderr(&o));
+}

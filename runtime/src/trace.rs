@@ -228,8 +228,20 @@ impl Default for Tolerance {
     }
 }
 
-fn mm(step: Option<u64>, what: impl Into<String>, e: impl std::fmt::Debug, a: impl std::fmt::Debug) -> Mismatch {
-    Mismatch { step, what: what.into(), expected: format!("{e:?}"), actual: format!("{a:?}") }
+/// A value as a mismatch shows it: `IDX:no_op:0:`, `12.5`, `none`.
+fn show<T: std::fmt::Display>(x: Option<T>) -> String {
+    x.map_or("none (missing)".to_string(), |v| {
+        let s = v.to_string();
+        if s.is_empty() {
+            "\"\"".to_string()
+        } else {
+            s
+        }
+    })
+}
+
+fn mm(step: Option<u64>, what: impl Into<String>, e: impl std::fmt::Display, a: impl std::fmt::Display) -> Mismatch {
+    Mismatch { step, what: what.into(), expected: show(Some(e)), actual: show(Some(a)) }
 }
 
 /// Replays `trace` on `program`; `Ok(sub-steps)` when every value matches.
@@ -246,12 +258,17 @@ pub fn replay(program: Arc<Program>, trace: &Trace, tol: Tolerance) -> Result<u6
     if ours != trace.actions {
         let i =
             ours.iter().zip(&trace.actions).position(|(a, b)| a != b).unwrap_or(ours.len().min(trace.actions.len()));
-        return Err(mm(
-            None,
-            format!("action table (first difference at action {i})"),
-            trace.actions.get(i),
-            ours.get(i),
-        ));
+        return Err(Mismatch {
+            step: None,
+            what: format!(
+                "action table (first difference at action {i}; the trace has {} actions, the spec {}): the spec \
+                 is not the one the trace was recorded on",
+                trace.actions.len(),
+                ours.len()
+            ),
+            expected: show(trace.actions.get(i)),
+            actual: show(ours.get(i)),
+        });
     }
     let cfg = trace.env_config(&program);
     let mut env = Env::new(program, cfg).map_err(|e| mm(None, "environment", "", e.to_string()))?;
@@ -327,5 +344,10 @@ fn obs_mismatch(env: &Env, step: Option<u64>, k: usize, expected: &[f64]) -> Mis
     } else {
         format!("length {}", env.obs().len())
     };
-    mm(step, format!("observation[{k}] ({name})"), expected.get(k), env.obs().get(k))
+    Mismatch {
+        step,
+        what: format!("observation[{k}] ({name})"),
+        expected: show(expected.get(k)),
+        actual: show(env.obs().get(k)),
+    }
 }

@@ -33,6 +33,21 @@ pub struct Args {
 
 /// Runs `gantt`.
 pub fn run(a: Args, _ctx: &Ctx) -> Result<ExitCode, CliError> {
+    if let Some(out) = &a.output {
+        let ext = out.extension().and_then(|e| e.to_str()).unwrap_or("");
+        if !matches!(ext, "svg" | "html") {
+            return Err(CliError::Usage(format!(
+                "`{}`: the chart is written as `.svg` or `.html`, not `.{ext}`",
+                out.display()
+            )));
+        }
+    }
+    if !(a.width.is_finite() && (200.0..=100_000.0).contains(&a.width)) {
+        return Err(CliError::Usage(format!("--width must be 200 to 100000 pixels, not {}", a.width)));
+    }
+    if !(a.from.is_finite() && a.from >= 0.0) {
+        return Err(CliError::Usage(format!("--from must be a time >= 0 s, not {}", a.from)));
+    }
     let o = chart::RenderOptions { from: a.from, to: a.to, width: a.width, ..Default::default() };
     let text = read_text(&a.log)?;
     let log = ctool_runtime::log::parse(&text)
@@ -41,6 +56,13 @@ pub fn run(a: Args, _ctx: &Ctx) -> Result<ExitCode, CliError> {
         if to <= o.from {
             return Err(CliError::Usage(format!("--to ({to} s) must be after --from ({} s)", o.from)));
         }
+    }
+    let end = log.footer.as_ref().map(|f| f.time).or_else(|| log.events.last().map(|e| e.t)).unwrap_or(0.0);
+    if o.from >= end && end > 0.0 {
+        return Err(CliError::Usage(format!(
+            "--from {} s is past the end of the log (t = {end} s); choose a window inside it",
+            o.from
+        )));
     }
     let chart = chart::build(&log);
     let out = a.output.as_deref();

@@ -91,6 +91,21 @@ pub enum LogErrorKind {
     /// A line is not a JSON object.
     #[error("not JSON: {0}")]
     Json(String),
+    /// An event earlier than the one before it (logs are written in time order).
+    #[error("out of order: t = {t} s (sub-step {i}) after t = {prev_t} s (sub-step {prev_i})")]
+    OutOfOrder {
+        /// This event's time.
+        t: f64,
+        /// Its sub-step.
+        i: u64,
+        /// The previous event's time.
+        prev_t: f64,
+        /// Its sub-step.
+        prev_i: u64,
+    },
+    /// A time that is not a finite number >= 0.
+    #[error("bad time t = {0}")]
+    BadTime(f64),
     /// A line is neither the footer nor has an `ev`.
     #[error("an event without `ev`")]
     NoEvent,
@@ -208,6 +223,15 @@ pub fn parse(text: &str) -> Result<Log, LogError> {
             }
             EventRecord::Done { wafer } => EventKind::Done { wafer },
         };
+        if !(e.t.is_finite() && e.t >= 0.0) {
+            return Err(err(LogErrorKind::BadTime(e.t)));
+        }
+        if let Some(prev) = events.last() {
+            let prev: &Event = prev;
+            if e.t < prev.t || e.i < prev.i {
+                return Err(err(LogErrorKind::OutOfOrder { t: e.t, i: e.i, prev_t: prev.t, prev_i: prev.i }));
+            }
+        }
         events.push(Event { t: e.t, i: e.i, kind });
     }
     Ok(Log { header, events, footer })
