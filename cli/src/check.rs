@@ -230,8 +230,14 @@ pub struct JsonReport {
     pub ceiling: Option<Ceiling>,
     /// Program hash when valid.
     pub program_hash: Option<String>,
-    /// Errors and warnings.
+    /// Errors and warnings: the first [`render::MAX_SHOWN`].
     pub diagnostics: Vec<JsonDiagnostic>,
+    /// Errors in all.
+    pub error_count: usize,
+    /// Warnings and advice in all.
+    pub warning_count: usize,
+    /// Diagnostics left out of `diagnostics` (beyond the first ones).
+    pub omitted: usize,
 }
 
 /// Builds the JSON report.
@@ -242,7 +248,13 @@ pub fn json_report(file_name: &str, src: &str, out: &Outcome) -> JsonReport {
         summary: out.tool.as_ref().map(|t| summary(t, src)),
         ceiling: out.compiled.as_ref().map(|c| c.ceiling.clone()),
         program_hash: out.compiled.as_ref().map(|c| c.program.hash.clone()),
-        diagnostics: out.diagnostics.iter().map(|d| JsonDiagnostic::new(d, src)).collect(),
+        diagnostics: {
+            let index = ctool_grammar::ast::LineIndex::new(src);
+            out.diagnostics.iter().take(render::MAX_SHOWN).map(|d| JsonDiagnostic::with_index(d, src, &index)).collect()
+        },
+        error_count: out.diagnostics.error_count(),
+        warning_count: out.diagnostics.len() - out.diagnostics.error_count(),
+        omitted: out.diagnostics.len().saturating_sub(render::MAX_SHOWN),
     }
 }
 

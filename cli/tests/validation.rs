@@ -254,3 +254,45 @@ fn replay_reads_check_traces_and_says_what_differs_in_plain_words() {
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert!(stderr(&o).contains("line 50: missing footer"), "{}", stderr(&o));
 }
+
+/// A spec of `n` unused buffers added to the radial example.
+fn radial_plus(n: usize, line: impl Fn(usize) -> String) -> String {
+    let src = std::fs::read_to_string(Path::new(ROOT).join("examples/radial.ctool")).unwrap();
+    let i = src.find("    robot ATM").unwrap();
+    let extra: String = (0..n).map(line).collect();
+    format!("{}{extra}{}", &src[..i], &src[i..])
+}
+
+#[test]
+fn large_inputs_check_fast_with_bounded_output() {
+    let dir = scratch("large");
+    let cases = [
+        ("unused", radial_plus(20_000, |k| format!("    buffer Unused{k} at ({}, {}, 0)\n", k % 1000, k / 1000)), 0),
+        ("duplicates", radial_plus(20_000, |_| "    buffer Dup at (0, 0, 0)\n".to_string()), 1),
+        (
+            "long-name",
+            std::fs::read_to_string(Path::new(ROOT).join("examples/radial.ctool"))
+                .unwrap()
+                .replace("recipe LoadPort ->", &format!("recipe {} -> LoadPort ->", "N".repeat(5_000_000))),
+            1,
+        ),
+        ("too-many", radial_plus(70_000, |k| format!("    buffer U{k} at (0, 0, 0)\n")), 1),
+    ];
+    for (name, src, code) in cases {
+        let path = dir.join(format!("{name}.ctool"));
+        std::fs::write(&path, &src).unwrap();
+        let t0 = std::time::Instant::now();
+        let o = ctoolc(&["--color", "never", "check", path.to_str().unwrap()]);
+        let secs = t0.elapsed().as_secs_f64();
+        assert_eq!(o.status.code(), Some(code), "{name}: {}", &stderr(&o)[..stderr(&o).len().min(2000)]);
+        assert!(secs < 10.0, "{name}: check took {secs:.1} s");
+        assert!(o.stderr.len() < 200_000, "{name}: {} bytes of diagnostics", o.stderr.len());
+        if name != "long-name" && name != "too-many" {
+            assert!(stderr(&o).contains("more diagnostics not shown"), "{name}");
+        }
+        let o = ctoolc(&["check", "--format", "json", path.to_str().unwrap()]);
+        assert!(o.stdout.len() < 400_000, "{name}: {} bytes of JSON", o.stdout.len());
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert!(v["diagnostics"].as_array().unwrap().len() <= 50, "{name}");
+    }
+}

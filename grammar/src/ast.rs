@@ -32,12 +32,53 @@ impl Span {
 }
 
 /// 1-based line and column (in characters) of a byte offset in `src`.
+///
+/// One scan of the text; for many lookups use a [`LineIndex`].
 pub fn line_col(src: &str, offset: usize) -> (usize, usize) {
     let offset = offset.min(src.len());
     let before = &src[..offset];
     let line = before.matches('\n').count() + 1;
     let col = before.rsplit('\n').next().map_or(0, |l| l.chars().count()) + 1;
     (line, col)
+}
+
+/// Line starts of a text, for many [`line_col`] lookups in O(log n) each
+/// (a scan per lookup is quadratic on large files).
+#[derive(Clone, Debug, Default, PartialEq, Eq)]
+pub struct LineIndex {
+    starts: Vec<usize>,
+}
+
+impl LineIndex {
+    /// Indexes `src`: a line starts at 0 and after every `\n`.
+    pub fn new(src: &str) -> LineIndex {
+        let mut starts = vec![0];
+        starts.extend(src.bytes().enumerate().filter(|&(_, b)| b == b'\n').map(|(i, _)| i + 1));
+        LineIndex { starts }
+    }
+
+    /// 0-based line of byte `offset`.
+    pub fn line(&self, offset: usize) -> usize {
+        self.starts.partition_point(|&s| s <= offset).saturating_sub(1)
+    }
+
+    /// Byte offset where 0-based line `line` starts (the text's length past the end).
+    pub fn line_start(&self, line: usize, src: &str) -> usize {
+        self.starts.get(line).copied().unwrap_or(src.len())
+    }
+
+    /// Number of lines (at least 1).
+    pub fn lines(&self) -> usize {
+        self.starts.len()
+    }
+
+    /// 1-based line and column (in characters) of `offset`, as [`line_col`].
+    pub fn line_col(&self, src: &str, offset: usize) -> (usize, usize) {
+        let offset = offset.min(src.len());
+        let line = self.line(offset);
+        let start = self.starts[line];
+        (line + 1, src.get(start..offset).map_or(0, |l| l.chars().count()) + 1)
+    }
 }
 
 /// A name as written (`Chamber1.1`), or a wildcard pattern (`Chamber*`), or an
