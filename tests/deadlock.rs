@@ -64,7 +64,12 @@ fn check(name: &str, src: &str) -> Checked {
     let mut out = ctoolc::check::check_source(src);
     assert!(out.ok(), "{name}: does not compile: {:#?}", out.diagnostics);
     let before = out.diagnostics.len();
-    let args = ctoolc::deadlock::Args { skip: false, suggest: true };
+    // No time budget: the snapshots must not depend on the machine's speed.
+    let args = ctoolc::deadlock::Args {
+        skip: false,
+        suggest: true,
+        budget: Some(ctool_compiler::deadlock::budget::Budget::UNLIMITED),
+    };
     let report = ctoolc::deadlock::run(&mut out, src, &args).expect("the analysis runs");
     let tool = out.tool.as_ref().unwrap();
     let diags = ctool_compiler::Diagnostics(out.diagnostics.0[before..].to_vec());

@@ -15,6 +15,8 @@ pub struct Args {
     pub skip: bool,
     /// `--suggest`: propose patterns.
     pub suggest: bool,
+    /// `--budget` / `--memory` (the default budget when `None`).
+    pub budget: Option<deadlock::budget::Budget>,
 }
 
 /// The analysis of one file.
@@ -41,10 +43,16 @@ pub fn run(out: &mut Outcome, src: &str, args: &Args) -> Option<Report> {
         return None;
     }
     let c = out.compiled.as_ref()?;
-    let opts = Options::default();
+    let mut opts = Options::default();
+    if let Some(b) = args.budget {
+        opts.budget = b;
+    }
     let analysis = deadlock::analyse(&c.tool, &c.program, src, &opts);
     out.diagnostics.extend(analysis.diagnostics.clone());
-    let suggestion = (args.suggest && !analysis.proved).then(|| deadlock::suggest(&c.tool, &c.program, src, &opts));
+    let suggestion = (args.suggest && !analysis.proved).then(|| {
+        let label = format!("suggest: searching for patterns (budget {:.0} s)", opts.budget.time.as_secs_f64());
+        crate::cmd::with_progress(None, &label, |_| deadlock::suggest(&c.tool, &c.program, src, &opts))
+    });
     let trace = analysis.counterexamples().next().map(|cex| Trace::new(&c.tool, &c.program, src, cex));
     Some(Report { analysis, suggestion, trace })
 }
@@ -119,6 +127,14 @@ pub fn suggestion_text(s: &Suggestion) -> String {
     let mut o = String::new();
     if s.already_proved {
         let _ = writeln!(o, "  suggest: nothing to add; the tool is already proved");
+        return o;
+    }
+    let stopped = s.why_none.as_deref().is_some_and(|w| w.contains("within budget"));
+    if s.patterns.is_empty() && stopped {
+        let _ = writeln!(o, "  suggest: stopped by its budget before finding patterns that make the tool proved");
+        if let Some(why) = &s.why_none {
+            let _ = writeln!(o, "    {why}");
+        }
         return o;
     }
     if s.patterns.is_empty() {

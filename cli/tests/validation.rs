@@ -296,3 +296,36 @@ fn large_inputs_check_fast_with_bounded_output() {
         assert!(v["diagnostics"].as_array().unwrap().len() <= 50, "{name}");
     }
 }
+
+#[test]
+fn the_deadlock_analysis_keeps_to_its_budget() {
+    // Sixteen robots that share every module: a state space far beyond a
+    // second of search.
+    let dir = scratch("budget");
+    let mods: String =
+        (0..16).map(|k| format!("    module PM{k} at ({}, 0, 0) process 30 s\n", 1000 + 100 * k)).collect();
+    let robots: String = (0..16)
+        .map(|r| {
+            format!(
+                "    robot R{r} arms 2 speed 1000 mm/s at (500, {}, 0) {{\n        pick arm 1, 2 from LP, PM*\n        place arm 1, 2 into LP, PM*\n    }}\n",
+                100 * r
+            )
+        })
+        .collect();
+    let pats: String =
+        (0..16).map(|r| format!("    deadlock {{ holding R{r}.1, R{r}.2 full PM* step 1 }}\n")).collect();
+    let spec = dir.join("many.ctool");
+    std::fs::write(&spec, format!("tool many {{\n    handling 1 s\n    loadport LP at (0, 0, 0)\n{mods}{robots}    recipe LP -> PM* -> LP\n{pats}}}\n")).unwrap();
+    for args in [vec!["check", "--budget", "1"], vec!["check", "--suggest", "--budget", "1"]] {
+        let t0 = std::time::Instant::now();
+        let mut a = args.clone();
+        a.push(spec.to_str().unwrap());
+        let o = ctoolc(&a);
+        let secs = t0.elapsed().as_secs_f64();
+        assert!(secs < 2.5, "{args:?} took {secs:.1} s");
+        let all = format!("{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
+        assert!(all.contains("within budget"), "{args:?}: {all}");
+    }
+    let o = ctoolc(&["check", "--budget", "0", spec.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+}

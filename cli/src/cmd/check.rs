@@ -31,6 +31,13 @@ pub struct Args {
     /// list (JSON, docs/analysis.md section 6); one spec only.
     #[arg(long, value_name = "FILE", conflicts_with = "no_deadlock")]
     pub trace: Option<PathBuf>,
+    /// Wall time of the deadlock analysis (and of `--suggest`), s; it ends
+    /// "not proved within budget" when spent.
+    #[arg(long, value_name = "SECONDS", default_value_t = 10.0)]
+    pub budget: f64,
+    /// Memory of the deadlock analysis, MiB.
+    #[arg(long, value_name = "MIB", default_value_t = 1024)]
+    pub memory: u64,
 }
 
 /// Runs `check`.
@@ -38,7 +45,17 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     if a.trace.is_some() && a.files.len() != 1 {
         return Err(CliError::Usage("--trace takes exactly one spec".into()));
     }
-    let dl_args = crate::deadlock::Args { skip: a.no_deadlock, suggest: a.suggest };
+    if !(a.budget.is_finite() && a.budget > 0.0 && a.budget <= 1.0e6) {
+        return Err(CliError::Usage(format!("--budget must be a number of seconds in (0, 1e6], not {}", a.budget)));
+    }
+    if a.memory == 0 || a.memory > (1 << 24) {
+        return Err(CliError::Usage(format!("--memory must be 1 to 16777216 MiB, not {}", a.memory)));
+    }
+    let budget = ctool_compiler::deadlock::budget::Budget {
+        time: std::time::Duration::from_secs_f64(a.budget),
+        memory: (a.memory as usize).saturating_mul(1 << 20),
+    };
+    let dl_args = crate::deadlock::Args { skip: a.no_deadlock, suggest: a.suggest, budget: Some(budget) };
     let mut code = exit::OK;
     let mut reports = Vec::new();
     for path in &a.files {

@@ -163,6 +163,12 @@ pub fn explore_local(p: &Program, s: &Setup, r: usize, n_patterns: usize, limit:
     let mut terminal = Vec::new();
     let mut forbids = vec![0usize; n_patterns];
     while next < states.len() {
+        if next.is_multiple_of(256)
+            && super::budget::over(super::budget::bytes(states.len(), s.len(), 0), "local model")
+        {
+            truncated = true;
+            break;
+        }
         let st = states.get_index(next).expect("state").clone();
         if m.stuck(&st, r) {
             if m.terminal(&st, r) {
@@ -438,7 +444,14 @@ pub fn directed_search(
     let mut succ = Vec::new();
     let bad =
         |s: &[u8]| m.wafers(s) > 0 && (0..m.s.n_rob).all(|r| if terminal { m.terminal(s, r) } else { m.stuck(s, r) });
+    let mut pops = 0u64;
     while let Some(Reverse((_, depth, i))) = heap.pop() {
+        pops += 1;
+        if pops.is_multiple_of(256)
+            && super::budget::over(super::budget::bytes(states.len(), init.len(), heap.len()), "directed search")
+        {
+            return (None, states.len());
+        }
         let s = states.get_index(i).expect("state").clone();
         if bad(&s) {
             let mut path = Vec::new();
@@ -485,7 +498,14 @@ pub fn progress_search(m: &Model<'_>, limit: usize) -> (Option<bool>, usize) {
     let mut heap = BinaryHeap::new();
     heap.push(Reverse((h(&init), 0u32, 0usize)));
     let mut succ = Vec::new();
+    let mut pops = 0u64;
     while let Some(Reverse((_, depth, i))) = heap.pop() {
+        pops += 1;
+        if pops.is_multiple_of(256)
+            && super::budget::over(super::budget::bytes(states.len(), init.len(), heap.len()), "progress search")
+        {
+            return (None, states.len());
+        }
         let s = states.get_index(i).expect("state").clone();
         m.successors(&s, &mut succ);
         if succ.iter().any(|x| x.returned) {

@@ -38,6 +38,7 @@ impl Graph {
     pub fn explore(m: &Model<'_>, init: Box<[u8]>, limit: usize) -> Graph {
         let mut states = IndexSet::new();
         let mut graph = DiGraph::new();
+        let init_len = init.len();
         states.insert(init);
         graph.add_node(());
         let mut parent = vec![None];
@@ -46,6 +47,15 @@ impl Graph {
         let mut next = 0usize;
         let mut succ: Vec<Succ> = Vec::new();
         while next < states.len() {
+            if next.is_multiple_of(256)
+                && super::budget::over(
+                    super::budget::bytes(states.len(), init_len, graph.edge_count()),
+                    "explicit search",
+                )
+            {
+                truncated = true;
+                break;
+            }
             let s = states.get_index(next).expect("state").clone();
             m.successors(&s, &mut succ);
             for x in succ.drain(..) {
@@ -174,7 +184,16 @@ pub fn stuck_wafers(m: &Model<'_>, g: &Graph, live: &[bool], limit: usize) -> Op
     let mut good = vec![false; states.len()];
     let mut next = 0;
     let mut succ = Vec::new();
+    let len = g.states.first().map_or(0, |s| s.len());
     while next < states.len() {
+        if next.is_multiple_of(256)
+            && super::budget::over(
+                super::budget::bytes(states.len(), len, rev.iter().map(Vec::len).sum::<usize>() / 8),
+                "stuck-wafer check",
+            )
+        {
+            return None;
+        }
         let s = states.get_index(next).expect("state").clone();
         m.successors(&s, &mut succ);
         for x in succ.drain(..) {

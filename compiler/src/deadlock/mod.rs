@@ -15,6 +15,7 @@
 //!   tool can always be drained (hence deadlock-free), with a directed
 //!   global search to confirm what it finds.
 
+pub mod budget;
 pub mod decompose;
 pub mod explicit;
 pub mod model;
@@ -48,6 +49,8 @@ pub struct Options {
     /// Use the decomposition even where the explicit search would do (for
     /// cross-checking the two engines).
     pub force_decomposition: bool,
+    /// Wall time and memory of the whole analysis (or `--suggest`).
+    pub budget: budget::Budget,
 }
 
 impl Default for Options {
@@ -58,6 +61,7 @@ impl Default for Options {
             livelock_limit: 2_000_000,
             pattern_checks: true,
             force_decomposition: false,
+            budget: budget::Budget::default(),
         }
     }
 }
@@ -431,6 +435,7 @@ fn run_explicit(m: &Model<'_>, limit: usize) -> Option<ExplicitRun> {
 /// Analyses a compiled tool. `tool` and `src` give names and spans for the
 /// diagnostics.
 pub fn analyse(tool: &Tool, p: &Program, src: &str, opts: &Options) -> Analysis {
+    let _budget = budget::start(opts.budget);
     let setup = Setup::new(tool, p);
     let mut a = Analysis {
         method: Method::Explicit { states: 0, atomic_states: 0 },
@@ -446,8 +451,19 @@ pub fn analyse(tool: &Tool, p: &Program, src: &str, opts: &Options) -> Analysis 
     };
     let explicit_ok = !opts.force_decomposition && estimate(p, &setup) <= opts.explicit_limit as u128;
     let done = explicit_ok && analyse_explicit(tool, p, &setup, opts, &mut a);
-    if !done {
+    if !done && budget::reason().is_none() {
         decompose::analyse(tool, p, &setup, opts, &mut a);
+    }
+    if let Some(why) = budget::reason().filter(|_| !a.proved) {
+        // A budget that ran out decides nothing that was not decided
+        // before it did (a counterexample found stays found).
+        if a.deadlocks.is_empty() && a.livelocks.is_empty() {
+            a.no_progress = false;
+        }
+        a.undecided = Some(format!(
+            "not proved within budget: {why} (raise it with `--budget SECONDS` or `--memory MIB`, or check with \
+             `--no-deadlock`; a smaller tool or more deadlock patterns also shrink the search)"
+        ));
     }
     a.diagnostics = report::diagnostics(tool, p, &setup, src, &a);
     a
@@ -518,7 +534,12 @@ fn analyse_explicit(tool: &Tool, p: &Program, setup: &Setup, opts: &Options, a: 
             opts.livelock_limit
         ));
     }
-    a.proved = a.deadlocks.is_empty() && a.livelocks.is_empty() && !a.no_progress && livelock_checked;
+    // A proof needs the searches to have run to their end within the budget.
+    a.proved = a.deadlocks.is_empty()
+        && a.livelocks.is_empty()
+        && !a.no_progress
+        && livelock_checked
+        && budget::reason().is_none();
     if opts.pattern_checks && !tool.deadlocks.is_empty() {
         for (pi, (count, _)) in explicit::pattern_use(&two, &run.graph, tool.deadlocks.len()).into_iter().enumerate() {
             a.patterns[pi].forbids = count;
@@ -526,7 +547,12 @@ fn analyse_explicit(tool: &Tool, p: &Program, setup: &Setup, opts: &Options, a: 
         // Blocking patterns: only where something is wrong.
         if !run.dead.is_empty() || a.no_progress {
             let dead_keys: BTreeSet<&[u8]> = run.dead.iter().map(|&i| run.graph.state(i)).collect();
-            for pi in 0..tool.deadlocks.len() {
+            for (pi, twin) in twins(tool).into_iter().enumerate() {
+                // A pattern with an identical twin never blocks or kills
+                // alone (the twin forbids the same picks): no search needed.
+                if twin {
+                    continue;
+                }
                 let mut m = Model::global(p, setup, true);
                 m.disabled.insert(pi as u32);
                 let Some(r2) = run_explicit(&m, opts.explicit_limit) else { continue };
@@ -542,6 +568,25 @@ fn analyse_explicit(tool: &Tool, p: &Program, setup: &Setup, opts: &Options, a: 
         }
     }
     true
+}
+
+/// Per declared pattern: another pattern forbids exactly the same picks
+/// (same arms held, modules full and steps, whatever the order or label).
+fn twins(tool: &Tool) -> Vec<bool> {
+    let key = |d: &crate::model::DeadlockPattern| {
+        let mut holding: Vec<(usize, u32)> = d.holding.iter().map(|h| (h.robot, h.arm)).collect();
+        let mut full: Vec<usize> = d.full.iter().map(|f| f.module).collect();
+        let mut steps = d.steps.clone();
+        holding.sort_unstable();
+        holding.dedup();
+        full.sort_unstable();
+        full.dedup();
+        steps.sort_unstable();
+        steps.dedup();
+        (holding, full, steps)
+    };
+    let keys: Vec<_> = tool.deadlocks.iter().map(key).collect();
+    (0..keys.len()).map(|i| keys.iter().enumerate().any(|(j, k)| j != i && *k == keys[i])).collect()
 }
 
 /// The name of an action for people: `VTM pick arm 2 Chamber1.1`.

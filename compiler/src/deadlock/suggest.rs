@@ -287,6 +287,10 @@ fn evaluate(
     keep_keys: bool,
     cache: &mut Cache,
 ) -> Option<Eval> {
+    // Past the budget, a search's result is truncated: nothing to compare.
+    if super::budget::reason().is_some() {
+        return None;
+    }
     let text: String = set.iter().map(|c| c.text(tool)).collect();
     let patched = if set.is_empty() { src.to_string() } else { paste(src, &text) };
     let c = crate::compile_source(&patched).ok()?;
@@ -322,6 +326,9 @@ fn evaluate(
         }
     }
     let d = decompose::decompose_cached(&c.program, &setup, n_pat, LOCAL_LIMIT.min(opts.explicit_limit), cache);
+    if super::budget::reason().is_some() {
+        return None;
+    }
     let first = if d.terminal.is_some() {
         2
     } else if d.blocked.is_some() || d.truncated || d.budget_exhausted {
@@ -342,7 +349,22 @@ fn evaluate(
 }
 
 /// Proposes patterns that make the tool proved (docs/analysis.md §5).
-pub fn suggest(tool: &Tool, _p: &Program, src: &str, opts: &Options) -> Suggestion {
+pub fn suggest(tool: &Tool, p: &Program, src: &str, opts: &Options) -> Suggestion {
+    let _budget = super::budget::start(opts.budget);
+    let mut out = suggest_within_budget(tool, p, src, opts);
+    if let Some(why) = super::budget::reason() {
+        // Whatever was found before the budget ran out is reported as is,
+        // but nothing found later can be claimed.
+        if !out.verified {
+            out.why_none = Some(format!(
+                "stopped, not proved within budget: {why}; raise it with `--budget SECONDS` or `--memory MIB`"
+            ));
+        }
+    }
+    out
+}
+
+fn suggest_within_budget(tool: &Tool, _p: &Program, src: &str, opts: &Options) -> Suggestion {
     let p = _p;
     let pool = candidates(tool, p);
     let mut cache = Cache::new();
