@@ -1,0 +1,290 @@
+//! Syntax diagnostics: a pest error becomes one [`Diagnostic`] that says
+//! what was found, what was expected, and (where a common mistake explains
+//! it) how to fix it.
+
+use super::Rule;
+use crate::ast::Span;
+use crate::codes;
+use crate::diag::{did_you_mean, Diagnostic};
+use crate::lex;
+
+const STATEMENTS: &[&str] = &[
+    "handling",
+    "variation",
+    "start",
+    "loadport",
+    "airlock",
+    "module",
+    "buffer",
+    "robot",
+    "recipe",
+    "deadlock",
+    "reward",
+    "padding",
+    "run",
+    "options",
+];
+
+fn describe(rule: Rule) -> Vec<&'static str> {
+    match rule {
+        Rule::module_decl => return vec!["`loadport`", "`airlock`", "`module`", "`buffer`"],
+        Rule::robot_decl => return vec!["`robot`"],
+        Rule::settings_block => return vec!["`reward`", "`padding`", "`run`", "`options`"],
+        _ => {}
+    }
+    let one: &'static str = match rule {
+        Rule::kw_tool => "`tool`",
+        Rule::kw_handling => "`handling`",
+        Rule::kw_variation => "`variation`",
+        Rule::kw_start => "`start`",
+        Rule::kw_loadport => "`loadport`",
+        Rule::kw_airlock => "`airlock`",
+        Rule::kw_module => "`module`",
+        Rule::kw_buffer => "`buffer`",
+        Rule::kw_robot => "`robot`",
+        Rule::kw_recipe => "`recipe`",
+        Rule::kw_deadlock => "`deadlock`",
+        Rule::kw_reward => "`reward`",
+        Rule::kw_padding => "`padding`",
+        Rule::kw_run => "`run`",
+        Rule::kw_options => "`options`",
+        Rule::kw_at => "`at`",
+        Rule::kw_process => "`process`",
+        Rule::kw_wafers => "`wafers`",
+        Rule::kw_arms => "`arm`",
+        Rule::kw_speed => "`speed`",
+        Rule::kw_pick => "`pick`",
+        Rule::kw_place => "`place`",
+        Rule::kw_move => "`move`",
+        Rule::kw_noop => "`noop`",
+        Rule::kw_from => "`from`",
+        Rule::kw_into => "`into`",
+        Rule::kw_to => "`to`",
+        Rule::kw_holding => "`holding`",
+        Rule::kw_full => "`full`",
+        Rule::kw_empty => "`empty`",
+        Rule::kw_step => "`step`",
+        Rule::kw_none => "`none`",
+        Rule::lbrace => "`{`",
+        Rule::rbrace => "`}`",
+        Rule::lparen => "`(`",
+        Rule::rparen => "`)`",
+        Rule::lbracket => "`[`",
+        Rule::rbracket => "`]`",
+        Rule::comma => "`,`",
+        Rule::arrow => "`->`",
+        Rule::name | Rule::name_list => "a name",
+        Rule::number | Rule::number_list => "a number",
+        Rule::quantity => "a number with its unit",
+        Rule::unit => "a unit",
+        Rule::string => "a string",
+        Rule::word | Rule::setting => "a setting name",
+        Rule::position => "a position `(x, y, z)`",
+        Rule::recipe_step => "a recipe step",
+        Rule::EOI => "end of file",
+        Rule::tool => "`tool`",
+        Rule::handling => "`handling`",
+        Rule::variation => "`variation`",
+        Rule::start => "`start`",
+        Rule::recipe => "`recipe`",
+        Rule::deadlock => "`deadlock`",
+        Rule::attr_at => "`at`",
+        Rule::attr_process => "`process`",
+        Rule::attr_wafers => "`wafers`",
+        Rule::attr_arms => "`arms`",
+        Rule::attr_speed => "`speed`",
+        Rule::reach_pick => "`pick`",
+        Rule::reach_place => "`place`",
+        Rule::reach_move => "`move`",
+        Rule::reach_noop => "`noop`",
+        Rule::clause_holding => "`holding`",
+        Rule::clause_full => "`full`",
+        Rule::clause_step => "`step`",
+        Rule::arm_list => "`arm`",
+        _ => return Vec::new(),
+    };
+    vec![one]
+}
+
+/// The token at `pos` as shown to the user.
+fn token_at(src: &str, pos: usize) -> String {
+    let rest = &src[pos.min(src.len())..];
+    if rest.is_empty() {
+        return "end of file".into();
+    }
+    if rest.starts_with("->") {
+        return "`->`".into();
+    }
+    let is_word = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '*' | '%' | '/');
+    let first = rest.chars().next().unwrap();
+    let tok: String = if is_word(first) || first == '-' || first == '+' {
+        let mut s: String = first.to_string();
+        s.extend(rest.chars().skip(1).take_while(|&c| is_word(c)));
+        s
+    } else {
+        first.to_string()
+    };
+    format!("`{tok}`")
+}
+
+fn token_len(src: &str, pos: usize) -> usize {
+    let rest = &src[pos.min(src.len())..];
+    let Some(first) = rest.chars().next() else {
+        return 0;
+    };
+    if rest.starts_with("->") {
+        return 2;
+    }
+    let is_word = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '*' | '%' | '/');
+    if is_word(first) || first == '-' || first == '+' {
+        first.len_utf8() + rest.chars().skip(1).take_while(|&c| is_word(c)).map(char::len_utf8).sum::<usize>()
+    } else {
+        first.len_utf8()
+    }
+}
+
+fn join_or(items: &[&str]) -> String {
+    match items {
+        [] => String::new(),
+        [a] => a.to_string(),
+        [init @ .., last] => format!("{} or {last}", init.join(", ")),
+    }
+}
+
+pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic {
+    use pest::error::{ErrorVariant, InputLocation};
+    let pos = match e.location {
+        InputLocation::Pos(p) => p,
+        InputLocation::Span((s, _)) => s,
+    };
+    let mut expected: Vec<&str> = Vec::new();
+    let mut rules: Vec<Rule> = Vec::new();
+    if let ErrorVariant::ParsingError { positives, .. } = &e.variant {
+        for r in positives {
+            rules.push(*r);
+            for d in describe(*r) {
+                if !expected.contains(&d) {
+                    expected.push(d);
+                }
+            }
+        }
+    }
+    // Collapse the long lists into their meaning.
+    let mut summary: Vec<String> = Vec::new();
+    let stmt_kw: Vec<&str> = STATEMENTS.to_vec();
+    let n_stmt = expected.iter().filter(|d| stmt_kw.iter().any(|k| **d == format!("`{k}`"))).count();
+    let reach = ["`pick`", "`place`", "`move`", "`noop`"];
+    let n_reach = expected.iter().filter(|d| reach.contains(d)).count();
+    let mut rest: Vec<&str> = expected.clone();
+    if n_stmt >= 4 {
+        rest.retain(|d| !stmt_kw.iter().any(|k| *d == format!("`{k}`")));
+        summary.push("a statement (`module`, `robot`, `recipe`, ...)".into());
+    }
+    if n_reach >= 3 {
+        rest.retain(|d| !reach.contains(d));
+        summary.push("a reach clause (`pick`, `place`, `move` or `noop`)".into());
+    }
+    summary.extend(rest.iter().map(|s| s.to_string()));
+    let summary_refs: Vec<&str> = summary.iter().map(String::as_str).collect();
+    if let Some(c) = src[pos.min(src.len())..].chars().next().filter(|c| !c.is_ascii()) {
+        return non_ascii(src, pos, c);
+    }
+    let found = token_at(src, pos);
+    let len = token_len(src, pos).max(if pos < src.len() { 1 } else { 0 });
+    let label =
+        if summary.is_empty() { "unexpected here".to_string() } else { format!("expected {}", join_or(&summary_refs)) };
+    let mut d = Diagnostic::error(codes::syntax::UNEXPECTED, format!("unexpected {found}"))
+        .with_primary(Span::new(pos, pos + len), label);
+
+    // Help: a misspelt keyword, an unclosed block, or the reference.
+    let word = found.trim_matches('`');
+    let kw_candidates: Vec<&str> = expected
+        .iter()
+        .filter(|d| d.starts_with('`') && d[1..].chars().next().is_some_and(|c| c.is_ascii_alphabetic()))
+        .map(|d| d.trim_matches('`'))
+        .collect();
+    let open = lex::open_brackets(src, pos);
+    let expects_close = rules.iter().any(|r| matches!(r, Rule::rbrace | Rule::rparen | Rule::rbracket));
+    let is_word = word.chars().next().is_some_and(|c| c.is_ascii_alphabetic());
+    let at_statement = n_stmt >= 4;
+    if let Some(kw) = did_you_mean(word, kw_candidates.iter().copied()).filter(|_| found != "end of file") {
+        d = d.with_help(format!("did you mean `{kw}`?"));
+    } else if word == "," && rules.contains(&Rule::arrow) {
+        d = d.with_help(unbracketed_step(src, pos));
+    } else if forgot_arrow(src, pos, &rules, word) {
+        d = d.with_help("recipe steps are separated by `->`; did you forget one?");
+    } else if is_word && at_statement {
+        let list: Vec<String> = STATEMENTS.iter().map(|s| format!("`{s}`")).collect();
+        let refs: Vec<&str> = list.iter().map(String::as_str).collect();
+        d = d.with_help(format!("`{word}` is not a statement; statements start with {}", join_or(&refs)));
+    } else if let (true, Some(&(c, at))) = (expects_close, open.last()) {
+        let close = match c {
+            '{' => '}',
+            '(' => ')',
+            _ => ']',
+        };
+        d = d
+            .with_label(Span::new(at, at + 1), format!("this `{c}` is still open"))
+            .with_help(format!("close the block with `{close}` before this point"));
+    } else {
+        d = d.with_help("see docs/language.md for the syntax of each statement");
+    }
+    d
+}
+
+/// True when a recipe could continue with `->` at `pos` and what stands
+/// there is another recipe step (a name, pattern or `[`) on the same line:
+/// the arrow between two steps is missing. On a new line the word is more
+/// likely the start of a mistyped statement.
+fn forgot_arrow(src: &str, pos: usize, rules: &[Rule], word: &str) -> bool {
+    let step_like =
+        word.starts_with('[') || word.chars().next().is_some_and(|c| c.is_ascii_alphabetic() || c == '_' || c == '*');
+    if !rules.contains(&Rule::arrow) || !step_like {
+        return false;
+    }
+    let before = &src[..pos.min(src.len())];
+    let gap_start = before.trim_end().len();
+    !before[gap_start..].contains('\n')
+}
+
+/// A non-ASCII character where pest expected a token: names and keywords
+/// are ASCII, so say that instead of listing what was expected.
+fn non_ascii(src: &str, pos: usize, c: char) -> Diagnostic {
+    let is_name = |c: char| c.is_alphanumeric() || matches!(c, '_' | '.' | '*');
+    // The whole word around the character, e.g. `Kämmer`.
+    let start = src[..pos].char_indices().rev().take_while(|&(_, c)| is_name(c)).last().map_or(pos, |(i, _)| i);
+    let end = pos + src[pos..].chars().take_while(|&c| is_name(c)).map(char::len_utf8).sum::<usize>();
+    let end = end.max(pos + c.len_utf8());
+    let word = &src[start..end];
+    let mut d = Diagnostic::error(codes::syntax::UNEXPECTED, format!("unexpected non-ASCII character `{c}`"))
+        .with_primary(Span::new(pos, pos + c.len_utf8()), "not an ASCII character");
+    let rule = "names and keywords are ASCII (letters, digits, `_`, `.`)";
+    d = match c {
+        '\u{2192}' | '\u{2013}' | '\u{2014}' | '\u{2212}' => {
+            d.with_help(format!("{rule}; write the arrow between recipe steps as `->`"))
+        }
+        _ if src[..start].trim_end_matches([' ', '\t']).ends_with(|ch: char| ch.is_ascii_digit()) => {
+            d.with_help("units are ASCII too: `s`, `ms`, `min`, `mm/s`, `m/s` or `%`")
+        }
+        _ if c.is_alphanumeric() && word.chars().count() > 1 => {
+            d.with_help(format!("{rule}; rename `{word}` using ASCII letters only"))
+        }
+        _ => d.with_help(format!("{rule}; remove `{c}` or move it into a comment or string")),
+    };
+    d
+}
+
+/// `recipe LP -> PM.1, PM.2 -> LP`: a comma after a recipe step. The step
+/// was meant to list several modules, which takes brackets.
+fn unbracketed_step(src: &str, pos: usize) -> String {
+    let is_name = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '*');
+    let before = src[..pos].trim_end();
+    let first = &before[before.trim_end_matches(is_name).len()..];
+    let after = src[pos + 1..].trim_start();
+    let second = &after[..after.len() - after.trim_start_matches(is_name).len()];
+    if first.is_empty() || second.is_empty() {
+        "a recipe step that lists several modules is written in brackets, e.g. `[PM.1, PM.2]`".to_string()
+    } else {
+        format!("a recipe step that lists several modules is written in brackets: `[{first}, {second}]`")
+    }
+}
