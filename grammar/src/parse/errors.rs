@@ -213,11 +213,13 @@ pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic 
         d = d.with_help(unbracketed_step(src, pos));
     } else if forgot_arrow(src, pos, &rules, word) {
         d = d.with_help("recipe steps are separated by `->`; did you forget one?");
+    } else if forgot_comma(src, pos, &rules, word) {
+        d = d.with_help("the items of a list are separated by `,`; did you forget one?");
     } else if is_word && at_statement {
         let list: Vec<String> = STATEMENTS.iter().map(|s| format!("`{s}`")).collect();
         let refs: Vec<&str> = list.iter().map(String::as_str).collect();
         d = d.with_help(format!("`{word}` is not a statement; statements start with {}", join_or(&refs)));
-    } else if let (true, Some(&(c, at))) = (expects_close, open.last()) {
+    } else if let (true, Some((c, at))) = (expects_close, unclosed(src, &open)) {
         let close = match c {
             '{' => '}',
             '(' => ')',
@@ -230,6 +232,39 @@ pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic 
         d = d.with_help("see docs/language.md for the syntax of each statement");
     }
     d
+}
+
+/// The innermost of the brackets `open` at the error that is really never
+/// closed: only when some bracket open there is still open at the end of
+/// the file. A bracket that is closed later is not the cause of an error
+/// inside it (`1e400`, `PM-1`, a stray `;`).
+fn unclosed(src: &str, open: &[(char, usize)]) -> Option<(char, usize)> {
+    let at_end = lex::open_brackets(src, src.len());
+    if open.iter().any(|b| at_end.contains(b)) {
+        open.last().copied()
+    } else {
+        None
+    }
+}
+
+/// True when a list could continue with `,` at `pos` and what stands there
+/// is another name or number on the same line as the item before it:
+/// `pick from LP PM.1`. A keyword there starts the next clause instead
+/// (`at (0, 0, 0 process 30 s`: the `)` is missing). After an arm list, `from` or `into` could follow
+/// too (`pick arm 1, 2 LP`), and is the likelier omission.
+fn forgot_comma(src: &str, pos: usize, rules: &[Rule], word: &str) -> bool {
+    let item_like = word.chars().next().is_some_and(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '*'))
+        && !crate::KEYWORDS.contains(&word);
+    let keyword_expected = rules.iter().any(|r| matches!(r, Rule::kw_from | Rule::kw_into));
+    if !rules.contains(&Rule::comma) || !item_like || keyword_expected {
+        return false;
+    }
+    let before = &src[..pos.min(src.len())];
+    let gap_start = before.trim_end().len();
+    let prev = before[..gap_start].chars().next_back();
+    gap_start < pos
+        && !before[gap_start..].contains('\n')
+        && prev.is_some_and(|c| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '*'))
 }
 
 /// True when a recipe could continue with `->` at `pos` and what stands
@@ -286,5 +321,58 @@ fn unbracketed_step(src: &str, pos: usize) -> String {
         "a recipe step that lists several modules is written in brackets, e.g. `[PM.1, PM.2]`".to_string()
     } else {
         format!("a recipe step that lists several modules is written in brackets: `[{first}, {second}]`")
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::diag::Diagnostic;
+
+    /// The one syntax error of `src`.
+    fn error(src: &str) -> Diagnostic {
+        let mut d = crate::parse(src).expect_err(src).0;
+        assert_eq!(d.len(), 1, "{src}");
+        d.remove(0)
+    }
+
+    /// A tool block with `body` after its `handling` statement.
+    fn tool(body: &str) -> String {
+        format!("tool t {{\n    handling 1.5 s\n{body}\n}}\n")
+    }
+
+    fn still_open(d: &Diagnostic) -> Option<usize> {
+        d.labels.iter().find(|l| l.message.contains("is still open")).map(|l| l.span.start)
+    }
+
+    #[test]
+    fn the_open_bracket_hint_needs_a_bracket_that_is_never_closed() {
+        for body in [
+            "    module PM-1 at (0, 0, 0)",
+            "    handling 1.5 s;",
+            "    robot R arms 1 {\n        pick from LP PM\n    }",
+            "    module PM at (0 mm, 0, 0)",
+            "    loadport LP at (0, 0, 0) \0",
+            "    run { horizon 1000 s dt }",
+        ] {
+            let src = tool(body);
+            assert_eq!(still_open(&error(&src)), None, "{src}");
+        }
+        // The robot's `{` is never closed: the last `}` closes it and the
+        // tool's is left open. The hint names the innermost one.
+        let src = tool("    robot R arms 1 {\n        noop\n    recipe LP -> LP");
+        assert_eq!(still_open(&error(&src)), src.find("1 {").map(|i| i + 2));
+        let src = tool("    recipe LP -> [PM.1, PM.2 -> LP");
+        assert_eq!(still_open(&error(&src)), src.find('['));
+        let src = tool("    module PM at (1000, 0, 0 process 30 s\n    module PM.2 at (0, 0, 0)");
+        assert_eq!(still_open(&error(&src)), src.find('('));
+    }
+
+    #[test]
+    fn a_missing_comma_in_a_list_is_named() {
+        let d = error(&tool("    robot R arms 1 {\n        pick from LP PM\n    }"));
+        assert!(d.help.as_deref().is_some_and(|h| h.contains("separated by `,`")), "{d:?}");
+        // After an arm list, the missing word is more likely `from`.
+        let d = error(&tool("    robot R arms 1 {\n        pick arm 1 LP\n    }"));
+        assert!(!d.help.as_deref().is_some_and(|h| h.contains("separated by `,`")), "{d:?}");
     }
 }
