@@ -75,7 +75,7 @@ crate::diagnostic_codes! {
         UNTERMINATED_STRING = "ctool::syntax::unterminated-string";
         /// the parser found a token it did not expect; the label lists what was expected
         UNEXPECTED = "ctool::syntax::unexpected";
-        /// a number literal breaks the rules of §2.6 (two dots, misplaced `_`, not finite)
+        /// a number literal breaks the rules of §2.6 (two dots, misplaced `_`) or is out of range (not finite, or rounds to zero)
         BAD_NUMBER = "ctool::syntax::bad-number";
     }
 }

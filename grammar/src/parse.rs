@@ -282,14 +282,10 @@ impl Builder {
     fn number(&mut self, p: &Pair<'_, Rule>) -> Number {
         let text = p.as_str().to_string();
         let span = span_of(p);
-        let value = match parse_number(&text) {
-            Some(v) => v,
-            None => {
-                self.errors.push(
-                    Diagnostic::error(codes::syntax::BAD_NUMBER, format!("invalid number `{text}`"))
-                        .with_primary(span, "not a number")
-                        .with_help("write a decimal number such as `45`, `1.5` or `1_000`"),
-                );
+        let value = match number_value(&text) {
+            Ok(v) => v,
+            Err(bad) => {
+                self.errors.push(bad_number(&text, span, bad));
                 0.0
             }
         };
@@ -298,19 +294,84 @@ impl Builder {
 }
 
 /// Parses a numeric literal: an optional sign, digits with at most one `.`,
-/// and `_` separators between digits.
+/// `_` separators between digits, and an optional exponent (`2e3`,
+/// `1.5e-3`). `None` for a malformed literal and for one whose value is not
+/// finite or underflows to zero.
 pub fn parse_number(text: &str) -> Option<f64> {
+    number_value(text).ok()
+}
+
+/// Why a literal is not a number.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum BadNumber {
+    /// Two dots, a misplaced `_`, an exponent with a `.`.
+    Malformed,
+    /// Too large to be finite (`1e400`).
+    TooLarge,
+    /// Not zero as written, but zero as a float (`1e-400`): reading it as 0
+    /// would silently change what the spec says.
+    TooSmall,
+}
+
+fn number_value(text: &str) -> Result<f64, BadNumber> {
     let body = text.strip_prefix(['+', '-']).unwrap_or(text);
-    if body.starts_with('_') || body.ends_with('_') || body.contains("__") {
-        return None;
+    let (mantissa, exponent) = match body.find(['e', 'E']) {
+        Some(i) => (&body[..i], Some(&body[i + 1..])),
+        None => (body, None),
+    };
+    if !digits_ok(mantissa, true) {
+        return Err(BadNumber::Malformed);
     }
-    if body.contains("._") || body.contains("_.") || body.matches('.').count() > 1 {
-        return None;
+    if let Some(e) = exponent {
+        if !digits_ok(e.strip_prefix(['+', '-']).unwrap_or(e), false) {
+            return Err(BadNumber::Malformed);
+        }
     }
     let cleaned: String = text.chars().filter(|&c| c != '_').collect();
     let cleaned = cleaned.strip_prefix('+').unwrap_or(&cleaned);
-    let v: f64 = cleaned.parse().ok()?;
-    v.is_finite().then_some(v)
+    let v: f64 = cleaned.parse().map_err(|_| BadNumber::Malformed)?;
+    if !v.is_finite() {
+        Err(BadNumber::TooLarge)
+    } else if v == 0.0 && mantissa.contains(|c: char| matches!(c, '1'..='9')) {
+        Err(BadNumber::TooSmall)
+    } else {
+        Ok(v)
+    }
+}
+
+/// Digits with `_` only between two digits, and at most one `.` where
+/// `dot` allows it.
+fn digits_ok(s: &str, dot: bool) -> bool {
+    !s.is_empty()
+        && !s.starts_with('_')
+        && !s.ends_with('_')
+        && !s.contains("__")
+        && !s.contains("._")
+        && !s.contains("_.")
+        && s.matches('.').count() <= usize::from(dot)
+}
+
+fn bad_number(text: &str, span: Span, bad: BadNumber) -> Diagnostic {
+    let out_of_range = || Diagnostic::error(codes::syntax::BAD_NUMBER, format!("the number `{text}` is out of range"));
+    match bad {
+        BadNumber::Malformed => {
+            let help = if text.contains(['e', 'E']) {
+                "write a decimal number such as `45`, `1.5` or `1_000`; an exponent is a whole number: \
+                 `2e3`, `1.5e-3`"
+            } else {
+                "write a decimal number such as `45`, `1.5` or `1_000`"
+            };
+            Diagnostic::error(codes::syntax::BAD_NUMBER, format!("invalid number `{text}`"))
+                .with_primary(span, "not a number")
+                .with_help(help)
+        }
+        BadNumber::TooLarge => out_of_range()
+            .with_primary(span, "too large for a 64-bit float")
+            .with_help("numbers are 64-bit floats: write one below about 1.8e308 in magnitude"),
+        BadNumber::TooSmall => out_of_range()
+            .with_primary(span, "too close to zero: as a 64-bit float it would be 0")
+            .with_help("write `0` if zero is meant; the smallest positive 64-bit float is about 5e-324"),
+    }
 }
 
 fn ident(p: &Pair<'_, Rule>) -> Ident {
@@ -319,4 +380,54 @@ fn ident(p: &Pair<'_, Rule>) -> Ident {
 
 fn name_list(p: Pair<'_, Rule>) -> Vec<Ident> {
     p.into_inner().filter(|c| c.as_rule() == Rule::name).map(|c| ident(&c)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{number_value, BadNumber};
+
+    #[test]
+    fn numbers_with_exponents() {
+        for (text, want) in [
+            ("2e3", 2000.0),
+            ("1.5e-3", 0.0015),
+            ("2E+3", 2000.0),
+            ("-1e2", -100.0),
+            (".5e1", 5.0),
+            ("5.e1", 50.0),
+            ("1_000e1_0", 1e13),
+            ("0e0", 0.0),
+            ("0.0e-400", 0.0),
+            ("1e-320", 1e-320),
+        ] {
+            assert_eq!(number_value(text), Ok(want), "{text}");
+        }
+        for text in ["1e3.5", "1e3_", "1_e3", "1e_3", "1e+_3", "1e", "1e-"] {
+            assert_eq!(number_value(text), Err(BadNumber::Malformed), "{text}");
+        }
+    }
+
+    #[test]
+    fn numbers_out_of_range() {
+        let digits = format!("1{}", "0".repeat(400));
+        for text in ["1e400", "-1e400", "1E309", "2e99999999999999999999", digits.as_str()] {
+            assert_eq!(number_value(text), Err(BadNumber::TooLarge), "{text}");
+        }
+        for text in ["1e-400", "-2.5e-999", "0.001e-324"] {
+            assert_eq!(number_value(text), Err(BadNumber::TooSmall), "{text}");
+        }
+    }
+
+    #[test]
+    fn out_of_range_is_said_and_exponents_are_formatted_verbatim() {
+        let tool = |q: &str| format!("tool t {{\n    handling {q}\n    run {{\n        dt 1.5e-3 s\n    }}\n}}\n");
+        let d = crate::parse(&tool("1e400 s")).expect_err("1e400 is out of range").0;
+        assert_eq!(d.len(), 1);
+        assert!(d[0].message.contains("out of range"), "{d:?}");
+        let src = tool("2e3s");
+        let file = crate::parse(&src).expect("2e3s parses");
+        let out = crate::format(&file, &src);
+        assert!(out.contains("handling 2e3 s\n") && out.contains("dt 1.5e-3 s\n"), "{out}");
+        assert_eq!(crate::format(&crate::parse(&out).unwrap(), &out), out);
+    }
 }

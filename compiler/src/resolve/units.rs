@@ -152,3 +152,25 @@ impl Resolver {
         );
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use ctool_grammar::Diagnostics;
+
+    /// Resolves a small tool whose handling time is `q`.
+    fn handling(q: &str) -> Result<f64, Diagnostics> {
+        let src = format!(
+            "tool t {{\n    handling {q}\n    loadport LP at (0, 0, 0)\n    module PM at (1000, 0, 0) process 30 s\n    recipe LP -> PM -> LP\n}}\n"
+        );
+        let file = ctool_grammar::parse(&src)?;
+        super::super::resolve(&file).map(|(tool, _)| tool.handling)
+    }
+
+    #[test]
+    fn exponents_scale_like_other_numbers() {
+        assert_eq!(handling("2e3 s").unwrap(), 2000.0);
+        assert_eq!(handling("1.5e-3 s").unwrap(), 0.0015);
+        assert_eq!(handling("1.5e3 ms").unwrap(), 1.5);
+        assert_eq!(handling("1e-1 min").unwrap(), 6.0);
+    }
+}
