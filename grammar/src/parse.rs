@@ -16,8 +16,19 @@ struct CtoolParser;
 
 /// Parses a `.ctool` source text into its AST, or returns every syntax
 /// diagnostic found (an unterminated comment or string, the first parse
-/// error, and every malformed number).
+/// error, and every malformed number). A byte-order mark at the start is
+/// allowed.
 pub fn parse(src: &str) -> Result<File, Diagnostics> {
+    // The mark becomes spaces of its byte length, so that every span is
+    // still an offset into `src`.
+    let unmarked;
+    let src = match src.strip_prefix('\u{feff}') {
+        Some(rest) => {
+            unmarked = format!("{}{rest}", " ".repeat('\u{feff}'.len_utf8()));
+            unmarked.as_str()
+        }
+        None => src,
+    };
     lex::scan(src).map_err(|d| Diagnostics(vec![d]))?;
     let mut pairs = match CtoolParser::parse(Rule::file, src) {
         Ok(p) => p,

@@ -186,8 +186,17 @@ pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic 
     }
     summary.extend(rest.iter().map(|s| s.to_string()));
     let summary_refs: Vec<&str> = summary.iter().map(String::as_str).collect();
+    if let Some((at, c)) = invisible_in_token(src, pos) {
+        return invisible(at, c);
+    }
     if let Some(c) = src[pos.min(src.len())..].chars().next().filter(|c| !c.is_ascii()) {
         return non_ascii(src, pos, c);
+    }
+    if src[pos.min(src.len())..].starts_with(';') {
+        return semicolon(src, pos, &rules);
+    }
+    if let Some(d) = hyphen_in_name(src, pos) {
+        return d;
     }
     let found = token_at(src, pos);
     let len = token_len(src, pos).max(if pos < src.len() { 1 } else { 0 });
@@ -309,6 +318,138 @@ fn non_ascii(src: &str, pos: usize, c: char) -> Diagnostic {
     d
 }
 
+/// True for a character that cannot be seen: a control character other
+/// than the tab and the line breaks, a space other than the ASCII one, or a
+/// zero-width character.
+fn is_invisible(c: char) -> bool {
+    const ZERO_WIDTH: &[char] = &['\u{00ad}', '\u{180e}', '\u{200b}', '\u{200c}', '\u{200d}', '\u{2060}', '\u{feff}'];
+    (c.is_control() && !matches!(c, '\t' | '\n' | '\r'))
+        || (!c.is_ascii() && c.is_whitespace())
+        || ZERO_WIDTH.contains(&c)
+}
+
+/// The first invisible character of the token at `pos`: pest stops at the
+/// start of a word (`modu\0le`) as well as at the character itself.
+fn invisible_in_token(src: &str, pos: usize) -> Option<(usize, char)> {
+    let rest = &src[pos.min(src.len())..];
+    for (i, c) in rest.char_indices() {
+        if is_invisible(c) {
+            return Some((pos + i, c));
+        }
+        let comment = rest[i..].starts_with("//") || rest[i..].starts_with("/*");
+        if c.is_ascii_whitespace() || c == '"' || comment || !c.is_ascii() {
+            return None;
+        }
+    }
+    None
+}
+
+/// The name of an invisible character, if it has a common one.
+fn invisible_name(c: char) -> Option<&'static str> {
+    const C0: [&str; 32] = [
+        "NUL", "SOH", "STX", "ETX", "EOT", "ENQ", "ACK", "BEL", "BS", "HT", "LF", "VT", "FF", "CR", "SO", "SI", "DLE",
+        "DC1", "DC2", "DC3", "DC4", "NAK", "SYN", "ETB", "CAN", "EM", "SUB", "ESC", "FS", "GS", "RS", "US",
+    ];
+    Some(match c {
+        '\u{0}'..='\u{1f}' => C0[c as usize],
+        '\u{7f}' => "DEL",
+        '\u{a0}' => "no-break space",
+        '\u{ad}' => "soft hyphen",
+        '\u{2002}' => "en space",
+        '\u{2003}' => "em space",
+        '\u{2009}' => "thin space",
+        '\u{200b}' => "zero-width space",
+        '\u{200c}' => "zero-width non-joiner",
+        '\u{200d}' => "zero-width joiner",
+        '\u{2028}' => "line separator",
+        '\u{2029}' => "paragraph separator",
+        '\u{202f}' => "narrow no-break space",
+        '\u{2060}' => "word joiner",
+        '\u{3000}' => "ideographic space",
+        '\u{feff}' => "byte-order mark",
+        _ => return None,
+    })
+}
+
+/// An invisible character where a token should be: quoting it would show
+/// nothing, so it is named by its code point.
+fn invisible(at: usize, c: char) -> Diagnostic {
+    let point = format!("U+{:04X}", c as u32);
+    let named = match invisible_name(c) {
+        Some(name) => format!("{point} ({name})"),
+        None => point,
+    };
+    let (kind, help) = if c == '\u{feff}' {
+        ("invisible character", "a byte-order mark may only be the very first character of the file; remove this one")
+    } else if c.is_control() {
+        (
+            "control character",
+            "remove it: outside comments and strings a spec holds only visible characters, spaces, tabs and \
+             line breaks",
+        )
+    } else if c.is_whitespace() {
+        ("invisible character", "replace it with an ordinary space")
+    } else {
+        ("invisible character", "remove it; it does not show, but it is not whitespace")
+    };
+    Diagnostic::error(codes::syntax::UNEXPECTED, format!("unexpected {kind} {named}"))
+        .with_primary(Span::new(at, at + c.len_utf8()), format!("{kind} {named}"))
+        .with_help(help)
+}
+
+/// A `;` where a token should be: statements (and clauses) need no
+/// separator, and list items are separated by `,`.
+fn semicolon(src: &str, pos: usize, rules: &[Rule]) -> Diagnostic {
+    let after = src[pos + 1..].trim_start_matches([' ', '\t']);
+    let item_follows = after.starts_with(|c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '*'))
+        && !crate::KEYWORDS.iter().any(|k| {
+            after
+                .strip_prefix(k)
+                .is_some_and(|r| !r.starts_with(|c: char| c.is_ascii_alphanumeric() || "_.*".contains(c)))
+        });
+    let help = if rules.contains(&Rule::comma) && item_follows {
+        "the items of a list are separated by `,`, not `;`"
+    } else {
+        "remove the `;`: statements need no separator, each one ends where the next begins (the canonical \
+         layout writes one per line)"
+    };
+    Diagnostic::error(codes::syntax::UNEXPECTED, "unexpected `;`")
+        .with_primary(Span::new(pos, pos + 1), "`;` is not used in .ctool")
+        .with_help(help)
+}
+
+/// `module PM-1 ...`: a `-` inside a name, which the parser reads as the
+/// name `PM` followed by the number `-1`.
+fn hyphen_in_name(src: &str, pos: usize) -> Option<Diagnostic> {
+    let is_name = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '*');
+    let rest = &src[pos.min(src.len())..];
+    if !rest.starts_with('-') || rest.starts_with("->") || !rest[1..].starts_with(is_name) {
+        return None;
+    }
+    let start = pos - src[..pos].chars().rev().take_while(|&c| is_name(c)).map(char::len_utf8).sum::<usize>();
+    let starts_name = src[start..pos].starts_with(|c: char| c.is_ascii_alphabetic() || matches!(c, '_' | '*'));
+    // After a number and its unit (`1 m/s-2`) the word is not a name.
+    if !starts_name || src[..start].ends_with('/') {
+        return None;
+    }
+    // The whole word, every `-` in it included: `PM-1-a`.
+    let mut end = pos;
+    while let Some(c) = src[end..].chars().next() {
+        let hyphen = c == '-' && !src[end..].starts_with("->") && src[end + 1..].starts_with(is_name);
+        if !is_name(c) && !hyphen {
+            break;
+        }
+        end += 1;
+    }
+    let word = &src[start..end];
+    let (under, dot) = (word.replace('-', "_"), word.replace('-', "."));
+    Some(
+        Diagnostic::error(codes::syntax::UNEXPECTED, format!("`{word}` is not a name: a name cannot contain `-`"))
+            .with_primary(Span::new(pos, pos + 1), "`-` is not allowed in a name")
+            .with_help(format!("names are ASCII letters, digits, `_` and `.`; write `{under}` or `{dot}`")),
+    )
+}
+
 /// `recipe LP -> PM.1, PM.2 -> LP`: a comma after a recipe step. The step
 /// was meant to list several modules, which takes brackets.
 fn unbracketed_step(src: &str, pos: usize) -> String {
@@ -374,5 +515,80 @@ mod tests {
         // After an arm list, the missing word is more likely `from`.
         let d = error(&tool("    robot R arms 1 {\n        pick arm 1 LP\n    }"));
         assert!(!d.help.as_deref().is_some_and(|h| h.contains("separated by `,`")), "{d:?}");
+    }
+
+    /// The message of the one error of `src`, with the text of its primary
+    /// label and its help.
+    fn said(src: &str) -> (String, String, String) {
+        let d = error(src);
+        assert_eq!(still_open(&d), None, "{src}: {d:?}");
+        let primary = d.labels.iter().find(|l| l.primary).expect("a primary label");
+        (d.message.clone(), primary.message.clone(), d.help.clone().unwrap_or_default())
+    }
+
+    #[test]
+    fn control_and_invisible_characters_are_named() {
+        for (body, point) in [
+            ("    loadport LP at (0, 0, 0)\0", "U+0000 (NUL)"),
+            ("    modu\0le PM at (0, 0, 0)", "U+0000 (NUL)"),
+            ("    module PM\u{7}1 at (0, 0, 0)", "U+0007 (BEL)"),
+            ("    module PM at (0, 0, 0) \u{c}", "U+000C (FF)"),
+            ("    module PM at (0, 0, 0)\u{7f}", "U+007F (DEL)"),
+            ("    module PM at (0, 0, 0)\u{85}", "U+0085"),
+            ("    module\u{a0}PM at (0, 0, 0)", "U+00A0 (no-break space)"),
+            ("    module PM\u{200b}.1 at (0, 0, 0)", "U+200B (zero-width space)"),
+            ("    \u{feff}module PM at (0, 0, 0)", "U+FEFF (byte-order mark)"),
+        ] {
+            let src = tool(body);
+            let (message, label, help) = said(&src);
+            assert!(message.contains(point) && label.contains(point), "{src:?}: {message} / {label}");
+            assert!(!help.is_empty());
+        }
+        // Inside comments and strings they are text.
+        assert!(crate::parse("tool t { // a\u{0}b\n}\n").is_ok());
+    }
+
+    #[test]
+    fn a_semicolon_is_named() {
+        for body in ["    loadport LP at (0, 0, 0);", "    recipe LP -> PM;", "    run { dt 1 s; }"] {
+            let (message, _, help) = said(&tool(body));
+            assert_eq!(message, "unexpected `;`");
+            assert!(help.contains("no separator"), "{body}: {help}");
+        }
+        let (_, _, help) = said(&tool("    robot R arms 1 {\n        pick from LP; PM\n    }"));
+        assert!(help.contains("separated by `,`"), "{help}");
+    }
+
+    #[test]
+    fn a_hyphen_in_a_name_is_named() {
+        for (src, word, fix) in [
+            (tool("    module PM-1 at (0, 0, 0)"), "PM-1", "`PM_1` or `PM.1`"),
+            (tool("    robot TR-1 arms 1 {\n    }"), "TR-1", "`TR_1` or `TR.1`"),
+            (tool("    recipe LP -> PM-1 -> LP"), "PM-1", "`PM_1` or `PM.1`"),
+            (tool("    recipe LP->Etch-A-2->LP"), "Etch-A-2", "`Etch_A_2` or `Etch.A.2`"),
+            (tool("    robot R arms 1 {\n        pick from LP, PM-*\n    }"), "PM-*", "`PM_*` or `PM.*`"),
+            ("tool my-tool {\n}\n".to_string(), "my-tool", "`my_tool` or `my.tool`"),
+        ] {
+            let (message, label, help) = said(&src);
+            assert!(message.contains(&format!("`{word}` is not a name")), "{src}: {message}");
+            assert!(label.contains('-') && help.contains(fix), "{src}: {help}");
+        }
+        // A minus after a number is not in a name.
+        let (message, ..) = said(&tool("    module PM at (1000-500, 0, 0)"));
+        assert!(!message.contains("not a name"), "{message}");
+    }
+
+    #[test]
+    fn a_byte_order_mark_and_crlf_line_endings_are_accepted() {
+        let src = "// a tool\ntool t {\n    handling 1.5 s\n    /* two\n       lines */\n    recipe LP -> PM -> LP // the route\n}\n";
+        let plain = crate::parse(src).expect("valid");
+        let windows = format!("\u{feff}{}", src.replace('\n', "\r\n"));
+        let marked = crate::parse(&windows).expect("a BOM and CRLF are accepted");
+        assert_eq!(plain.tool.items.len(), marked.tool.items.len());
+        // The spans point into the text as given, the mark included.
+        let handling = marked.tool.items[0].span();
+        assert_eq!(&windows[handling.start..handling.end], "handling 1.5 s");
+        // The canonical layout has neither.
+        assert_eq!(crate::format(&marked, &windows), crate::format(&plain, src));
     }
 }
