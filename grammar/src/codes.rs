@@ -75,6 +75,10 @@ crate::diagnostic_codes! {
         UNTERMINATED_STRING = "ctool::syntax::unterminated-string";
         /// the parser found a token it did not expect; the label lists what was expected
         UNEXPECTED = "ctool::syntax::unexpected";
+        /// a keyword where a name goes (keywords are reserved)
+        RESERVED_WORD = "ctool::syntax::reserved-word";
+        /// the file holds no tool: nothing, or only whitespace and comments
+        EMPTY_FILE = "ctool::syntax::empty-file";
         /// a number literal breaks the rules of §2.6 (two dots, misplaced `_`) or is out of range (not finite, or rounds to zero)
         BAD_NUMBER = "ctool::syntax::bad-number";
     }

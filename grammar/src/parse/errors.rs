@@ -186,6 +186,9 @@ pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic 
     }
     summary.extend(rest.iter().map(|s| s.to_string()));
     let summary_refs: Vec<&str> = summary.iter().map(String::as_str).collect();
+    if let Some(d) = empty_file(src) {
+        return d;
+    }
     if let Some((at, c)) = invisible_in_token(src, pos) {
         return invisible(at, c);
     }
@@ -207,6 +210,10 @@ pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic 
 
     // Help: a misspelt keyword, an unclosed block, or the reference.
     let word = found.trim_matches('`');
+    let name_expected = rules.iter().any(|r| matches!(r, Rule::name | Rule::name_list | Rule::recipe_step));
+    if name_expected && crate::KEYWORDS.contains(&word) {
+        return reserved_word(src, Span::new(pos, pos + len), word);
+    }
     let kw_candidates: Vec<&str> = expected
         .iter()
         .filter(|d| d.starts_with('`') && d[1..].chars().next().is_some_and(|c| c.is_ascii_alphabetic()))
@@ -228,6 +235,10 @@ pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic 
         let list: Vec<String> = STATEMENTS.iter().map(|s| format!("`{s}`")).collect();
         let refs: Vec<&str> = list.iter().map(String::as_str).collect();
         d = d.with_help(format!("`{word}` is not a statement; statements start with {}", join_or(&refs)));
+    } else if rules.iter().all(|r| matches!(r, Rule::tool | Rule::kw_tool)) {
+        d = d.with_help("a spec starts with `tool NAME { ... }`, one block that holds all its statements");
+    } else if word == "tool" && rules == [Rule::EOI] {
+        d = d.with_help("a file holds exactly one `tool` block; put each tool in a file of its own");
     } else if let (true, Some((c, at))) = (expects_close, unclosed(src, &open)) {
         let close = match c {
             '{' => '}',
@@ -241,6 +252,74 @@ pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic 
         d = d.with_help("see docs/language.md for the syntax of each statement");
     }
     d
+}
+
+/// A file with nothing but whitespace and comments: say so, and what a
+/// spec starts with, instead of "unexpected end of file".
+fn empty_file(src: &str) -> Option<Diagnostic> {
+    let comments = lex::scan(src).map(|s| s.comments).unwrap_or_default();
+    let mut at = 0;
+    for c in &comments {
+        if !src[at..c.span.start].trim_ascii().is_empty() {
+            return None;
+        }
+        at = c.span.end;
+    }
+    if !src[at..].trim_ascii().is_empty() {
+        return None;
+    }
+    let d = match comments.first() {
+        None => Diagnostic::error(codes::syntax::EMPTY_FILE, "the file is empty")
+            .with_primary(Span::new(src.len(), src.len()), "expected `tool NAME { ... }`"),
+        Some(c) => Diagnostic::error(codes::syntax::EMPTY_FILE, "the file holds only comments")
+            .with_primary(c.span, "only comments, no `tool NAME { ... }` block"),
+    };
+    Some(d.with_help(
+        "a spec starts with `tool NAME {` and holds its statements (`handling`, the modules and \
+                 robots, the `recipe`, ...) up to the closing `}`",
+    ))
+}
+
+/// Where the token before `pos` ends, skipping whitespace and comments.
+fn prev_token_end(src: &str, pos: usize) -> usize {
+    let comments = lex::scan(src).map(|s| s.comments).unwrap_or_default();
+    let mut end = pos.min(src.len());
+    loop {
+        end = src[..end].trim_end().len();
+        match comments.iter().find(|c| c.span.start < end && end <= c.span.end) {
+            Some(c) => end = c.span.start,
+            None => return end,
+        }
+    }
+}
+
+/// The name-like word that ends at `end`.
+fn word_before(src: &str, end: usize) -> &str {
+    let is_name = |c: char| c.is_ascii_alphanumeric() || matches!(c, '_' | '.' | '*');
+    let start = end - src[..end].chars().rev().take_while(|&c| is_name(c)).map(char::len_utf8).sum::<usize>();
+    &src[start..end]
+}
+
+/// A keyword where a name goes: `module step at ...`, `robot to ...`, or a
+/// list that a trailing `,` continues into the next clause.
+fn reserved_word(src: &str, at: Span, word: &str) -> Diagnostic {
+    let mut variant = word.to_string();
+    variant[..1].make_ascii_uppercase();
+    let rename = format!("rename it, e.g. `{variant}` or `{word}_1` (keywords are lowercase whole words)");
+    let end = prev_token_end(src, at.start);
+    let before = word_before(src, end);
+    let help = if src[..end].ends_with(',') {
+        let item = word_before(src, prev_token_end(src, end - 1));
+        let item = if item.is_empty() { String::new() } else { format!(" after `{item}`") };
+        format!("the `,`{item} asks for another name; if the list ends there, remove the `,`")
+    } else if ["tool", "loadport", "airlock", "module", "buffer", "robot"].contains(&before) {
+        rename
+    } else {
+        format!("a name must stand here; if it is meant to be `{word}`, {rename} where it is declared")
+    };
+    Diagnostic::error(codes::syntax::RESERVED_WORD, format!("`{word}` is a reserved word and cannot be a name"))
+        .with_primary(at, "a keyword, not a name")
+        .with_help(help)
 }
 
 /// The innermost of the brackets `open` at the error that is really never
@@ -590,5 +669,44 @@ mod tests {
         assert_eq!(&windows[handling.start..handling.end], "handling 1.5 s");
         // The canonical layout has neither.
         assert_eq!(crate::format(&marked, &windows), crate::format(&plain, src));
+    }
+
+    #[test]
+    fn a_keyword_as_a_name_is_a_reserved_word() {
+        use crate::codes::syntax::RESERVED_WORD;
+        let robot = |clauses: &str| tool(&format!("    robot R arms 1 {{\n{clauses}\n    }}"));
+        for (src, word, hint) in [
+            (tool("    module step at (0, 0, 0)"), "step", "`Step` or `step_1`"),
+            (tool("    module /* a comment */ step at (0, 0, 0)"), "step", "`Step` or `step_1`"),
+            (tool("    robot to arms 1 {\n    }"), "to", "`To` or `to_1`"),
+            (tool("    loadport at (0, 0, 0)"), "at", "`At` or `at_1`"),
+            ("tool module {\n}\n".to_string(), "module", "`Module` or `module_1`"),
+            (tool("    recipe LP -> step -> LP"), "step", "a name must stand here"),
+            (tool("    deadlock {\n        holding R.1\n        full step 1\n    }"), "step", "a name must stand here"),
+            (robot("        pick from LP,\n        move to LP"), "move", "the `,` after `LP`"),
+            (robot("        pick from LP, // and\n        place into LP"), "place", "remove the `,`"),
+        ] {
+            let d = error(&src);
+            assert_eq!(d.code, RESERVED_WORD, "{src}");
+            assert_eq!(d.message, format!("`{word}` is a reserved word and cannot be a name"), "{src}");
+            assert!(d.help.as_deref().is_some_and(|h| h.contains(hint)), "{src}: {:?}", d.help);
+        }
+    }
+
+    #[test]
+    fn an_empty_file_says_what_a_spec_starts_with() {
+        use crate::codes::syntax::EMPTY_FILE;
+        for src in ["", "  \n\t\r\n", "// TODO\n", "/* a */ // b\n\n", "\u{feff}", "\u{feff}// c\r\n"] {
+            let d = error(src);
+            assert_eq!(d.code, EMPTY_FILE, "{src:?}");
+            assert!(d.help.as_deref().is_some_and(|h| h.contains("tool NAME {")), "{src:?}");
+            let primary = d.primary_span().unwrap();
+            assert!(primary.end <= src.len() && src.is_char_boundary(primary.start), "{src:?}");
+        }
+        let d = error("module PM at (0, 0, 0)\n");
+        assert_eq!(d.code, crate::codes::syntax::UNEXPECTED);
+        assert!(d.help.as_deref().is_some_and(|h| h.contains("starts with `tool NAME { ... }`")), "{d:?}");
+        let d = error("tool a {\n}\ntool b {\n}\n");
+        assert!(d.help.as_deref().is_some_and(|h| h.contains("exactly one `tool` block")), "{d:?}");
     }
 }
