@@ -214,6 +214,11 @@ pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic 
     if name_expected && crate::KEYWORDS.contains(&word) {
         return reserved_word(src, Span::new(pos, pos + len), word);
     }
+    if let Some(help) = unit_after_bare_number(src, pos, word, &rules) {
+        return Diagnostic::error(codes::syntax::UNEXPECTED, format!("unexpected unit {found}"))
+            .with_primary(Span::new(pos, pos + len), "this number takes no unit")
+            .with_help(help);
+    }
     let kw_candidates: Vec<&str> = expected
         .iter()
         .filter(|d| d.starts_with('`') && d[1..].chars().next().is_some_and(|c| c.is_ascii_alphabetic()))
@@ -320,6 +325,31 @@ fn reserved_word(src: &str, at: Span, word: &str) -> Diagnostic {
     Diagnostic::error(codes::syntax::RESERVED_WORD, format!("`{word}` is a reserved word and cannot be a name"))
         .with_primary(at, "a keyword, not a name")
         .with_help(help)
+}
+
+/// `at (0 mm, 0, 0)`, `wafers 25 pcs`: a unit after a number that the
+/// grammar reads bare (positions, counts, arm and step numbers), as the
+/// help for `word` at `pos`.
+fn unit_after_bare_number(src: &str, pos: usize, word: &str, rules: &[Rule]) -> Option<String> {
+    const UNITS: &[&str] = &[
+        "s", "ms", "min", "%", "mm", "cm", "m", "km", "um", "in", "ft", "h", "hr", "hours", "d", "days", "us", "sec",
+        "seconds", "minutes", "pcs",
+    ];
+    let unit_like =
+        UNITS.contains(&word.to_ascii_lowercase().as_str()) || (word.contains('/') && !word.starts_with('/'));
+    if !unit_like || rules.contains(&Rule::unit) {
+        return None;
+    }
+    let before = src[..pos].trim_end_matches([' ', '\t']);
+    let number = &before[before.trim_end_matches(|c: char| c.is_ascii_alphanumeric() || "._+-".contains(c)).len()..];
+    if !number.starts_with(|c: char| c.is_ascii_digit() || "+-.".contains(c)) {
+        return None;
+    }
+    Some(if lex::open_brackets(src, pos).last().is_some_and(|b| b.0 == '(') {
+        format!("positions are in millimetres and take no unit; remove `{word}`")
+    } else {
+        format!("counts, arm numbers and step numbers are plain numbers; remove `{word}`")
+    })
 }
 
 /// The innermost of the brackets `open` at the error that is really never
@@ -708,5 +738,25 @@ mod tests {
         assert!(d.help.as_deref().is_some_and(|h| h.contains("starts with `tool NAME { ... }`")), "{d:?}");
         let d = error("tool a {\n}\ntool b {\n}\n");
         assert!(d.help.as_deref().is_some_and(|h| h.contains("exactly one `tool` block")), "{d:?}");
+    }
+
+    #[test]
+    fn a_unit_after_a_bare_number_is_named() {
+        for (body, hint) in [
+            ("    loadport LP at (0 mm, 0, 0)", "positions are in millimetres"),
+            ("    loadport LP at (0, 0, 0mm)", "positions are in millimetres"),
+            ("    loadport LP at (0, 0, 0) wafers 25 pcs", "plain numbers; remove `pcs`"),
+            ("    robot R arms 2 s speed 1 m/s {\n    }", "plain numbers; remove `s`"),
+            ("    deadlock {\n        holding R.1\n        step 2 s\n    }", "remove `s`"),
+        ] {
+            let src = tool(body);
+            let (message, label, help) = said(&src);
+            assert!(message.starts_with("unexpected unit"), "{src}: {message}");
+            assert_eq!(label, "this number takes no unit");
+            assert!(help.contains(hint), "{src}: {help}");
+        }
+        // A missing `from` is not a unit.
+        let (message, ..) = said(&tool("    robot R arms 1 {\n        pick arm 1 LP\n    }"));
+        assert_eq!(message, "unexpected `LP`");
     }
 }
