@@ -106,6 +106,21 @@ const TOKENS: &[&str] = &[
     "→",
     "\u{feff}",
     "\r\n",
+    "2e3",
+    "1.5e-3",
+    "1e400",
+    "1e-400",
+    "1e",
+    "1e3.5",
+    ";",
+    "PM-1",
+    "\0",
+    "\u{c}",
+    "\u{a0}",
+    "\u{200b}",
+    "km/h",
+    "h",
+    "mm",
 ];
 
 /// `cases` per property, unless `PROPTEST_CASES` asks for another number
@@ -179,6 +194,13 @@ fn exercise(src: &str, format: bool) {
                 src.len()
             );
         }
+    }
+    // The open-bracket hint is only given for a bracket that is never closed.
+    if out.diagnostics.iter().any(|d| d.labels.iter().any(|l| l.message.ends_with("is still open"))) {
+        assert!(
+            !ctool_grammar::lex::open_brackets(src, src.len()).is_empty(),
+            "an open-bracket hint, but every bracket is closed"
+        );
     }
     if !out.diagnostics.is_empty() {
         let text = render_all(&out.diagnostics, "fuzz.ctool", src, Style::PLAIN);
@@ -317,6 +339,65 @@ proptest! {
             src = apply(&src, m);
         }
         exercise(&src, true);
+    }
+}
+
+/// Characters that may not stand outside comments and strings, with what
+/// the error must call them.
+const STRAY: &[(char, &str)] = &[
+    ('\0', "U+0000"),
+    ('\u{1}', "U+0001"),
+    ('\u{c}', "U+000C"),
+    ('\u{7f}', "U+007F"),
+    ('\u{a0}', "U+00A0"),
+    ('\u{200b}', "U+200B"),
+    ('\u{feff}', "U+FEFF"),
+];
+
+proptest! {
+    #![proptest_config(config(256))]
+
+    /// A control or invisible character inserted anywhere in an example is
+    /// accepted (in a comment or string) or named by its code point.
+    #[test]
+    fn stray_characters_are_named(which in 0..EXAMPLES.len(), at in any::<usize>(), c in select(STRAY)) {
+        let src = EXAMPLES[which].1;
+        let at = floor_char_boundary(src, at % (src.len() + 1));
+        let src = format!("{}{}{}", &src[..at], c.0, &src[at..]);
+        let out = ctoolc::check::check_source(&src);
+        for d in out.diagnostics.iter().filter(|d| d.code == ctool_grammar::codes::syntax::UNEXPECTED) {
+            prop_assert!(d.message.contains(c.1), "{:?} at {at}: {}", c.0, d.message);
+        }
+        exercise(&src, true);
+    }
+
+    /// Whitespace and comments alone (with or without a byte-order mark)
+    /// are an empty file, not "unexpected end of file".
+    #[test]
+    fn blank_files_are_empty_files(
+        parts in proptest::collection::vec(select(&[" ", "\n", "\t", "\r\n", "// c\n", "/* c */", "/* a\nb */"][..]), 0..12),
+        bom in any::<bool>(),
+    ) {
+        let src = format!("{}{}", if bom { "\u{feff}" } else { "" }, parts.concat());
+        let out = ctoolc::check::check_source(&src);
+        let codes: Vec<&str> = out.diagnostics.iter().map(|d| d.code.as_str()).collect();
+        prop_assert_eq!(codes, vec![ctool_grammar::codes::syntax::EMPTY_FILE]);
+        exercise(&src, true);
+    }
+}
+
+/// A byte-order mark and Windows line endings change nothing: every example
+/// checks with the same actions and formats to the same text.
+#[test]
+fn byte_order_mark_and_crlf_change_nothing() {
+    for (name, src) in EXAMPLES {
+        let windows = format!("\u{feff}{}", src.replace('\n', "\r\n"));
+        let (a, b) = (ctoolc::check::check_source(src), ctoolc::check::check_source(&windows));
+        assert!(b.ok(), "{name} with a BOM and CRLF is rejected");
+        assert_eq!(a.tool.map(|t| t.actions.len()), b.tool.map(|t| t.actions.len()), "{name}");
+        let formatted = ctool_grammar::format(&ctool_grammar::parse(&windows).unwrap(), &windows);
+        assert!(formatted == *src, "{name}: the BOM/CRLF text does not format to the example");
+        exercise(&windows, true);
     }
 }
 
