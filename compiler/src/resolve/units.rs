@@ -95,7 +95,7 @@ fn foreign(unit: &str) -> Option<Foreign> {
         "us" | "usec" | "microsecond" | "microseconds" => scaled(Dim::Time, "microseconds", 0.001, "ms"),
         "cm/s" => scaled(Dim::Speed, "centimetres per second", 10.0, "mm/s"),
         "mm/min" => scaled(Dim::Speed, "millimetres per minute", 1.0 / 60.0, "mm/s"),
-        "m/min" => scaled(Dim::Speed, "metres per minute", 1.0 / 60.0, "m/s"),
+        "m/min" => scaled(Dim::Speed, "metres per minute", 1000.0 / 60.0, "mm/s"),
         "km/h" => scaled(Dim::Speed, "kilometres per hour", 1.0 / 3.6, "m/s"),
         _ => return None,
     })
@@ -200,9 +200,9 @@ fn bad_unit(n: &ast::Number, unit: &ast::Ident, dim: Dim, what: &str) -> Diagnos
     }
     match foreign(&unit.text) {
         Some(Foreign::Length(name)) => {
-            let help = match (dim, unit.text.as_str()) {
+            let help = match (dim, unit.text.to_ascii_lowercase().as_str()) {
                 (Dim::Time, "m") => format!("for minutes write `min`: `{} min`", n.text),
-                (Dim::Speed, "mm" | "m") => format!("a speed is a length per second: `{} {}/s`", n.text, unit.text),
+                (Dim::Speed, u @ ("mm" | "m")) => format!("a speed is a length per second: `{} {u}/s`", n.text),
                 _ => format!("positions are in mm and take no unit; {usual}"),
             };
             d.with_primary(unit.span, format!("this is a length ({name})")).with_help(help)
@@ -275,8 +275,10 @@ mod tests {
         assert_eq!(code, crate::codes::resolve::BAD_UNIT);
         assert_eq!(label, "this is a length (millimetres)");
         assert!(help.contains("positions are in mm and take no unit") && help.contains("`s`, `ms`, `min`"), "{help}");
-        let (_, label, help) = error("run {\n        dt 30 m\n    }");
-        assert!(label.contains("metres") && help.contains("`30 min`"), "{label} / {help}");
+        for q in ["30 m", "30 M"] {
+            let (_, label, help) = error(&format!("run {{\n        dt {q}\n    }}"));
+            assert!(label.contains("metres") && help.contains("`30 min`"), "{label} / {help}");
+        }
         let (_, _, help) = error(&speed("1000 mm"));
         assert!(help.contains("`1000 mm/s`"), "{help}");
         let (_, _, help) = error(&speed("2 m"));
@@ -296,7 +298,8 @@ mod tests {
             (&speed("100 mm/min"), "write about `1.667 mm/s`"),
             (&speed("3.6 km/h"), "write `1 m/s`"),
             (&speed("1 km/h"), "write about `0.2778 m/s`"),
-            (&speed("12 m/min"), "write `0.2 m/s`"),
+            (&speed("12 m/min"), "write `200 mm/s`"),
+            (&speed("2 m/min"), "write about `33.33 mm/s`"),
         ] {
             let (code, _, help) = error(statement);
             assert_eq!(code, crate::codes::resolve::BAD_UNIT);
