@@ -201,6 +201,9 @@ pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic 
     if let Some(d) = hyphen_in_name(src, pos) {
         return d;
     }
+    if let Some(d) = foreign_punctuation(src, pos) {
+        return d;
+    }
     let found = token_at(src, pos);
     let len = token_len(src, pos).max(if pos < src.len() { 1 } else { 0 });
     let label =
@@ -527,6 +530,27 @@ fn semicolon(src: &str, pos: usize, rules: &[Rule]) -> Diagnostic {
         .with_help(help)
 }
 
+/// Punctuation that other configuration languages use: `#` comments and
+/// `key: value` or `key = value`.
+fn foreign_punctuation(src: &str, pos: usize) -> Option<Diagnostic> {
+    let c = src[pos.min(src.len())..].chars().next().filter(|c| matches!(c, '#' | ':' | '='))?;
+    let d = Diagnostic::error(codes::syntax::UNEXPECTED, format!("unexpected `{c}`"));
+    let at = Span::new(pos, pos + 1);
+    if c == '#' {
+        return Some(
+            d.with_primary(at, "`#` does not start a comment")
+                .with_help("comments start with `//` and run to the end of the line, or stand between `/*` and `*/`"),
+        );
+    }
+    let word = word_before(src, prev_token_end(src, pos));
+    let help = if word.starts_with(|c: char| c.is_ascii_alphabetic()) {
+        format!("write the value right after `{word}`, with no `{c}` in between")
+    } else {
+        format!("remove the `{c}`: a keyword or setting is followed directly by its value")
+    };
+    Some(d.with_primary(at, format!("`{c}` is not used in .ctool")).with_help(help))
+}
+
 /// `module PM-1 ...`: a `-` inside a name, which the parser reads as the
 /// name `PM` followed by the number `-1`.
 fn hyphen_in_name(src: &str, pos: usize) -> Option<Diagnostic> {
@@ -758,5 +782,21 @@ mod tests {
         // A missing `from` is not a unit.
         let (message, ..) = said(&tool("    robot R arms 1 {\n        pick arm 1 LP\n    }"));
         assert_eq!(message, "unexpected `LP`");
+    }
+
+    #[test]
+    fn comments_and_assignments_of_other_languages_are_named() {
+        let (message, _, help) = said(&tool("    # the load port\n    loadport LP at (0, 0, 0)"));
+        assert_eq!(message, "unexpected `#`");
+        assert!(help.contains("`//`"), "{help}");
+        for (body, c, word) in [
+            ("    variation: 10 %", ':', "variation"),
+            ("    module PM at (0, 0, 0) process = 30 s", '=', "process"),
+            ("    run {\n        dt = 1 s\n    }", '=', "dt"),
+        ] {
+            let (message, _, help) = said(&tool(body));
+            assert_eq!(message, format!("unexpected `{c}`"));
+            assert!(help.contains(&format!("right after `{word}`, with no `{c}`")), "{body}: {help}");
+        }
     }
 }
