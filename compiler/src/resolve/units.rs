@@ -31,6 +31,14 @@ impl Dim {
             Dim::Percent => "a percentage",
         }
     }
+    /// The units of this dimension, for a sentence.
+    fn units(self) -> &'static str {
+        match self {
+            Dim::Time => "`s`, `ms` or `min`",
+            Dim::Speed => "`mm/s` or `m/s`",
+            Dim::Percent => "`%`",
+        }
+    }
     fn example(self) -> &'static str {
         match self {
             Dim::Time => "`1.5 s` (units: `s`, `ms`, `min`)",
@@ -203,7 +211,11 @@ fn bad_unit(n: &ast::Number, unit: &ast::Ident, dim: Dim, what: &str) -> Diagnos
             let help = match (dim, unit.text.to_ascii_lowercase().as_str()) {
                 (Dim::Time, "m") => format!("for minutes write `min`: `{} min`", n.text),
                 (Dim::Speed, u @ ("mm" | "m")) => format!("a speed is a length per second: `{} {u}/s`", n.text),
-                _ => format!("positions are in mm and take no unit; {usual}"),
+                _ => format!(
+                    "positions are in mm and take no unit; {what} is {}, which takes {}",
+                    dim.what(),
+                    dim.units()
+                ),
             };
             d.with_primary(unit.span, format!("this is a length ({name})")).with_help(help)
         }
@@ -274,7 +286,10 @@ mod tests {
         let (code, label, help) = error("module PM.2 at (0, 1, 0) process 30 mm");
         assert_eq!(code, crate::codes::resolve::BAD_UNIT);
         assert_eq!(label, "this is a length (millimetres)");
-        assert!(help.contains("positions are in mm and take no unit") && help.contains("`s`, `ms`, `min`"), "{help}");
+        assert_eq!(
+            help,
+            "positions are in mm and take no unit; a process time is a time, which takes `s`, `ms` or `min`"
+        );
         for q in ["30 m", "30 M"] {
             let (_, label, help) = error(&format!("run {{\n        dt {q}\n    }}"));
             assert!(label.contains("metres") && help.contains("`30 min`"), "{label} / {help}");
