@@ -217,6 +217,17 @@ pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic 
     if name_expected && crate::KEYWORDS.contains(&word) {
         return reserved_word(src, Span::new(pos, pos + len), word);
     }
+    // `inf` and `nan` are names to the grammar, but meant as numbers.
+    let number_expected = rules.iter().any(|r| matches!(r, Rule::number | Rule::number_list | Rule::quantity));
+    let unsigned = word.trim_start_matches(['+', '-']).to_ascii_lowercase();
+    if number_expected && ["inf", "infinity", "nan"].contains(&unsigned.as_str()) {
+        return Diagnostic::error(
+            codes::syntax::BAD_NUMBER,
+            format!("`{word}` is out of range: numbers must be finite"),
+        )
+        .with_primary(Span::new(pos, pos + len), "not a finite number")
+        .with_help("write a finite number, such as `1000` or `1e6`");
+    }
     if let Some(help) = unit_after_bare_number(src, pos, word, &rules) {
         return Diagnostic::error(codes::syntax::UNEXPECTED, format!("unexpected unit {found}"))
             .with_primary(Span::new(pos, pos + len), "this number takes no unit")
@@ -798,5 +809,21 @@ mod tests {
             assert_eq!(message, format!("unexpected `{c}`"));
             assert!(help.contains(&format!("right after `{word}`, with no `{c}`")), "{body}: {help}");
         }
+    }
+
+    #[test]
+    fn infinity_and_nan_are_not_numbers() {
+        for (body, word) in [
+            ("    module PM at (0, 0, 0) process inf s", "inf"),
+            ("    module PM at (0, 0, 0) process -inf s", "-inf"),
+            ("    module PM at (inf, 0, 0)", "inf"),
+            ("    loadport LP at (0, 0, 0) wafers NaN", "NaN"),
+        ] {
+            let d = error(&tool(body));
+            assert_eq!(d.code, crate::codes::syntax::BAD_NUMBER, "{body}");
+            assert_eq!(d.message, format!("`{word}` is out of range: numbers must be finite"));
+        }
+        // Where a name goes, `inf` is one.
+        assert!(crate::parse(&tool("    module inf at (0, 0, 0)")).is_ok());
     }
 }
