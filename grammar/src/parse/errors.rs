@@ -211,7 +211,8 @@ pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic 
     let mut d = Diagnostic::error(codes::syntax::UNEXPECTED, format!("unexpected {found}"))
         .with_primary(Span::new(pos, pos + len), label);
 
-    // Help: a misspelt keyword, an unclosed block, or the reference.
+    // What is really there, or else a help for the common mistakes: a
+    // misspelt keyword, a missing `->` or `,`, an unclosed block.
     let word = found.trim_matches('`');
     let name_expected = rules.iter().any(|r| matches!(r, Rule::name | Rule::name_list | Rule::recipe_step));
     if name_expected && crate::KEYWORDS.contains(&word) {
@@ -254,7 +255,7 @@ pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic 
         let list: Vec<String> = STATEMENTS.iter().map(|s| format!("`{s}`")).collect();
         let refs: Vec<&str> = list.iter().map(String::as_str).collect();
         d = d.with_help(format!("`{word}` is not a statement; statements start with {}", join_or(&refs)));
-    } else if rules.iter().all(|r| matches!(r, Rule::tool | Rule::kw_tool)) {
+    } else if !rules.is_empty() && rules.iter().all(|r| matches!(r, Rule::tool | Rule::kw_tool)) {
         d = d.with_help("a spec starts with `tool NAME { ... }`, one block that holds all its statements");
     } else if word == "tool" && rules == [Rule::EOI] {
         d = d.with_help("a file holds exactly one `tool` block; put each tool in a file of its own");
