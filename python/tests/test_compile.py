@@ -1,0 +1,111 @@
+"""ctool.compile, ctool.Program and ctool.SpecError."""
+
+import pathlib
+
+import pytest
+
+import ctool
+from conftest import REFERENCE, RADIAL, ROOT, TRACK
+
+
+def test_compile_a_path_a_pathlike_and_text():
+    a = ctool.compile(str(RADIAL))
+    b = ctool.compile(RADIAL)
+    c = ctool.compile(RADIAL.read_text())
+    assert a.hash == b.hash == c.hash
+    assert c.name == "<string>"
+    assert ctool.compile(a) is a
+
+
+def test_program_tables():
+    p = ctool.compile(RADIAL)
+    assert p.tool == "radial"
+    assert p.n_actions == len(p.actions) == len(p.action_table) == 35
+    assert p.actions[0] == "ATM no_op"
+    assert p.actions[9] == "VTM pick arm 1 Airlock_Entry"
+    assert p.action_table[1] == ctool.Action("ATM", "pick", 1, "LoadPort")
+    assert p.action_table[0].target is None
+    assert p.robots == ["ATM", "VTM"]
+    assert p.robot_actions == [(0, 8), (8, 35)]
+    assert len(p.observation_names) == p.obs_len == 97
+    assert p.observation_names[0] == "unit[LoadPort].remaining"
+    assert p.observation_names[-1] == "time"
+    assert p.run == ctool.RunParams(dt=1.0, horizon=1000.0)
+    assert p.reward["completion"] == 1.0
+    assert p.warnings == ""
+
+
+def test_bound_is_the_compiler_ceiling():
+    b = ctool.compile(RADIAL).bound
+    assert b.kind == "ceiling"
+    assert abs(b.wafers_per_hour - 105.882) < 1e-3
+    assert b.bottleneck == ("Chamber2.*",)
+    assert float(b) == b.wafers_per_hour
+    assert "groups" in b.details
+    assert ctool.compile(TRACK).bound.wafers_per_hour > 0
+
+
+def test_reference_json_and_run_folders():
+    p = ctool.compile(REFERENCE / "radial.json")
+    assert p.n_actions == 35
+    q = ctool.compile(ROOT / "examples" / "policies" / "radial")
+    assert q.hash == ctool.compile(RADIAL).hash
+
+
+BAD = """tool bad {
+    handling 1.5 s
+    loadport LP at (0, 0, 0)
+    module PM at (1000, 0, 0) process 30 s
+    robot R arms 2 speed 1000 mm/s at (500, 0, 0) {
+        pick arm 1, 2 from LP, PM
+        place arm 1, 2 into LP, PM
+    }
+    recipe LP -> PN -> LP
+}
+"""
+
+
+def test_bad_spec_raises_with_the_diagnostic():
+    with pytest.raises(ctool.SpecError) as e:
+        ctool.compile(BAD)
+    err = e.value
+    assert isinstance(err, ValueError)
+    assert "ctool::resolve::unknown-module" in err.codes
+    assert "unknown module `PN`" in err.diagnostics
+    assert "recipe LP -> PN -> LP" in err.diagnostics  # the source line, rendered by miette
+    assert "did you mean" in err.diagnostics.lower() or "help" in err.diagnostics
+    assert err.diagnostics in str(err)
+    assert str(err).startswith("<string>: 1 error")
+
+
+def test_syntax_error_and_file_errors(tmp_path):
+    f = tmp_path / "broken.ctool"
+    f.write_text("tool broken {\n    handling 1.5 s\n")
+    with pytest.raises(ctool.SpecError) as e:
+        ctool.compile(f)
+    assert e.value.codes and e.value.codes[0].startswith("ctool::syntax::")
+    assert str(f) in e.value.diagnostics
+    with pytest.raises(FileNotFoundError):
+        ctool.compile(tmp_path / "missing.ctool")
+    with pytest.raises(OSError):
+        ctool.compile(tmp_path)
+    with pytest.raises(TypeError):
+        ctool.compile(42)
+    bad_json = tmp_path / "bad.json"
+    bad_json.write_text("{not json")
+    with pytest.raises(ctool.SpecError):
+        ctool.compile(bad_json)
+
+
+def test_envs_refuse_bad_specs():
+    with pytest.raises(ctool.SpecError):
+        ctool.Env(BAD)
+    with pytest.raises(ctool.SpecError):
+        ctool.VecEnv(BAD, 2)
+
+
+def test_program_json_roundtrip():
+    import json
+
+    p = ctool.compile(pathlib.Path(RADIAL))
+    assert json.loads(p.to_json())["hash"] == p.hash
