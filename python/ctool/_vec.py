@@ -21,10 +21,11 @@ class VecEnv(VectorEnv):
 
     Every output is written into numpy arrays allocated once: observations
     (float32, ``(num_envs, obs_len)``), rewards (float64), ``terminated``,
-    ``truncated`` and the masks (bool, ``(num_envs, n_actions)``). With
-    ``copy=True`` (the default, as Gymnasium's vector environments) ``step``
-    and ``reset`` return copies; with ``copy=False`` they return the arrays
-    themselves, which the next call overwrites (fastest).
+    ``truncated`` and the masks (bool, ``(num_envs, n_actions)``). ``step``
+    and ``reset`` return these arrays themselves (and ``infos`` holds the
+    others), which the next call overwrites: copy what you keep, or pass
+    ``copy=True`` to get copies (the default of Gymnasium's own vector
+    environments).
 
     An episode that ends is reset within the same step (Gymnasium's
     ``AutoresetMode.SAME_STEP``): the returned observation is the new
@@ -49,7 +50,7 @@ class VecEnv(VectorEnv):
             over the step's sub-steps, ``infos["substeps"]`` their number).
         gamma: the discount, per sub-step (``discount="substep"``) or per
             simulated second (``discount="time"``).
-        copy: return copies of the output arrays.
+        copy: return copies of the output arrays instead of the arrays.
     """
 
     metadata = {"autoreset_mode": AutoresetMode.SAME_STEP}
@@ -67,7 +68,7 @@ class VecEnv(VectorEnv):
         skip_forced: bool = False,
         gamma: float = 1.0,
         discount: str = "substep",
-        copy: bool = True,
+        copy: bool = False,
     ) -> None:
         self.program: Program = compile(spec)
         if seed is not None and seed < 0:

@@ -69,7 +69,7 @@ def test_final_obs_is_the_last_observation_and_obs_the_next_episode_first():
 
 
 def test_reset_seeds():
-    v = ctool.VecEnv(TRACK, 3, dt=1.0, horizon=50.0)
+    v = ctool.VecEnv(TRACK, 3, dt=1.0, horizon=50.0, copy=True)
     o1, _ = v.reset(seed=9)
     s1 = [v.episode_seed(i, 0) for i in range(3)]
     v.reset()
@@ -78,7 +78,7 @@ def test_reset_seeds():
     o3, _ = v.reset(seed=9)
     np.testing.assert_array_equal(o1, o3)
     assert [v.episode_seed(i, 0) for i in range(3)] == s1
-    w = ctool.VecEnv(TRACK, 3, dt=1.0, horizon=50.0, seed=9)
+    w = ctool.VecEnv(TRACK, 3, dt=1.0, horizon=50.0, seed=9, copy=True)
     np.testing.assert_array_equal(w.reset()[0], o1)
 
 
@@ -101,13 +101,13 @@ def test_skip_forced():
 
 
 def test_copy_false_returns_the_preallocated_arrays():
-    v = ctool.VecEnv(RADIAL, 2, copy=False, seed=0)
+    v = ctool.VecEnv(RADIAL, 2, seed=0)  # copy=False by default
     obs, _ = v.reset()
     obs2, rew, term, trunc, _ = v.step(np.zeros(2, dtype=np.int64))
     assert obs2 is obs and obs.dtype == np.float32 and obs.shape == (2, 97)
     assert rew.dtype == np.float64 and term.dtype == np.bool_ and trunc.dtype == np.bool_
     assert v.action_masks() is v.masks
-    w = ctool.VecEnv(RADIAL, 2, seed=0)
+    w = ctool.VecEnv(RADIAL, 2, seed=0, copy=True)
     a, _ = w.reset()
     b, *_ = w.step([0, 8])
     assert a is not b
