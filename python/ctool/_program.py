@@ -170,6 +170,12 @@ class Program:
         """The program as JSON, as ``ctoolc compile`` writes it."""
         return self._core.to_json()
 
+    def __reduce__(self) -> Tuple[Any, Tuple[str]]:
+        # Pickled as its .ctool text (compiled again on loading), so that
+        # environment factories that capture a program can be sent to
+        # subprocesses (SB3's SubprocVecEnv, Gymnasium's AsyncVectorEnv, Ray).
+        return (compile, (self.source,))
+
     def __repr__(self) -> str:
         return f"<ctool.Program {self.tool!r} from {self.name!r}: {self.n_actions} actions, obs {self.obs_len}>"
 

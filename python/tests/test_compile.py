@@ -109,3 +109,11 @@ def test_program_json_roundtrip():
 
     p = ctool.compile(pathlib.Path(RADIAL))
     assert json.loads(p.to_json())["hash"] == p.hash
+
+
+def test_programs_pickle_as_their_source():
+    import pickle
+
+    p = ctool.compile(REFERENCE / "track.json")
+    q = pickle.loads(pickle.dumps(p))
+    assert q.hash == p.hash and q.actions == p.actions
