@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional, Tuple, Union
+from typing import Any, Dict, Iterator, List, Optional, Tuple, Union
 
 from . import _core
 from ._env import Env
@@ -143,7 +143,8 @@ def _as_policy(policy: PolicyLike) -> Union[Baseline, Policy]:
 @dataclass(frozen=True)
 class Evaluation:
     """The result of :func:`evaluate`: UPEH (wafers completed in the horizon,
-    scaled to one hour) per episode, in seed order, and the protocol."""
+    scaled to one hour) per episode, in seed order, and the protocol. As a
+    sequence it is the UPEH per episode."""
 
     #: The policy's name (``ppo`` for a trained policy).
     policy: str
@@ -169,6 +170,16 @@ class Evaluation:
     substeps: int
     #: Every episode's totals (reward sum, utilisation, masked actions, ...).
     episodes: List[Dict[str, Any]] = field(repr=False)
+
+    # As a sequence it is the UPEH per episode: ``list(ctool.evaluate(...))``.
+    def __iter__(self) -> Iterator[float]:
+        return iter(self.upeh)
+
+    def __len__(self) -> int:
+        return len(self.upeh)
+
+    def __getitem__(self, k: int) -> float:
+        return self.upeh[k]
 
 
 def evaluate(

@@ -89,3 +89,4 @@ def test_evaluation_fields():
     assert e.upeh_ci95 is None and e.seeds == [0] and e.rng == "seeded"
     assert e.dt == 1.0 and e.horizon == 500.0
     assert np.isclose(e.upeh[0], e.wafers[0] * 3600 / 500)
+    assert list(e) == e.upeh and len(e) == 1 and e[0] == e.upeh[0]
