@@ -16,6 +16,7 @@ pub mod cmd;
 pub mod deadlock;
 pub mod dump;
 pub mod error;
+pub mod lsp;
 pub mod page;
 pub mod plot;
 pub mod render;

@@ -38,6 +38,7 @@ enum Cmd {
     Plot(cmd::plot::Args),
     Report(cmd::report::Args),
     Fmt(cmd::fmt::Args),
+    Lsp(cmd::lsp::Args),
 }
 
 /// Process settings for training: the kernel thread count (candle and rayon
@@ -82,6 +83,7 @@ fn main() -> ExitCode {
         Cmd::Plot(a) => cmd::plot::run(a, &ctx),
         Cmd::Report(a) => cmd::report::run(a, &ctx),
         Cmd::Fmt(a) => cmd::fmt::run(a, &ctx),
+        Cmd::Lsp(a) => cmd::lsp::run(a, &ctx),
     };
     result.unwrap_or_else(|e| {
         e.print();

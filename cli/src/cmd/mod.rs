@@ -9,6 +9,7 @@ pub mod eval;
 pub mod fmt;
 pub mod gantt;
 pub mod import;
+pub mod lsp;
 pub mod plot;
 pub mod replay;
 pub mod report;
