@@ -9,6 +9,25 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+/// `print!` to stdout that ignores a closed pipe (`ctoolc bench | head`)
+/// instead of panicking as `print!` does.
+#[macro_export]
+macro_rules! out {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = write!(std::io::stdout(), $($arg)*);
+    }};
+}
+
+/// `println!` to stdout that ignores a closed pipe, as [`out!`].
+#[macro_export]
+macro_rules! outln {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stdout(), $($arg)*);
+    }};
+}
+
 pub mod args;
 pub mod chart;
 pub mod check;

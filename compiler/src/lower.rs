@@ -7,7 +7,7 @@ use crate::bytecode::{DeadlockGuard, Instr, MaskCode, Op, Reason, SrcRef};
 use crate::model::{Command, ModuleKind, Tool};
 use crate::program::*;
 use crate::transfer::source_steps;
-use ctool_grammar::ast::Span;
+use ctool_grammar::ast::{LineIndex, Span};
 use ctool_program::{ActionId, ModuleId, RobotId};
 use std::collections::BTreeMap;
 
@@ -18,9 +18,22 @@ fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     (dx * dx + dy * dy + dz * dz).sqrt()
 }
 
-fn line_col(src: &str, offset: usize) -> (u32, u32) {
-    let (l, c) = ctool_grammar::ast::line_col(src, offset);
-    (l as u32, c as u32)
+/// Source lines and columns through one line index (a scan per action is
+/// quadratic on large tools).
+struct Lines<'a> {
+    src: &'a str,
+    index: LineIndex,
+}
+
+impl<'a> Lines<'a> {
+    fn new(src: &'a str) -> Self {
+        Lines { src, index: LineIndex::new(src) }
+    }
+
+    fn line_col(&self, offset: usize) -> (u32, u32) {
+        let (l, c) = self.index.line_col(self.src, offset);
+        (u32::try_from(l).unwrap_or(u32::MAX), u32::try_from(c).unwrap_or(u32::MAX))
+    }
 }
 
 fn bits(steps: &[u32]) -> u64 {
@@ -29,6 +42,7 @@ fn bits(steps: &[u32]) -> u64 {
 
 /// Lowers a tool; `src` is its source text (for source locations).
 pub fn lower(tool: &Tool, src: &str) -> Program {
+    let lines = Lines::new(src);
     let k_max = tool.recipe.len() as u32;
     let lp = tool.loadport();
     let modules: Vec<ProgModule> = tool
@@ -60,7 +74,7 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
         .iter()
         .enumerate()
         .map(|(i, a)| {
-            let (line, column) = line_col(src, a.span.start);
+            let (line, column) = lines.line_col(a.span.start);
             ProgAction {
                 id: ActionId::from_index(i),
                 robot: RobotId::from_index(a.robot),
@@ -81,7 +95,7 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
             full: d.full.iter().map(|f| ModuleId::from_index(f.module)).collect(),
             steps: d.steps.clone(),
             robots: d.robots.iter().map(|&r| RobotId::from_index(r)).collect(),
-            line: line_col(src, d.span.start).0,
+            line: lines.line_col(d.span.start).0,
         })
         .collect();
 
@@ -104,7 +118,7 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
         run: tool.run,
         options: tool.options,
         deadlocks,
-        masks: masks(tool, src, k_max),
+        masks: masks(tool, &lines, k_max),
     };
     p.hash = p.content_hash();
     p
@@ -189,7 +203,7 @@ fn progress(tool: &Tool) -> Progress {
 }
 
 struct Sources<'a> {
-    src: &'a str,
+    lines: &'a Lines<'a>,
     list: Vec<SrcRef>,
     index: BTreeMap<(usize, usize, String), u32>,
 }
@@ -200,7 +214,7 @@ impl Sources<'_> {
         if let Some(&i) = self.index.get(&key) {
             return i;
         }
-        let (line, column) = line_col(self.src, span.start);
+        let (line, column) = self.lines.line_col(span.start);
         let i = self.list.len() as u32;
         self.list.push(SrcRef { span: (span.start, span.end), line, column, what });
         self.index.insert(key, i);
@@ -208,9 +222,9 @@ impl Sources<'_> {
     }
 }
 
-fn masks(tool: &Tool, src: &str, k_max: u32) -> MaskCode {
+fn masks(tool: &Tool, lines: &Lines, k_max: u32) -> MaskCode {
     let lp = tool.loadport();
-    let mut s = Sources { src, list: Vec::new(), index: BTreeMap::new() };
+    let mut s = Sources { lines, list: Vec::new(), index: BTreeMap::new() };
     let mut code = MaskCode::default();
     // Who can have a pick or place in flight at a module: only those robots
     // can reserve it.
@@ -241,7 +255,7 @@ fn masks(tool: &Tool, src: &str, k_max: u32) -> MaskCode {
         code.entry.push(code.code.len() as u32);
         let robot = &tool.robots[a.robot];
         let r = RobotId::from_index(a.robot);
-        let clause = src[a.clause.start..a.clause.end].split_whitespace().next().unwrap_or("").to_string();
+        let clause = lines.src[a.clause.start..a.clause.end].split_whitespace().next().unwrap_or("").to_string();
         let clause_src = s.get(a.clause, format!("{clause} clause"));
         let robot_src = s.get(robot.span, format!("robot {}", robot.name));
         let mut push = |op: Op, src: u32| code.code.push(Instr { op, src });

@@ -40,15 +40,21 @@ impl TransferGraph {
         let mut edges: BTreeMap<(NodeIndex, NodeIndex), Vec<usize>> = BTreeMap::new();
         for r in 0..tool.robots.len() {
             let picks = targets(tool, r, Command::Pick);
-            let places = targets(tool, r, Command::Place);
+            // Place targets by the step they serve, so the loop below visits
+            // edges only (not every pick x place pair).
+            let mut places_by_step: BTreeMap<u32, Vec<usize>> = BTreeMap::new();
+            for n in targets(tool, r, Command::Place) {
+                for &k in &tool.modules[n].steps {
+                    places_by_step.entry(k).or_default().push(n);
+                }
+            }
             for &m in &picks {
                 for &k in source_steps(tool, m, k_max).iter() {
-                    for &n in &places {
-                        if tool.modules[n].steps.contains(&(k + 1)) {
-                            let e = edges.entry((nodes[&(m, k)], nodes[&(n, k + 1)])).or_default();
-                            if !e.contains(&r) {
-                                e.push(r);
-                            }
+                    for &n in places_by_step.get(&(k + 1)).map_or(&[][..], Vec::as_slice) {
+                        let e = edges.entry((nodes[&(m, k)], nodes[&(n, k + 1)])).or_default();
+                        // Robots come in order, so a repeat is the last one.
+                        if e.last() != Some(&r) {
+                            e.push(r);
                         }
                     }
                 }
@@ -77,10 +83,11 @@ impl TransferGraph {
 /// Modules that robot `r` has `command` actions on, in action order.
 pub fn targets(tool: &Tool, r: usize, command: Command) -> Vec<usize> {
     let mut out = Vec::new();
+    let mut seen = vec![false; tool.modules.len()];
     for a in &tool.actions[tool.robots[r].actions.clone()] {
         if a.command == command {
             if let Some(t) = a.target {
-                if !out.contains(&t) {
+                if !std::mem::replace(&mut seen[t], true) {
                     out.push(t);
                 }
             }
@@ -207,32 +214,42 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
     struct Group {
         all: Vec<usize>,
         unused: Vec<usize>,
+        seen: BTreeSet<usize>,
+        unused_set: BTreeSet<usize>,
     }
     let mut groups: IndexMap<(usize, Command, Span), Group> = IndexMap::new();
     for (r, _) in tool.robots.iter().enumerate() {
-        let picks = targets(tool, r, Command::Pick);
-        let places = targets(tool, r, Command::Place);
+        // The steps this robot can pick wafers at, and the steps its places
+        // serve: sets, so each action is checked in O(log n).
+        let pick_steps: BTreeSet<u32> =
+            targets(tool, r, Command::Pick).into_iter().flat_map(|p| source_steps(tool, p, k_max)).collect();
+        let place_steps: BTreeSet<u32> =
+            targets(tool, r, Command::Place).into_iter().flat_map(|n| tool.modules[n].steps.iter().copied()).collect();
         for a in &tool.actions[tool.robots[r].actions.clone()] {
             let Some(m) = a.target else { continue };
             let (usable, explained) = match a.command {
                 Command::Pick => {
                     let steps = source_steps(tool, m, k_max);
-                    let usable = steps.iter().any(|k| places.iter().any(|n| tool.modules[*n].steps.contains(&(k + 1))));
+                    let usable = steps.iter().any(|k| place_steps.contains(&(k + 1)));
                     (usable, steps.iter().any(|k| unserved.contains(k)))
                 }
                 Command::Place => {
                     let steps: Vec<u32> = tool.modules[m].steps.iter().copied().filter(|&k| k > 1).collect();
-                    let usable =
-                        steps.iter().any(|&k| picks.iter().any(|p| source_steps(tool, *p, k_max).contains(&(k - 1))));
+                    let usable = steps.iter().any(|&k| pick_steps.contains(&(k - 1)));
                     (usable, steps.iter().any(|k| unserved.contains(&(k - 1))))
                 }
                 _ => continue,
             };
-            let e = groups.entry((r, a.command, a.span)).or_insert(Group { all: Vec::new(), unused: Vec::new() });
-            if !e.all.contains(&m) {
+            let e = groups.entry((r, a.command, a.span)).or_insert(Group {
+                all: Vec::new(),
+                unused: Vec::new(),
+                seen: BTreeSet::new(),
+                unused_set: BTreeSet::new(),
+            });
+            if e.seen.insert(m) {
                 e.all.push(m);
             }
-            if !usable && !explained && !e.unused.contains(&m) {
+            if !usable && !explained && e.unused_set.insert(m) {
                 e.unused.push(m);
             }
         }
@@ -244,8 +261,12 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
         let robot = &tool.robots[r].name;
         let names: Vec<&str> = group.unused.iter().map(|&m| tool.modules[m].name.as_str()).collect();
         let written = &src[span.start..span.end];
-        let kept: Vec<&str> =
-            group.all.iter().filter(|m| !group.unused.contains(m)).map(|&m| tool.modules[m].name.as_str()).collect();
+        let kept: Vec<&str> = group
+            .all
+            .iter()
+            .filter(|m| !group.unused_set.contains(m))
+            .map(|&m| tool.modules[m].name.as_str())
+            .collect();
         let fix = if written.contains('*') && !kept.is_empty() {
             format!("replace `{written}` with {}", list(&kept))
         } else {

@@ -101,15 +101,16 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         ns_per_robot_mask: t_mask * 1e9 / robot_masks.max(1) as f64,
     };
     match a.format {
-        Format::Json => println!("{}", serde_json::to_string_pretty(&r).expect("serialisable")),
+        Format::Json => crate::outln!("{}", serde_json::to_string_pretty(&r).expect("serialisable")),
         Format::Text => {
-            println!(
+            crate::outln!(
                 "{}: {} sub-steps in {:.3} s = {:.0} sub-steps/s (dt {dt} s, random policy, one thread, observation and mask every sub-step)",
                 r.tool, r.substeps, r.wall_s, r.substeps_per_s
             );
-            println!(
+            crate::outln!(
                 "  mask: {:.1} ns per action program, {:.1} ns per robot decision",
-                r.ns_per_mask, r.ns_per_robot_mask
+                r.ns_per_mask,
+                r.ns_per_robot_mask
             );
         }
     }

@@ -78,12 +78,12 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
                 }
                 match (&out.tool, &out.compiled) {
                     (Some(t), Some(c)) => {
-                        print!("{}", check::summary_text(&check::summary(t, &src), &name));
-                        print!("{}", check::ceiling_text(&c.ceiling));
+                        crate::out!("{}", check::summary_text(&check::summary(t, &src), &name));
+                        crate::out!("{}", check::ceiling_text(&c.ceiling));
                         if let Some(r) = &dl {
-                            print!("{}", crate::deadlock::summary_text(t, r));
+                            crate::out!("{}", crate::deadlock::summary_text(t, r));
                             if let Some(s) = &r.suggestion {
-                                print!("{}", crate::deadlock::suggestion_text(s));
+                                crate::out!("{}", crate::deadlock::suggestion_text(s));
                             }
                             if r.failed() {
                                 eprintln!("{}", count_line(&name, out.diagnostics.error_count()));
@@ -107,7 +107,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         } else {
             serde_json::to_string_pretty(&reports)
         };
-        println!("{}", text.expect("serialisable"));
+        crate::outln!("{}", text.expect("serialisable"));
     }
     Ok(ExitCode::from(code))
 }

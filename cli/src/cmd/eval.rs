@@ -115,32 +115,32 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
             let doc = serde_json::json!({"tool": program.tool, "dt": protocol.dt, "horizon": protocol.horizon,
                 "episodes": protocol.episodes, "first_seed": protocol.first_seed,
                 "ceiling": ceiling.wafers_per_hour, "results": out, "ppo_wall_s": wall});
-            println!("{}", serde_json::to_string_pretty(&doc).expect("serialisable"));
+            crate::outln!("{}", serde_json::to_string_pretty(&doc).expect("serialisable"));
         }
         Format::Text => {
             let what = if loaded.len() == 1 { first.display().to_string() } else { format!("{} runs", loaded.len()) };
-            println!("{what}: `{}`, {}, deterministic policy", program.tool, resolved.header);
+            crate::outln!("{what}: `{}`, {}, deterministic policy", program.tool, resolved.header);
             let width = rows.iter().chain(&baselines).map(|(n, _)| n.chars().count()).max().unwrap_or(20).max(20);
             for (n, e) in &rows {
-                println!("  {n:<width$} {:6.1} {} UPEH", e.upeh_mean, pm(e.upeh_ci95));
+                crate::outln!("  {n:<width$} {:6.1} {} UPEH", e.upeh_mean, pm(e.upeh_ci95));
                 for line in episode_notes(&e.episodes) {
-                    println!("  {:<width$}   note: {line}", "");
+                    crate::outln!("  {:<width$}   note: {line}", "");
                 }
             }
             if let Some((n, v)) = &across {
                 let (m, ci) = mean_ci95(v);
-                println!("  {n:<width$} {m:6.1} {} UPEH (95% CI over the runs' means)", pm(ci));
+                crate::outln!("  {n:<width$} {m:6.1} {} UPEH (95% CI over the runs' means)", pm(ci));
             }
             for (n, e) in &baselines {
-                println!("  {n:<width$} {:6.1} {} UPEH", e.upeh_mean, pm(e.upeh_ci95));
+                crate::outln!("  {n:<width$} {:6.1} {} UPEH", e.upeh_mean, pm(e.upeh_ci95));
             }
-            println!(
+            crate::outln!(
                 "  {:<width$} {:6.1} wafers/h (bottleneck {})",
                 "ceiling",
                 ceiling.wafers_per_hour,
                 ceiling.bottleneck.join(", ")
             );
-            println!("  policies evaluated in {wall:.2} s");
+            crate::outln!("  policies evaluated in {wall:.2} s");
         }
     }
     Ok(ExitCode::SUCCESS)

@@ -39,7 +39,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         let formatted = ctool_grammar::format(&file, &src);
         if a.check {
             if formatted != src {
-                println!("{name}: not formatted");
+                crate::outln!("{name}: not formatted");
                 code = exit::INVALID;
             }
         } else if a.write {
@@ -47,7 +47,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
                 std::fs::write(path, &formatted).map_err(|e| CliError::write(path, e))?;
             }
         } else {
-            print!("{formatted}");
+            crate::out!("{formatted}");
         }
     }
     Ok(ExitCode::from(code))

@@ -45,11 +45,11 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     })?;
     match replay(spec.program.clone(), &trace, Tolerance::default()) {
         Ok(n) => {
-            println!("identical ({n} sub-steps, {} wafers, t = {} s)", trace.footer.done, trace.footer.t_end);
+            crate::outln!("identical ({n} sub-steps, {} wafers, t = {} s)", trace.footer.done, trace.footer.t_end);
             Ok(ExitCode::SUCCESS)
         }
         Err(m) => {
-            println!("{m}");
+            crate::outln!("{m}");
             Ok(ExitCode::from(exit::INVALID))
         }
     }
@@ -82,7 +82,7 @@ fn replay_counterexample(spec: &Spec, t: &deadlock::Trace, name: &str) -> Result
     let mut env = Env::new(p.clone(), cfg).map_err(|e| CliError::Input(e.to_string()))?;
     env.reset(1);
     let fail = |k: usize, why: String| {
-        println!("step {}: {why}", k + 1);
+        crate::outln!("step {}: {why}", k + 1);
         Ok(ExitCode::from(exit::INVALID))
     };
     for (k, x) in t.actions.iter().enumerate() {
@@ -144,7 +144,7 @@ fn replay_counterexample(spec: &Spec, t: &deadlock::Trace, name: &str) -> Result
             }
         };
         if wafer == 0 || step != w.step as u32 {
-            println!(
+            crate::outln!(
                 "final state differs: `{}` should hold a step-{} wafer, but holds {}",
                 w.at,
                 w.step,
@@ -159,7 +159,7 @@ fn replay_counterexample(spec: &Spec, t: &deadlock::Trace, name: &str) -> Result
         (Kind::StuckWafer, _) => "; the wafers marked stuck can never finish from there",
         (Kind::Blocked, _) => "",
     };
-    println!(
+    crate::outln!(
         "identical ({} actions: the simulator reaches the trace's final state at t = {:.1} s{what})",
         t.actions.len(),
         env.time()

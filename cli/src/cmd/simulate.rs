@@ -153,8 +153,8 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     let wall = start.elapsed().as_secs_f64();
     let report = sim_report(&spec, &a.policy, &e, wall);
     match a.format {
-        Format::Json => println!("{}", serde_json::to_string_pretty(&report).expect("serialisable")),
-        Format::Text => print!("{}", report_text(&report, &spec, &resolved.header)),
+        Format::Json => crate::outln!("{}", serde_json::to_string_pretty(&report).expect("serialisable")),
+        Format::Text => crate::out!("{}", report_text(&report, &spec, &resolved.header)),
     }
     Ok(ExitCode::SUCCESS)
 }

@@ -242,7 +242,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     pb.finish_and_clear();
     let t = result.map_err(|e| CliError::Input(e.to_string()))?;
     let interrupted = STOP.load(Ordering::SeqCst);
-    println!(
+    crate::outln!(
         "{}: {} updates, {} transitions ({} sub-steps) in {:.1} s; best evaluation {}; run in {}",
         if interrupted { "interrupted, checkpoint written" } else { "done" },
         t.updates,

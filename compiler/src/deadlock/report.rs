@@ -164,7 +164,7 @@ fn list(items: &[String]) -> String {
     }
 }
 
-use ctool_grammar::ast::line_col;
+use ctool_grammar::ast::LineIndex;
 
 /// One step of a path for people: `VTM pick arm 2 Chamber2.1 (step-4 wafer)`.
 pub fn step_text(tool: &Tool, step: &super::Step) -> String {
@@ -187,8 +187,9 @@ pub fn path_text(tool: &Tool, src: &str, cex: &Counterexample) -> String {
     let w = texts.iter().map(String::len).max().unwrap_or(0);
     let nw = cex.steps.len().to_string().len();
     let mut o = String::new();
+    let lines = LineIndex::new(src);
     for (i, (s, t)) in cex.steps.iter().zip(&texts).enumerate() {
-        let (l, c) = line_col(src, tool.actions[s.action as usize].span.start);
+        let (l, c) = lines.line_col(src, tool.actions[s.action as usize].span.start);
         let _ = writeln!(o, "  {:>nw$}. {t:<w$}  {l}:{c}", i + 1);
     }
     o

@@ -69,21 +69,22 @@ pub struct Trace {
     pub state: Vec<TraceWafer>,
 }
 
-fn line_col(src: &str, offset: usize) -> (u32, u32) {
-    let (l, c) = ctool_grammar::ast::line_col(src, offset);
-    (l as u32, c as u32)
+fn line_col(lines: &ctool_grammar::ast::LineIndex, src: &str, offset: usize) -> (u32, u32) {
+    let (l, c) = lines.line_col(src, offset);
+    (u32::try_from(l).unwrap_or(u32::MAX), u32::try_from(c).unwrap_or(u32::MAX))
 }
 
 impl Trace {
     /// The trace of a counterexample.
     pub fn new(tool: &Tool, p: &Program, src: &str, cex: &Counterexample) -> Trace {
         let s = Setup::new(tool, p);
+        let lines = ctool_grammar::ast::LineIndex::new(src);
         let actions = cex
             .steps
             .iter()
             .map(|st| {
                 let a = &tool.actions[st.action as usize];
-                let (line, column) = line_col(src, a.span.start);
+                let (line, column) = line_col(&lines, src, a.span.start);
                 TraceAction {
                     id: st.action,
                     phase: st.phase,
