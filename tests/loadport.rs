@@ -121,3 +121,43 @@ proptest! {
         prop_assert!(overlap > 0, "no two robots were ever in flight at the load port");
     }
 }
+
+/// Found by `tests/fuzz_run.rs`: two robots picking from a load port with one
+/// unprocessed wafer left both got a valid pick (the reference's `before > 0`
+/// test), and the second completion took a wafer that was not there (an
+/// arithmetic overflow). The load port is ready to pick only while it has
+/// more wafers than picks in flight towards it.
+#[test]
+fn the_last_wafer_is_handed_out_once() {
+    for wafers in 1..=3u32 {
+        let src = spec(3, &[1, 2], 1, &[20, 35], 1000).replace("wafers 400", &format!("wafers {wafers}"));
+        let p = program(&src);
+        for dt in [0.0, 0.1, 1.0] {
+            for seed in 0..8 {
+                let mut cfg = EnvConfig::from_program(&p);
+                cfg.dt = dt;
+                cfg.horizon = 600.0;
+                let mut env = Env::new(p.clone(), cfg).unwrap();
+                env.reset(seed);
+                let mut random = RandomPolicy::new(seed);
+                let mut picks = 0u32;
+                for _ in 0..20_000 {
+                    let a = random.act(&env);
+                    let act = p.action(a);
+                    if act.command == Command::Pick && act.target == Some(p.loadport) {
+                        picks += 1;
+                    }
+                    let r = env.step(a);
+                    assert!(!r.invalid);
+                    let s = env.state();
+                    let in_flight = s.loadport_picks_in_flight(&p);
+                    assert!(in_flight <= s.before, "{in_flight} picks in flight for {} wafers", s.before);
+                    if r.terminated || r.truncated {
+                        break;
+                    }
+                }
+                assert!(picks <= wafers, "{picks} picks from a load port of {wafers} wafers");
+            }
+        }
+    }
+}

@@ -144,12 +144,24 @@ impl State {
 
     /// `m` has a wafer to hand out: a finished wafer, or at the load port an
     /// unprocessed one (semantics §4.1 `ready_to_pick`).
+    ///
+    /// The load port is never reserved, so several robots may be picking
+    /// from it at once: it is ready while it has more unprocessed wafers
+    /// than picks in flight towards it. (The reference tests `before > 0`;
+    /// its tools give the load port's picks to one robot, which cannot
+    /// decide while its own pick is in flight, so the two agree there.)
     pub fn ready_to_pick(&self, p: &Program, m: ModuleId) -> bool {
         if m == p.loadport {
-            return self.before > 0;
+            return self.before > self.loadport_picks_in_flight(p);
         }
         let ms = self.module(m);
         ms.slot.full() && ms.remaining == 0.0
+    }
+
+    /// Picks from the load port issued and not yet completed.
+    pub fn loadport_picks_in_flight(&self, p: &Program) -> u32 {
+        let picking = |r: &RobotState| r.action.is_some_and(|a| a.command == Command::Pick && a.target == p.loadport);
+        self.robots.iter().filter(|r| picking(r)).count() as u32
     }
 
     /// `m` can take a wafer: empty and idle, or at the load port a free slot

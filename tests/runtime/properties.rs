@@ -75,7 +75,14 @@ fn oracle(env: &Env, a: usize) -> bool {
         if arm.full() {
             return false;
         }
-        let ready = if m == lp { s.before > 0 } else { ms.slot.full() };
+        // The load port hands out no more wafers than it has left, counting
+        // the picks in flight towards it (it is never reserved).
+        let lp_picks = s
+            .robots
+            .iter()
+            .filter(|o| o.action.is_some_and(|a| a.command == Command::Pick && a.target.index() == lp))
+            .count() as u32;
+        let ready = if m == lp { s.before > lp_picks } else { ms.slot.full() };
         if !ready {
             return false;
         }
