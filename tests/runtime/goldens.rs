@@ -1,0 +1,181 @@
+//! Throughput goldens: the exact wafer counts per seed (and the mean UPEH)
+//! of every baseline on every example spec and of every shipped policy,
+//! under the paper's evaluation protocol (dt 0.1 s, one hour, seeds 0-4,
+//! the seeded generator, `Protocol::PAPER`), in one snapshot
+//! (`tests/snapshots/goldens/throughput.snap`). A change to any number is a
+//! snapshot update to review (`INSTA_UPDATE=always cargo test -p ctool-tests
+//! --test runtime_goldens`, then `git diff tests/snapshots/goldens`).
+//!
+//! Provenance: every row is what the command line prints for it,
+//!
+//! ```sh
+//! cargo run --release -p ctoolc -- simulate examples/SPEC.ctool --policy NAME --dt 0.1 --horizon 3600 --episodes 5
+//! cargo run --release -p ctoolc -- eval examples/policies/NAME
+//! ```
+//!
+//! (`simulate` prints the wafers per episode and the mean UPEH; `eval` the
+//! mean UPEH of the shipped policy and of the baselines beside it).
+//! README.md and docs/results.md quote these numbers: greedy 97.8 (radial)
+//! and 302.4 (track), lookahead 100.4 and 308.2, the shipped radial policy
+//! 101.0 (and the rest of docs/results.md's baseline and shipped-policy
+//! tables); the test also checks the means against them.
+
+use ctool_runtime::eval::{evaluate, Evaluation, Hooks};
+use ctool_runtime::policy::{self, Policy, BASELINES};
+use ctool_runtime::{EnvConfig, Protocol};
+use ctool_trainer::LoadedPolicy;
+use std::fmt::Write as _;
+use std::path::Path;
+use std::sync::Arc;
+
+fn root(rel: &str) -> String {
+    format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn program(path: &str) -> Arc<ctool_compiler::Program> {
+    let src = std::fs::read_to_string(root(path)).unwrap();
+    Arc::new(ctool_compiler::compile_source(&src).unwrap_or_else(|d| panic!("{path}: {d:#?}")).program)
+}
+
+/// `dir/*` with extension `ext` (or every directory when `ext` is empty),
+/// sorted, relative to the workspace root.
+fn listing(dir: &str, ext: &str) -> Vec<String> {
+    let mut v: Vec<String> = std::fs::read_dir(root(dir))
+        .unwrap()
+        .map(|e| e.unwrap())
+        .filter(|e| if ext.is_empty() { e.path().is_dir() } else { e.path().extension().is_some_and(|x| x == ext) })
+        .map(|e| format!("{dir}/{}", e.file_name().to_string_lossy()))
+        .collect();
+    v.sort();
+    v
+}
+
+fn row(label: &str, policy: &str, e: &Evaluation) -> String {
+    let wafers: Vec<String> = e.episodes.iter().map(|x| format!("{:>4}", x.wafers)).collect();
+    let ci = e.upeh_ci95.map_or("n/a".to_string(), |c| format!("{c:.1}"));
+    assert!(e.episodes.iter().all(|x| x.invalid_actions == 0), "{label} {policy}: masked actions chosen");
+    format!("{label:<26} {policy:<12} {}   {:>6.1} ± {ci}\n", wafers.join(" "), e.upeh_mean)
+}
+
+fn baseline(p: &Arc<ctool_compiler::Program>, name: &str) -> Evaluation {
+    let n = name.to_string();
+    let q = p.clone();
+    let make = move || policy::by_name(&n, &q, Protocol::PAPER.first_seed).expect("a baseline");
+    evaluate(p, &EnvConfig::from_program(p), &Protocol::PAPER, &make, Hooks::default()).unwrap()
+}
+
+/// The shipped policy of `dir`, evaluated as `ctoolc eval` does: its own
+/// environment configuration, the deterministic network policy
+/// (`LoadedPolicy`'s fast inference), the runtime's one protocol.
+fn shipped(dir: &str) -> Evaluation {
+    let p = program(&format!("{dir}/spec.ctool"));
+    let l = LoadedPolicy::load(Path::new(&root(dir)), &p).unwrap_or_else(|e| panic!("{dir}: {e}"));
+    assert_eq!(l.eval_protocol(), (0.1, 3600.0), "{dir}: its own protocol is the paper's");
+    let base = l.policy();
+    let make = move || Box::new(base.clone()) as Box<dyn Policy>;
+    let cfg = l.env_config(&p, Protocol::PAPER.dt, Protocol::PAPER.horizon);
+    evaluate(&p, &cfg, &Protocol::PAPER, &make, Hooks::default()).unwrap()
+}
+
+/// The rows of the table whose spec or policy label `only` accepts (all
+/// rows: the snapshot), with the mean UPEH of each.
+fn table(only: &dyn Fn(&str) -> bool) -> (String, Vec<(String, String, f64)>) {
+    let mut out = String::new();
+    let mut means = Vec::new();
+    let _ = writeln!(out, "paper protocol: dt 0.1 s, horizon 3600 s, seeds 0-4, --rng seeded (wafers = UPEH)");
+    let _ = writeln!(out, "{:<26} {:<12} {:<24}   mean UPEH ± 95% CI", "spec", "policy", "wafers, seeds 0 1 2 3 4");
+    for spec in listing("examples", "ctool") {
+        let label = spec.trim_start_matches("examples/");
+        if !only(label) {
+            continue;
+        }
+        let p = program(&spec);
+        for &(name, _) in BASELINES {
+            if let Err(why) = policy::fits(name, &p) {
+                let _ = writeln!(out, "{label:<26} {name:<12} does not fit: {why}");
+                continue;
+            }
+            let e = baseline(&p, name);
+            out.push_str(&row(label, name, &e));
+            means.push((label.to_string(), name.to_string(), e.upeh_mean));
+        }
+    }
+    for dir in listing("examples/policies", "") {
+        let label = dir.trim_start_matches("examples/");
+        if !only(label) {
+            continue;
+        }
+        let e = shipped(&dir);
+        out.push_str(&row(label, "ppo (best)", &e));
+        means.push((label.to_string(), "ppo".to_string(), e.upeh_mean));
+    }
+    (out, means)
+}
+
+/// The means README.md and docs/results.md advertise, of the rows computed.
+fn check_advertised(means: &[(String, String, f64)]) {
+    let advertised = [
+        ("radial.ctool", "random", 63.2),
+        ("radial.ctool", "greedy", 97.8),
+        ("radial.ctool", "lookahead", 100.4),
+        ("track.ctool", "random", 203.6),
+        ("track.ctool", "greedy", 302.4),
+        ("track.ctool", "lookahead", 308.2),
+        ("track.ctool", "paper-track", 278.4),
+        ("track-paper.ctool", "random", 203.8),
+        ("track-paper.ctool", "greedy", 301.2),
+        ("track-paper.ctool", "lookahead", 307.4),
+        ("track-paper.ctool", "paper-track", 276.6),
+        ("policies/radial", "ppo", 101.0),
+        ("policies/track", "ppo", 307.4),
+        ("policies/track-paper", "ppo", 304.8),
+    ];
+    for (spec, pol, got) in means {
+        let want =
+            advertised.iter().find(|(s, p, _)| s == spec && p == pol).unwrap_or_else(|| panic!("{spec} {pol}")).2;
+        assert!((got - want).abs() < 0.05, "{spec} {pol}: {got:.1} UPEH, README.md / docs/results.md say {want}");
+    }
+}
+
+const SNAPSHOT: &str = "tests/snapshots/goldens/throughput.snap";
+
+/// The whole table against its snapshot: every baseline on every example
+/// and every shipped policy. About 200 CPU-seconds at the tests' opt-level
+/// 1 (the track tools: 9 robots, 324,009 sub-steps per episode, are 90 %
+/// of it), so it is left out of the default suite; run it, and review or
+/// update the snapshot, with `cargo test -p ctool-tests --test
+/// runtime_goldens -- --ignored` (prefix `INSTA_UPDATE=always` to rewrite
+/// it). `radial_rows_match_the_snapshot` checks the radial rows of the same
+/// snapshot in the default suite.
+#[test]
+#[ignore = "about 200 CPU-seconds at opt-level 1; run with --ignored"]
+fn throughput_goldens() {
+    let (text, means) = table(&|_| true);
+    insta::with_settings!({
+        snapshot_path => "../snapshots/goldens",
+        prepend_module_to_snapshot => false,
+        omit_expression => true,
+    }, {
+        insta::assert_snapshot!("throughput", text);
+    });
+    check_advertised(&means);
+}
+
+/// The radial rows (every baseline on `examples/radial.ctool` and the
+/// shipped radial policy: a tenth of the cost), computed in the default
+/// suite and found, line for line, in the snapshot of `throughput_goldens`.
+#[test]
+fn radial_rows_match_the_snapshot() {
+    let (text, means) = table(&|label| label.starts_with("radial.") || label == "policies/radial");
+    let snap = std::fs::read_to_string(root(SNAPSHOT)).unwrap();
+    let lines: Vec<&str> = snap.lines().collect();
+    let rows: Vec<&str> = text.lines().skip(2).collect();
+    assert_eq!(rows.len(), 5, "{text}");
+    for row in rows {
+        assert!(
+            lines.iter().any(|l| l.trim_end() == row.trim_end()),
+            "`{row}` is not in {SNAPSHOT}: a changed golden is a snapshot update (see throughput_goldens)"
+        );
+    }
+    check_advertised(&means);
+}
