@@ -4,7 +4,9 @@
 //! --trace` counterexample, `bench` figures, `simulate --log` then `gantt`
 //! on that log, `simulate` under every baseline, `train` -> `eval` ->
 //! `plot` -> `report` on a tiny run, `compile`, `import`, `fmt` and `lsp`.
-//! Horizons are tiny so that the whole file runs in seconds.
+//! Horizons are tiny so that the whole file runs in seconds, but for
+//! `simulate_and_eval_print_the_goldens`: the radial rows of the throughput
+//! goldens, printed by `simulate` and `eval` under the paper protocol.
 
 use serde_json::Value;
 use std::io::Write as _;
@@ -399,4 +401,35 @@ fn lsp_initializes_and_shuts_down() {
     assert_eq!(o.status.code(), Some(0), "stderr: {}", String::from_utf8_lossy(&o.stderr));
     let out = String::from_utf8_lossy(&o.stdout);
     assert!(out.contains("\"capabilities\"") && out.contains("\"id\":2"), "{out}");
+}
+
+/// The wafers per seed of row (`spec`, `policy`) of the throughput goldens
+/// (tests/snapshots/goldens/throughput.snap).
+fn golden(spec: &str, policy: &str) -> Vec<u64> {
+    let snap = std::fs::read_to_string(Path::new(ROOT).join("tests/snapshots/goldens/throughput.snap")).unwrap();
+    let line = snap
+        .lines()
+        .find(|l| l.split_whitespace().take(2).eq([spec, policy]))
+        .unwrap_or_else(|| panic!("no golden row {spec} {policy}"));
+    line.split_whitespace().skip(2).filter_map(|w| w.parse().ok()).take(5).collect()
+}
+
+/// The goldens' provenance: the command line prints the same wafers per
+/// seed under the paper's protocol as the snapshot holds (the radial rows).
+#[test]
+fn simulate_and_eval_print_the_goldens() {
+    let paper = ["--dt", "0.1", "--horizon", "3600", "--episodes", "5"];
+    for policy in ["greedy", "lookahead"] {
+        let v = simulate_json("examples/radial.ctool", policy, &paper);
+        let wafers: Vec<u64> =
+            v["episodes"].as_array().unwrap().iter().map(|e| e["wafers"].as_u64().unwrap()).collect();
+        assert_eq!(wafers, golden("radial.ctool", policy), "simulate --policy {policy}");
+    }
+    let v = json(&["eval", "examples/policies/radial", "--format", "json"]);
+    assert_eq!((v["dt"].as_f64(), v["horizon"].as_f64(), v["episodes"].as_u64()), (Some(0.1), Some(3600.0), Some(5)));
+    for (name, row) in [("ppo (best)", ("policies/radial", "ppo")), ("greedy", ("radial.ctool", "greedy"))] {
+        let r = v["results"].as_array().unwrap().iter().find(|r| r["policy"] == name).expect(name);
+        let upeh: Vec<u64> = r["episodes"].as_array().unwrap().iter().map(|x| x.as_f64().unwrap() as u64).collect();
+        assert_eq!(upeh, golden(row.0, row.1), "eval: {name}");
+    }
 }
