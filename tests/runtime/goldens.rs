@@ -140,15 +140,12 @@ fn check_advertised(means: &[(String, String, f64)]) {
 const SNAPSHOT: &str = "tests/snapshots/goldens/throughput.snap";
 
 /// The whole table against its snapshot: every baseline on every example
-/// and every shipped policy. About 200 CPU-seconds at the tests' opt-level
-/// 1 (the track tools: 9 robots, 324,009 sub-steps per episode, are 90 %
-/// of it), so it is left out of the default suite; run it, and review or
-/// update the snapshot, with `cargo test -p ctool-tests --test
-/// runtime_goldens -- --ignored` (prefix `INSTA_UPDATE=always` to rewrite
-/// it). `radial_rows_match_the_snapshot` checks the radial rows of the same
-/// snapshot in the default suite.
+/// and every shipped policy. About a minute on one core (the workspace
+/// builds the runtime and trainer with opt-level 3 for the tests; the track
+/// tools, 9 robots and 324,009 sub-steps per episode, are 90 % of it).
+/// Review or update the snapshot with `INSTA_UPDATE=always cargo test -p
+/// ctool-tests --test runtime_goldens`.
 #[test]
-#[ignore = "about 200 CPU-seconds at opt-level 1; run with --ignored"]
 fn throughput_goldens() {
     let (text, means) = table(&|_| true);
     insta::with_settings!({
