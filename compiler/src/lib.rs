@@ -50,6 +50,7 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod bound;
 pub mod ceiling;
 pub mod codes;
 pub mod cycles;
@@ -123,7 +124,9 @@ pub fn compile_source(src: &str) -> Result<Compiled, Diagnostics> {
     }
     diags.extend(cycles::check(&tool, &g));
     let ceiling = ceiling::compute(&tool, &g, src);
-    let program = lower::lower(&tool, src);
+    let mut program = lower::lower(&tool, src);
+    // Derived data, outside the content hash; `None` for recipes it does not model.
+    program.bound = bound::compute(&tool, &g, src).ok();
     Ok(Compiled { tool, program, ceiling, warnings: diags })
 }
 

@@ -105,6 +105,7 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
         options: tool.options,
         deadlocks,
         masks: masks(tool, src, k_max),
+        bound: None,
     };
     p.hash = p.content_hash();
     p

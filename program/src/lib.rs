@@ -33,11 +33,13 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod bound;
 pub mod bytecode;
 pub mod ids;
 pub mod model;
 pub mod program;
 
+pub use bound::{BoundLine, BoundResource, ThroughputBound};
 pub use ids::{ActionId, ModuleId, RobotId};
 pub use model::{Command, ModuleKind, Options, RewardWeights, RunParams, StartState};
 pub use program::{ObsLayout, ProgAction, ProgDeadlock, ProgModule, ProgRobot, Program, ProgramError, Progress};

@@ -2,6 +2,7 @@
 //! self-contained, serialisable, versioned value. They consume it and never
 //! re-derive anything from the `.ctool` source.
 
+use crate::bound::ThroughputBound;
 use crate::bytecode::MaskCode;
 use crate::ids::{ActionId, ModuleId, RobotId};
 use crate::model::{Command, ModuleKind, Options, RewardWeights, RunParams, StartState};
@@ -52,6 +53,9 @@ pub struct Program {
     pub deadlocks: Vec<ProgDeadlock>,
     /// Mask programs.
     pub masks: MaskCode,
+    /// The throughput bound (left out of the content hash: derived data).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub bound: Option<ThroughputBound>,
 }
 
 /// A module.
@@ -226,10 +230,12 @@ pub struct Progress {
 }
 
 impl Program {
-    /// Computes the content hash (SHA-256 of the JSON with an empty `hash`).
+    /// Computes the content hash (SHA-256 of the JSON with an empty `hash`
+    /// and no `bound`).
     pub fn content_hash(&self) -> String {
         let mut copy = self.clone();
         copy.hash = String::new();
+        copy.bound = None;
         let bytes = serde_json::to_vec(&copy).expect("programs serialise");
         let digest = Sha256::digest(&bytes);
         digest.iter().map(|b| format!("{b:02x}")).collect()

@@ -1,0 +1,306 @@
+//! The throughput bound (docs/analysis.md, "Throughput bound"): a linear
+//! program over module and robot time whose optimum no schedule of the
+//! simulator can beat, in steady state and within a horizon H.
+//!
+//! * Module m (not the load port) holds a wafer from the start of its place
+//!   handling to the end of its pick: at least `c_m = (1 - v) P_m + 2 h`
+//!   per wafer, plus the pump-back `(1 - v) P_m` of an airlock before the
+//!   next place may start. Variables `y[m, k]` (wafers of step k through m)
+//!   with `sum_m y[m, k] = lambda` and `sum_k c_m y[m, k] <= 1`.
+//! * Robot r moving wafers from step k to k + 1 spends one pick and one
+//!   place handling and its shortest loaded crossing (divided by its arms: a
+//!   leg carries at most that many wafers); a single-arm robot also travels
+//!   from where it last placed to the pick. Variables `x[r, k]` with
+//!   `sum_r x[r, k] = lambda` and `sum_k w[r, k] x[r, k] <= 1`.
+//!
+//! The horizon bound prices the same resources with the optimal shadow
+//! prices: each resource's work for the wafers finished by H must fit into
+//! the window in which it can serve them (weak duality; the prices are
+//! re-checked here, so any non-negative prices give a valid bound).
+
+use crate::model::{ModuleKind, StartState, Tool};
+use crate::transfer::{targets, TransferGraph};
+use ctool_program::{BoundLine, BoundResource, Command, ThroughputBound};
+use good_lp::{
+    clarabel, variable, DualValues, Expression, ProblemVariables, Solution, SolutionWithDual, SolverModel, Variable,
+};
+use std::collections::BTreeMap;
+
+/// Why no bound was computed.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum BoundError {
+    /// The recipe is not `LoadPort -> ... -> LoadPort` with the load port only at its ends.
+    #[error("the recipe does not start and end at the load port alone")]
+    Shape,
+    /// The LP solver failed.
+    #[error("the LP solver failed: {0}")]
+    Solver(String),
+}
+
+const INF: f64 = f64::INFINITY;
+
+fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
+    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
+}
+
+/// One transfer edge: from `m` at step `k` to `n` at step `k + 1` by `r`.
+#[derive(Clone, Copy, Debug)]
+struct Edge {
+    m: usize,
+    k: u32,
+    n: usize,
+    r: usize,
+}
+
+/// A priced resource: its work per wafer of each step (module: per module
+/// step; robot: per transfer) and its window `H - offset + bonus`.
+#[derive(Clone, Debug)]
+struct Resource {
+    name: String,
+    /// Module resource (else a robot).
+    module: bool,
+    /// (step or transfer k, work per wafer s, LP variable).
+    work: Vec<(u32, f64, Variable)>,
+    /// The window is `H - offset + bonus` (offset: time before and after
+    /// in which it cannot serve a wafer that finishes; bonus: the airlock's
+    /// last pump-back).
+    offset: f64,
+    bonus: f64,
+}
+
+/// Computes the bound of a checked tool.
+pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBound, BoundError> {
+    let lp = tool.loadport();
+    let kk = tool.recipe.len() as u32;
+    let step = |k: u32| &tool.recipe[(k - 1) as usize].modules;
+    if kk < 2 || step(1) != &vec![lp] || step(kk) != &vec![lp] || (2..kk).any(|k| step(k).contains(&lp)) {
+        return Err(BoundError::Shape);
+    }
+    let h = tool.handling;
+    let v = tool.variation;
+    let pmin = |m: usize| tool.modules[m].process_time * (1.0 - v);
+    let gap = |m: usize| if tool.modules[m].kind == ModuleKind::Airlock { pmin(m) } else { 0.0 };
+    let cycle = |m: usize| pmin(m) + 2.0 * h + gap(m);
+    let full = tool.start == StartState::Full;
+    let initial = |m: usize| full && m != lp && tool.modules[m].steps.first().is_some_and(|&s| s < kk);
+    let travel = |e: &Edge| dist(tool.modules[e.m].position, tool.modules[e.n].position) / tool.robots[e.r].speed;
+
+    let mut edges = Vec::new();
+    for e in g.graph.edge_indices() {
+        let (a, b) = g.graph.edge_endpoints(e).expect("edge");
+        let ((m, k), (n, _)) = (g.graph[a], g.graph[b]);
+        for &r in &g.graph[e] {
+            edges.push(Edge { m, k, n, r });
+        }
+    }
+    edges.sort_by_key(|e| (e.k, e.m, e.n, e.r));
+
+    // Earliest pick completion of a wafer at (m, k) and place completion into (n, k).
+    let mut pick: BTreeMap<(usize, u32), f64> = BTreeMap::new();
+    let mut place: BTreeMap<(usize, u32), f64> = BTreeMap::new();
+    pick.insert((lp, 1), h);
+    for k in 1..kk {
+        for e in edges.iter().filter(|e| e.k == k) {
+            let Some(&t) = pick.get(&(e.m, k)) else { continue };
+            let p = place.entry((e.n, k + 1)).or_insert(INF);
+            *p = p.min(t + travel(e) + h);
+        }
+        if k + 1 < kk {
+            for &n in step(k + 1) {
+                let mut t = place.get(&(n, k + 1)).map_or(INF, |&p| p + pmin(n) + h);
+                if initial(n) && tool.modules[n].steps[0] == k + 1 {
+                    t = t.min(h);
+                }
+                if t.is_finite() {
+                    pick.insert((n, k + 1), t);
+                }
+            }
+        }
+    }
+    let first_done = place.get(&(lp, kk)).copied().unwrap_or(INF);
+    // Least time from a pick completion at (m, k) / place completion into (n, k) to the finish.
+    let mut after_pick: BTreeMap<(usize, u32), f64> = BTreeMap::new();
+    let mut after_place: BTreeMap<(usize, u32), f64> = BTreeMap::new();
+    after_place.insert((lp, kk), 0.0);
+    for k in (1..kk).rev() {
+        for e in edges.iter().filter(|e| e.k == k) {
+            let Some(&t) = after_place.get(&(e.n, k + 1)) else { continue };
+            let p = after_pick.entry((e.m, k)).or_insert(INF);
+            *p = p.min(travel(e) + h + t);
+        }
+        if k > 1 {
+            for &m in step(k) {
+                if let Some(&t) = after_pick.get(&(m, k)) {
+                    after_place.insert((m, k), pmin(m) + h + t);
+                }
+            }
+        }
+    }
+    // A finished wafer only uses edges between nodes it can reach and finish from.
+    let usable = |e: &Edge| pick.contains_key(&(e.m, e.k)) && after_place.contains_key(&(e.n, e.k + 1));
+    let edges: Vec<Edge> = edges.into_iter().filter(usable).collect();
+
+    let mut vars = ProblemVariables::new();
+    let lambda = vars.add(variable().min(0.0).max(1000.0));
+    let mut res: Vec<Resource> = Vec::new();
+    // Modules.
+    for (m, module) in tool.modules.iter().enumerate() {
+        if m == lp {
+            continue;
+        }
+        let steps: Vec<u32> = module
+            .steps
+            .iter()
+            .copied()
+            .filter(|&k| place.get(&(m, k)).is_some_and(|t| t.is_finite()) && after_pick.contains_key(&(m, k)))
+            .collect();
+        if steps.is_empty() {
+            continue;
+        }
+        let start = steps.iter().map(|&k| place[&(m, k)] - h).fold(if initial(m) { 0.0 } else { INF }, f64::min);
+        let end = steps.iter().map(|&k| after_pick[&(m, k)]).fold(INF, f64::min);
+        let work = steps.iter().map(|&k| (k, cycle(m), vars.add(variable().min(0.0)))).collect();
+        res.push(Resource { name: module.name.clone(), module: true, work, offset: start.max(0.0) + end, bonus: gap(m) });
+    }
+    // Robots.
+    for (r, robot) in tool.robots.iter().enumerate() {
+        let mine: Vec<&Edge> = edges.iter().filter(|e| e.r == r).collect();
+        if mine.is_empty() {
+            continue;
+        }
+        let mut from: Vec<[f64; 3]> = targets(tool, r, Command::Place).iter().map(|&m| tool.modules[m].position).collect();
+        from.push(robot.position);
+        let single = robot.arms == 1;
+        let mut work = Vec::new();
+        let mut start = INF;
+        let mut end = INF;
+        for k in 1..kk {
+            let ek: Vec<&&Edge> = mine.iter().filter(|e| e.k == k).collect();
+            if ek.is_empty() {
+                continue;
+            }
+            let loaded = ek.iter().map(|e| travel(e)).fold(INF, f64::min);
+            let empty = if single {
+                let p = ek.iter().map(|e| tool.modules[e.m].position);
+                p.flat_map(|b| from.iter().map(move |&a| dist(a, b))).fold(INF, f64::min) / robot.speed
+            } else {
+                0.0
+            };
+            let w = 2.0 * h + loaded / robot.arms.max(1) as f64 + empty;
+            work.push((k, w, vars.add(variable().min(0.0))));
+            start = ek.iter().map(|e| pick[&(e.m, k)] - h).fold(start, f64::min);
+            end = ek.iter().map(|e| after_place[&(e.n, k + 1)]).fold(end, f64::min);
+        }
+        let start = if single { 0.0 } else { start.max(0.0) };
+        res.push(Resource { name: robot.name.clone(), module: false, work, offset: start + end, bonus: 0.0 });
+    }
+
+    // The steady-state LP.
+    let mut model = vars.maximise(lambda).using(clarabel);
+    model.settings().verbose(false);
+    for k in 1..kk {
+        for module in [true, false] {
+            if module && k == 1 {
+                continue;
+            }
+            let mut sum = Expression::from(0.0);
+            for r in res.iter().filter(|r| r.module == module) {
+                for &(j, _, x) in &r.work {
+                    if j == k {
+                        sum += x;
+                    }
+                }
+            }
+            model.add_constraint((sum - lambda).eq(0.0));
+        }
+    }
+    let caps: Vec<_> = res
+        .iter()
+        .map(|r| {
+            let mut sum = Expression::from(0.0);
+            for &(_, w, x) in &r.work {
+                sum += w * x;
+            }
+            model.add_constraint(sum.leq(1.0))
+        })
+        .collect();
+    let mut sol = model.solve().map_err(|e| BoundError::Solver(e.to_string()))?;
+    let used: Vec<f64> = res.iter().map(|r| r.work.iter().map(|&(_, w, x)| w * sol.value(x)).sum()).collect();
+    let dual = sol.compute_dual();
+    let prices: Vec<f64> = caps.into_iter().map(|c| dual.dual(c).max(0.0)).collect();
+
+    // Lines: the LP prices, then every step's module group and every robot alone.
+    let module_steps: Vec<u32> = (2..kk).collect();
+    let mut lines = Vec::new();
+    let mut price_sets: Vec<(String, Vec<f64>)> = vec![("LP".into(), prices.clone())];
+    for k in 2..kk {
+        let y = res.iter().map(|r| if r.module && r.work.iter().any(|w| w.0 == k) { 1.0 / r.work[0].1.max(1e-9) } else { 0.0 });
+        price_sets.push((format!("step {k}"), y.collect()));
+    }
+    for (i, r) in res.iter().enumerate().filter(|(_, r)| !r.module) {
+        price_sets.push((r.name.clone(), (0..res.len()).map(|j| if j == i { 1.0 } else { 0.0 }).collect()));
+    }
+    for (label, y) in price_sets {
+        // Price of one wafer at each module step (nu) and transfer (mu): the cheapest way to serve it.
+        let cheapest = |module: bool, k: u32| {
+            res.iter()
+                .zip(&y)
+                .filter(|(r, _)| r.module == module)
+                .flat_map(|(r, &p)| r.work.iter().filter(move |w| w.0 == k).map(move |w| p * w.1))
+                .fold(INF, f64::min)
+        };
+        let nu: BTreeMap<u32, f64> = module_steps.iter().map(|&k| (k, cheapest(true, k))).collect();
+        let mu: BTreeMap<u32, f64> = (1..kk).map(|k| (k, cheapest(false, k))).collect();
+        let d: f64 = nu.values().chain(mu.values()).sum();
+        if !(d.is_finite() && d > 0.0) {
+            continue;
+        }
+        let priced: Vec<(&Resource, f64)> = res.iter().zip(y.iter().copied()).filter(|&(_, p)| p > 0.0).collect();
+        let per_second = priced.iter().map(|&(_, p)| p).sum::<f64>() / d;
+        let intercept = priced.iter().map(|&(r, p)| p * (r.bonus - r.offset)).sum::<f64>() / d;
+        let valid_from = priced.iter().map(|&(r, _)| r.offset - r.bonus).fold(0.0, f64::max);
+        let mut init = Vec::new();
+        for (m, module) in tool.modules.iter().enumerate() {
+            if !initial(m) {
+                continue;
+            }
+            let s = module.steps[0];
+            let Some(&rest) = after_pick.get(&(m, s)) else { continue };
+            let tail: f64 = nu.range(s + 1..).map(|(_, x)| x).sum::<f64>() + mu.range(s..).map(|(_, x)| x).sum::<f64>();
+            init.push([h + rest, (1.0 - tail / d).max(0.0)]);
+        }
+        lines.push(BoundLine { label, per_second, intercept, valid_from_s: valid_from, initial: init });
+    }
+    let steady = lines.iter().map(|l| l.per_second).fold(1000.0, f64::min) * 3600.0;
+
+    // Limiting resources: priced ones, a step's whole module group as written.
+    let total: f64 = prices.iter().sum();
+    let tight: Vec<bool> = prices.iter().map(|&p| total > 0.0 && p > 1e-6 * total).collect();
+    let mut limiting = Vec::new();
+    let mut covered = vec![false; res.len()];
+    for k in 2..kk {
+        let members: Vec<usize> =
+            (0..res.len()).filter(|&i| res[i].module && res[i].work.iter().any(|w| w.0 == k)).collect();
+        if members.len() > 1 && members.iter().all(|&i| tight[i] && !covered[i]) {
+            let span = tool.recipe[(k - 1) as usize].span;
+            let util = members.iter().map(|&i| used[i]).fold(0.0, f64::max);
+            limiting.push(BoundResource { name: src[span.start..span.end].to_string(), utilization: util });
+            for i in members {
+                covered[i] = true;
+            }
+        }
+    }
+    for i in 0..res.len() {
+        if tight[i] && !covered[i] {
+            limiting.push(BoundResource { name: res[i].name.clone(), utilization: used[i] });
+        }
+    }
+    Ok(ThroughputBound {
+        steady_wafers_per_hour: steady,
+        limiting,
+        variation: v,
+        first_done_s: first_done,
+        wafers: tool.wafers,
+        lines,
+    })
+}
