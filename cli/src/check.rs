@@ -5,6 +5,7 @@ use ctool_compiler::ceiling::Ceiling;
 use ctool_compiler::model::{Command, Tool};
 use ctool_compiler::Compiled;
 use ctool_compiler::Diagnostics;
+use ctool_program::{Program, StartState};
 use serde::Serialize;
 use std::fmt::Write as _;
 
@@ -79,6 +80,63 @@ pub fn ceiling_text(c: &Ceiling) -> String {
             writeln!(o, "    {:<w$}  {:<mw$}  {:>15.2}  {:>9}", r.robot, moves, r.handling_time + r.travel_time, cap);
     }
     o
+}
+
+/// The horizon of the bound `check` prints: the paper's evaluation protocol.
+pub const BOUND_HORIZON_S: f64 = 3600.0;
+
+/// The throughput bound as one line (indented to follow the summary).
+pub fn bound_text(p: &Program) -> String {
+    let Some(b) = &p.bound else {
+        return "  bound: not computed (the recipe does not start and end at the load port alone)\n".to_string();
+    };
+    let limiting = if b.limiting.is_empty() {
+        String::new()
+    } else {
+        let l: Vec<String> = b.limiting.iter().map(|r| format!("{} {:.0} %", r.name, 100.0 * r.utilization)).collect();
+        format!(" (limited by {})", l.join(", "))
+    };
+    let start = if p.start == StartState::Full { "full" } else { "empty" };
+    format!(
+        "  bound: {:.1} wafers/h steady{limiting}; {:.1} wafers/h in {} s from {start} (first wafer back after {:.1} s)\n",
+        b.steady_wafers_per_hour,
+        b.wafers_per_hour_within(BOUND_HORIZON_S),
+        BOUND_HORIZON_S,
+        b.first_done_s
+    )
+}
+
+/// The bound in the JSON report of `check`.
+#[derive(Serialize)]
+pub struct JsonBound {
+    /// Steady state, wafers per hour.
+    pub steady_wafers_per_hour: f64,
+    /// The horizon of `horizon_wafers_per_hour` (the paper's 3600 s), s.
+    pub horizon_s: f64,
+    /// The most wafers per hour any schedule finishes within `horizon_s` from the start state.
+    pub horizon_wafers_per_hour: f64,
+    /// The same in wafers.
+    pub horizon_wafers: f64,
+    /// Earliest return of a wafer to the load port, s.
+    pub first_done_s: f64,
+    /// Process-time variation assumed (minimum draws).
+    pub variation: f64,
+    /// Resources at 100 % at the steady-state optimum.
+    pub limiting: Vec<ctool_program::BoundResource>,
+}
+
+/// The bound of a program for the JSON report.
+pub fn json_bound(p: &Program) -> Option<JsonBound> {
+    let b = p.bound.as_ref()?;
+    Some(JsonBound {
+        steady_wafers_per_hour: b.steady_wafers_per_hour,
+        horizon_s: BOUND_HORIZON_S,
+        horizon_wafers_per_hour: b.wafers_per_hour_within(BOUND_HORIZON_S),
+        horizon_wafers: b.wafers_within(BOUND_HORIZON_S),
+        first_done_s: b.first_done_s,
+        variation: b.variation,
+        limiting: b.limiting.clone(),
+    })
 }
 
 /// Summary of a valid tool as printed by `check`.
@@ -228,6 +286,8 @@ pub struct JsonReport {
     pub summary: Option<Summary>,
     /// Throughput ceiling when valid.
     pub ceiling: Option<Ceiling>,
+    /// Throughput bound when valid (and computed).
+    pub bound: Option<JsonBound>,
     /// Program hash when valid.
     pub program_hash: Option<String>,
     /// Errors and warnings: the first [`render::MAX_SHOWN`].
@@ -247,6 +307,7 @@ pub fn json_report(file_name: &str, src: &str, out: &Outcome) -> JsonReport {
         ok: out.ok(),
         summary: out.tool.as_ref().map(|t| summary(t, src)),
         ceiling: out.compiled.as_ref().map(|c| c.ceiling.clone()),
+        bound: out.compiled.as_ref().and_then(|c| json_bound(&c.program)),
         program_hash: out.compiled.as_ref().map(|c| c.program.hash.clone()),
         diagnostics: {
             let index = ctool_grammar::ast::LineIndex::new(src);

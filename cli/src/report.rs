@@ -205,6 +205,15 @@ fn ceiling_section(o: &mut String, c: &Compiled) {
         ce.wafers_per_hour,
         ce.bottleneck.iter().map(|b| format!("<code>{}</code>", escape(b))).collect::<Vec<_>>().join(", ")
     );
+    if let Some(b) = &c.program.bound {
+        let _ = writeln!(
+            o,
+            "<p>Throughput bound (modules, robots and the horizon; minimum process-time draws): <b>{:.1} wafers/h</b> steady, {:.1} wafers/h within 3600 s, limited by {}.</p>",
+            b.steady_wafers_per_hour,
+            b.wafers_per_hour_within(3600.0),
+            b.limiting.iter().map(|r| format!("<code>{}</code>", escape(&r.name))).collect::<Vec<_>>().join(", ")
+        );
+    }
     o.push_str("<table><tr><th>group</th><th>modules</th><th>cycle ≥, s</th><th>wafers/h</th></tr>\n");
     for g in &ce.groups {
         let _ = writeln!(

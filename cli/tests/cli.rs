@@ -154,6 +154,24 @@ fn check_json_prints_the_summary() {
 }
 
 #[test]
+fn check_prints_the_throughput_bound() {
+    let o = ctoolc(&["check", "--format", "json", "examples/radial.ctool"]);
+    assert_eq!(code(&o), 0, "stderr: {}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("valid JSON");
+    let b = &v["bound"];
+    assert_eq!(b["horizon_s"], 3600.0);
+    let steady = b["steady_wafers_per_hour"].as_f64().unwrap();
+    let hour = b["horizon_wafers_per_hour"].as_f64().unwrap();
+    // Above every schedule found (lookahead 100.4, PPO 101.0), below the steady rate from empty.
+    assert!(steady > 101.0 && hour > 101.0 && hour <= steady, "{b}");
+    assert_eq!(b["limiting"][0]["name"], "Chamber2.*");
+    let o = ctoolc(&["check", "--no-deadlock", "examples/radial.ctool"]);
+    let text = stdout(&o);
+    assert!(text.contains("  bound: ") && text.contains("wafers/h steady (limited by Chamber2.* 100 %)"), "{text}");
+    assert!(text.contains("wafers/h in 3600 s from empty"), "{text}");
+}
+
+#[test]
 fn check_json_reports_diagnostics_with_lines_and_columns() {
     let o = ctoolc(&["check", "--format", "json", FAIL_FIXTURE]);
     assert_eq!(code(&o), 1);

@@ -68,6 +68,15 @@ struct Resource {
     bonus: f64,
 }
 
+/// `x` rounded to `digits` significant digits.
+fn significant(x: f64, digits: i32) -> f64 {
+    if x == 0.0 || !x.is_finite() {
+        return x;
+    }
+    let scale = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
+    (x * scale).round() / scale
+}
+
 /// Computes the bound of a checked tool.
 pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBound, BoundError> {
     let lp = tool.loadport();
@@ -81,8 +90,19 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBo
     let pmin = |m: usize| tool.modules[m].process_time * (1.0 - v);
     let gap = |m: usize| if tool.modules[m].kind == ModuleKind::Airlock { pmin(m) } else { 0.0 };
     let cycle = |m: usize| pmin(m) + 2.0 * h + gap(m);
+    // Steps at which module m may hold a finished wafer at reset: its first
+    // step with `start full`; any of its steps with random initial states.
     let full = tool.start == StartState::Full;
-    let initial = |m: usize| full && m != lp && tool.modules[m].steps.first().is_some_and(|&s| s < kk);
+    let random = !full && tool.options.random_init_states > 0;
+    let init_steps = |m: usize| -> Vec<u32> {
+        let steps = tool.modules[m].steps.iter().copied().filter(|&s| s < kk);
+        match m != lp {
+            true if full => steps.take(1).collect(),
+            true if random => steps.collect(),
+            _ => Vec::new(),
+        }
+    };
+    let initial = |m: usize| !init_steps(m).is_empty();
     let travel = |e: &Edge| dist(tool.modules[e.m].position, tool.modules[e.n].position) / tool.robots[e.r].speed;
 
     let mut edges = Vec::new();
@@ -108,7 +128,7 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBo
         if k + 1 < kk {
             for &n in step(k + 1) {
                 let mut t = place.get(&(n, k + 1)).map_or(INF, |&p| p + pmin(n) + h);
-                if initial(n) && tool.modules[n].steps[0] == k + 1 {
+                if init_steps(n).contains(&(k + 1)) {
                     t = t.min(h);
                 }
                 if t.is_finite() {
@@ -160,7 +180,13 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBo
         let start = steps.iter().map(|&k| place[&(m, k)] - h).fold(if initial(m) { 0.0 } else { INF }, f64::min);
         let end = steps.iter().map(|&k| after_pick[&(m, k)]).fold(INF, f64::min);
         let work = steps.iter().map(|&k| (k, cycle(m), vars.add(variable().min(0.0)))).collect();
-        res.push(Resource { name: module.name.clone(), module: true, work, offset: start.max(0.0) + end, bonus: gap(m) });
+        res.push(Resource {
+            name: module.name.clone(),
+            module: true,
+            work,
+            offset: start.max(0.0) + end,
+            bonus: gap(m),
+        });
     }
     // Robots.
     for (r, robot) in tool.robots.iter().enumerate() {
@@ -168,7 +194,8 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBo
         if mine.is_empty() {
             continue;
         }
-        let mut from: Vec<[f64; 3]> = targets(tool, r, Command::Place).iter().map(|&m| tool.modules[m].position).collect();
+        let mut from: Vec<[f64; 3]> =
+            targets(tool, r, Command::Place).iter().map(|&m| tool.modules[m].position).collect();
         from.push(robot.position);
         let single = robot.arms == 1;
         let mut work = Vec::new();
@@ -227,14 +254,19 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBo
     let mut sol = model.solve().map_err(|e| BoundError::Solver(e.to_string()))?;
     let used: Vec<f64> = res.iter().map(|r| r.work.iter().map(|&(_, w, x)| w * sol.value(x)).sum()).collect();
     let dual = sol.compute_dual();
-    let prices: Vec<f64> = caps.into_iter().map(|c| dual.dual(c).max(0.0)).collect();
+    // Rounded to 6 significant digits: any non-negative prices give a valid
+    // bound, and rounded ones make the program the same on every machine.
+    let prices: Vec<f64> = caps.into_iter().map(|c| significant(dual.dual(c).max(0.0), 6)).collect();
+    let used: Vec<f64> = used.iter().map(|&u| (u * 1e4).round() / 1e4).collect();
 
     // Lines: the LP prices, then every step's module group and every robot alone.
     let module_steps: Vec<u32> = (2..kk).collect();
     let mut lines = Vec::new();
     let mut price_sets: Vec<(String, Vec<f64>)> = vec![("LP".into(), prices.clone())];
     for k in 2..kk {
-        let y = res.iter().map(|r| if r.module && r.work.iter().any(|w| w.0 == k) { 1.0 / r.work[0].1.max(1e-9) } else { 0.0 });
+        let y =
+            res.iter()
+                .map(|r| if r.module && r.work.iter().any(|w| w.0 == k) { 1.0 / r.work[0].1.max(1e-9) } else { 0.0 });
         price_sets.push((format!("step {k}"), y.collect()));
     }
     for (i, r) in res.iter().enumerate().filter(|(_, r)| !r.module) {
@@ -260,14 +292,19 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBo
         let intercept = priced.iter().map(|&(r, p)| p * (r.bonus - r.offset)).sum::<f64>() / d;
         let valid_from = priced.iter().map(|&(r, _)| r.offset - r.bonus).fold(0.0, f64::max);
         let mut init = Vec::new();
-        for (m, module) in tool.modules.iter().enumerate() {
-            if !initial(m) {
-                continue;
+        for m in 0..tool.modules.len() {
+            // One wafer per module at most: its earliest return and its largest credit.
+            let (mut first, mut credit) = (INF, 0.0f64);
+            for s in init_steps(m) {
+                let Some(&rest) = after_pick.get(&(m, s)) else { continue };
+                let tail: f64 =
+                    nu.range(s + 1..).map(|(_, x)| x).sum::<f64>() + mu.range(s..).map(|(_, x)| x).sum::<f64>();
+                first = first.min(h + rest);
+                credit = credit.max(1.0 - tail / d);
             }
-            let s = module.steps[0];
-            let Some(&rest) = after_pick.get(&(m, s)) else { continue };
-            let tail: f64 = nu.range(s + 1..).map(|(_, x)| x).sum::<f64>() + mu.range(s..).map(|(_, x)| x).sum::<f64>();
-            init.push([h + rest, (1.0 - tail / d).max(0.0)]);
+            if first.is_finite() {
+                init.push([first, credit]);
+            }
         }
         lines.push(BoundLine { label, per_second, intercept, valid_from_s: valid_from, initial: init });
     }

@@ -20,7 +20,14 @@ fn examples() {
             b.limiting
         );
         for l in &b.lines {
-            eprintln!("  {} {:.3}/h int {:.2} from {:.1} init {}", l.label, l.per_second * 3600.0, l.intercept, l.valid_from_s, l.initial.iter().map(|c| c[1]).sum::<f64>());
+            eprintln!(
+                "  {} {:.3}/h int {:.2} from {:.1} init {}",
+                l.label,
+                l.per_second * 3600.0,
+                l.intercept,
+                l.valid_from_s,
+                l.initial.iter().map(|c| c[1]).sum::<f64>()
+            );
         }
     }
 }

@@ -8,7 +8,7 @@ use crate::error::{count_line, exit, read_text, CliError};
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-/// Check specs: syntax, names, units, graph checks, deadlock analysis; print a summary and the throughput ceiling.
+/// Check specs: syntax, names, units, graph checks, deadlock analysis; print a summary, the throughput ceiling and the throughput bound.
 ///
 /// Exit status: 0 when every file is valid, 1 when one is invalid,
 /// 2 on usage errors (missing or unreadable file).
@@ -80,6 +80,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
                     (Some(t), Some(c)) => {
                         print!("{}", check::summary_text(&check::summary(t, &src), &name));
                         print!("{}", check::ceiling_text(&c.ceiling));
+                        print!("{}", check::bound_text(&c.program));
                         if let Some(r) = &dl {
                             print!("{}", crate::deadlock::summary_text(t, r));
                             if let Some(s) = &r.suggestion {

@@ -2,7 +2,7 @@
 //! under one protocol; several runs of one program (training seeds) also
 //! give their mean and the 95% CI over the runs.
 
-use super::simulate::{episode_notes, run_protocol, Chosen};
+use super::simulate::{episode_notes, pct_of, run_protocol, Chosen};
 use super::Ctx;
 use crate::args::{Defaults, EpisodeArgs, Format};
 use crate::error::CliError;
@@ -104,9 +104,15 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         baselines.push((name.to_string(), run_protocol(&spec, &chosen, &protocol, name, None)?));
     }
     let ceiling = &spec.compiled.ceiling;
+    // The bound for the episodes' horizon (docs/analysis.md, "Throughput bound").
+    let bound = program.bound.as_ref().map(|b| b.wafers_per_hour_within(protocol.horizon));
+    let of_bound = |m: f64| bound.map_or(String::new(), |b| format!(" ({:.0} % of bound)", pct_of(m, b)));
     match a.format {
         Format::Json => {
-            let row = |(n, e): &(String, Evaluation)| serde_json::json!({"policy": n, "upeh_mean": e.upeh_mean, "upeh_ci95": e.upeh_ci95, "episodes": e.upeh()});
+            let row = |(n, e): &(String, Evaluation)| {
+                serde_json::json!({"policy": n, "upeh_mean": e.upeh_mean, "upeh_ci95": e.upeh_ci95, "episodes": e.upeh(),
+                "pct_of_bound": bound.map(|b| pct_of(e.upeh_mean, b))})
+            };
             let mut out: Vec<serde_json::Value> = rows.iter().chain(&baselines).map(row).collect();
             if let Some((n, v)) = &across {
                 let (m, ci) = mean_ci95(v);
@@ -114,7 +120,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
             }
             let doc = serde_json::json!({"tool": program.tool, "dt": protocol.dt, "horizon": protocol.horizon,
                 "episodes": protocol.episodes, "first_seed": protocol.first_seed,
-                "ceiling": ceiling.wafers_per_hour, "results": out, "ppo_wall_s": wall});
+                "ceiling": ceiling.wafers_per_hour, "bound": bound, "results": out, "ppo_wall_s": wall});
             println!("{}", serde_json::to_string_pretty(&doc).expect("serialisable"));
         }
         Format::Text => {
@@ -122,17 +128,17 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
             println!("{what}: `{}`, {}, deterministic policy", program.tool, resolved.header);
             let width = rows.iter().chain(&baselines).map(|(n, _)| n.chars().count()).max().unwrap_or(20).max(20);
             for (n, e) in &rows {
-                println!("  {n:<width$} {:6.1} {} UPEH", e.upeh_mean, pm(e.upeh_ci95));
+                println!("  {n:<width$} {:6.1} {} UPEH{}", e.upeh_mean, pm(e.upeh_ci95), of_bound(e.upeh_mean));
                 for line in episode_notes(&e.episodes) {
                     println!("  {:<width$}   note: {line}", "");
                 }
             }
             if let Some((n, v)) = &across {
                 let (m, ci) = mean_ci95(v);
-                println!("  {n:<width$} {m:6.1} {} UPEH (95% CI over the runs' means)", pm(ci));
+                println!("  {n:<width$} {m:6.1} {} UPEH (95% CI over the runs' means){}", pm(ci), of_bound(m));
             }
             for (n, e) in &baselines {
-                println!("  {n:<width$} {:6.1} {} UPEH", e.upeh_mean, pm(e.upeh_ci95));
+                println!("  {n:<width$} {:6.1} {} UPEH{}", e.upeh_mean, pm(e.upeh_ci95), of_bound(e.upeh_mean));
             }
             println!(
                 "  {:<width$} {:6.1} wafers/h (bottleneck {})",
@@ -140,6 +146,9 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
                 ceiling.wafers_per_hour,
                 ceiling.bottleneck.join(", ")
             );
+            if let Some(b) = bound {
+                println!("  {:<width$} {b:6.1} wafers/h in {} s", "bound", protocol.horizon);
+            }
             println!("  policies evaluated in {wall:.2} s");
         }
     }

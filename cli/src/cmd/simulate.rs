@@ -61,6 +61,11 @@ pub struct SimReport {
     pub upeh_ci95: Option<f64>,
     /// The throughput ceiling of `check`.
     pub ceiling: f64,
+    /// The throughput bound for this horizon, wafers per hour (`null` when
+    /// the program has none; docs/analysis.md, "Throughput bound").
+    pub bound: Option<f64>,
+    /// The steady-state bound, wafers per hour.
+    pub bound_steady: Option<f64>,
     /// Mean moving distance per episode, mm.
     pub moving_dist_mean: f64,
     /// Utilisation per recipe step group (mean over its modules and the episodes).
@@ -183,6 +188,8 @@ fn sim_report(spec: &Spec, policy: &str, e: &Evaluation, wall: f64) -> SimReport
         upeh_mean: e.upeh_mean,
         upeh_ci95: e.upeh_ci95,
         ceiling: c.ceiling.wafers_per_hour,
+        bound: program.bound.as_ref().map(|b| b.wafers_per_hour_within(e.protocol.horizon)),
+        bound_steady: program.bound.as_ref().map(|b| b.steady_wafers_per_hour),
         moving_dist_mean: e.moving_dist_mean,
         groups,
         robots,
@@ -229,6 +236,15 @@ pub fn episode_notes(episodes: &[EpisodeStats]) -> Vec<String> {
     out
 }
 
+/// `x` as a percentage of `of` (0 when `of` is 0).
+pub fn pct_of(x: f64, of: f64) -> f64 {
+    if of > 0.0 {
+        100.0 * x / of
+    } else {
+        0.0
+    }
+}
+
 /// `± 1.2` or `± n/a` (one episode has no confidence interval).
 pub fn ci_text(ci: Option<f64>) -> String {
     ci.map_or("± n/a".to_string(), |c| format!("± {c:.1}"))
@@ -252,6 +268,14 @@ fn report_text(r: &SimReport, spec: &Spec, header: &str) -> String {
         spec.compiled.ceiling.bottleneck.join(", "),
         100.0 * r.upeh_mean / r.ceiling
     );
+    if let (Some(b), Some(steady)) = (r.bound, r.bound_steady) {
+        let _ = writeln!(
+            o,
+            "  bound       {b:.1} wafers/h in {} s (steady {steady:.1}), reached {:.0} %",
+            r.horizon,
+            pct_of(r.upeh_mean, b)
+        );
+    }
     for line in episode_notes(&r.episodes) {
         let _ = writeln!(o, "  note        {line}");
     }

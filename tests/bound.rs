@@ -1,0 +1,167 @@
+//! The throughput bound (docs/analysis.md, "Throughput bound") is a true
+//! upper bound: no simulated episode, whatever the baseline, seed, time step
+//! or variation draw, ever has more wafers back in the load port at time t
+//! than the bound allows for a horizon of t (checked after every sub-step).
+
+use ctool_program::{Program, ThroughputBound};
+use ctool_runtime::policy::{by_name, fits, BASELINES};
+use ctool_runtime::{Env, EnvConfig};
+use proptest::prelude::*;
+use std::sync::Arc;
+
+fn compile(src: &str) -> Arc<Program> {
+    match ctool_compiler::compile_source(src) {
+        Ok(c) => Arc::new(c.program),
+        Err(d) => panic!("tool does not compile: {d:?}\n{src}"),
+    }
+}
+
+/// Runs one episode; `Err` at the first sub-step whose done count exceeds
+/// the bound for the simulated time so far. Returns the wafers finished.
+fn episode(p: &Arc<Program>, policy: &str, seed: u64, dt: f64, horizon: f64) -> Result<u32, String> {
+    let b: &ThroughputBound = p.bound.as_ref().expect("a bound");
+    let mut cfg = EnvConfig::from_program(p);
+    cfg.dt = dt;
+    cfg.horizon = horizon;
+    let mut env = Env::new(p.clone(), cfg).map_err(|e| e.to_string())?;
+    let mut pol = by_name(policy, p, seed).expect("a baseline");
+    pol.reset(seed);
+    env.reset(seed);
+    for _ in 0..20_000_000u64 {
+        let a = pol.act(&env);
+        let r = env.step(a);
+        let (done, t) = (env.done_count(), env.time());
+        if done as f64 > b.wafers_within(t) + 1e-9 {
+            return Err(format!(
+                "{policy}, seed {seed}, dt {dt}: {done} wafers at t = {t} s, bound {}",
+                b.wafers_within(t)
+            ));
+        }
+        if r.terminated || r.truncated {
+            break;
+        }
+    }
+    Ok(env.done_count())
+}
+
+#[derive(Clone, Debug)]
+struct Gen {
+    /// Per process step: (airlock, process s) per module.
+    steps: Vec<Vec<(bool, u32)>>,
+    arms: Vec<u32>,
+    speed: u32,
+    handling_tenths: u32,
+    variation: u32,
+    full: bool,
+    jitter: Vec<i32>,
+}
+
+fn spec(g: &Gen) -> String {
+    let mut s = format!(
+        "tool gen {{\n    handling {} s\n    variation {} %\n    start {}\n",
+        g.handling_tenths as f64 / 10.0,
+        g.variation,
+        if g.full { "full" } else { "empty" }
+    );
+    s += "    loadport LP at (0, 0, 0) wafers 400\n";
+    let mut j = 0;
+    for (i, step) in g.steps.iter().enumerate() {
+        for (m, &(airlock, process)) in step.iter().enumerate() {
+            let x = 900 * (i as i32 + 1) + g.jitter[j % g.jitter.len()];
+            let y = 700 * m as i32 - 700 + g.jitter[(j + 1) % g.jitter.len()];
+            j += 2;
+            let kind = if airlock { "airlock" } else { "module" };
+            s += &format!("    {kind} S{}.{} at ({x}, {y}, 0) process {process} s\n", i + 1, m + 1);
+        }
+    }
+    let all: Vec<String> = (1..=g.steps.len()).map(|i| format!("S{i}.*")).collect();
+    for (r, &a) in g.arms.iter().enumerate() {
+        let arms = if a == 2 { "1, 2" } else { "1" };
+        // Robot 0 serves the load port and every module; the others share
+        // the modules with it (reservations keep them apart).
+        let lp = if r == 0 { "LP, " } else { "" };
+        s += &format!(
+            "    robot R{r} arms {a} speed {} mm/s at ({}, 200, 0) {{\n        pick arm {arms} from {lp}{m}\n        place arm {arms} into {lp}{m}\n        move to {lp}{m}\n    }}\n",
+            g.speed,
+            400 + 500 * r,
+            m = all.join(", ")
+        );
+        // Never take a wafer into the last free arm while its next step is full.
+        for k in 1..=g.steps.len() {
+            let held: Vec<String> = (1..=a).map(|x| format!("R{r}.{x}")).collect();
+            s += &format!(
+                "    deadlock {{\n        holding {}\n        full S{k}.*\n        step {}\n    }}\n",
+                held.join(", "),
+                k
+            );
+        }
+    }
+    s += &format!("    recipe LP -> {} -> LP\n}}\n", all.join(" -> "));
+    s
+}
+
+fn gen() -> impl Strategy<Value = Gen> {
+    (
+        prop::collection::vec(prop::collection::vec((prop::bool::weighted(0.25), 1u32..70), 1..=3), 1..=3),
+        prop::collection::vec(1u32..=2, 1..=2),
+        prop::sample::select(vec![300u32, 1000, 5000]),
+        1u32..=30,
+        prop::sample::select(vec![0u32, 10, 30]),
+        any::<bool>(),
+        prop::collection::vec(-300i32..300, 4),
+    )
+        .prop_map(|(steps, arms, speed, handling_tenths, variation, full, jitter)| Gen {
+            steps,
+            arms,
+            speed,
+            handling_tenths,
+            variation,
+            full,
+            jitter,
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+
+    #[test]
+    fn no_episode_beats_the_bound(
+        g in gen(),
+        seed in any::<u64>(),
+        dt in prop::sample::select(vec![0.0, 0.1, 1.0]),
+        horizon in 50.0f64..1500.0,
+    ) {
+        let p = compile(&spec(&g));
+        for (name, _) in BASELINES {
+            if fits(name, &p).is_err() {
+                continue;
+            }
+            if let Err(e) = episode(&p, name, seed, dt, horizon) {
+                return Err(TestCaseError::fail(format!("{e}\n{}", spec(&g))));
+            }
+        }
+    }
+}
+
+#[test]
+fn examples_stay_below_the_bound() {
+    for name in ["radial", "track", "track-paper"] {
+        let src = std::fs::read_to_string(format!("{}/../examples/{name}.ctool", env!("CARGO_MANIFEST_DIR"))).unwrap();
+        let p = compile(&src);
+        let b = p.bound.clone().expect("a bound");
+        for (policy, _) in BASELINES {
+            if fits(policy, &p).is_err() {
+                continue;
+            }
+            let mut best = 0;
+            for seed in 0..5 {
+                best = best.max(episode(&p, policy, seed, 0.1, 3600.0).unwrap_or_else(|e| panic!("{name}: {e}")));
+            }
+            eprintln!(
+                "{name} {policy}: best {best} wafers in 3600 s, bound {:.1} ({:.1} wafers/h steady)",
+                b.wafers_within(3600.0),
+                b.steady_wafers_per_hour
+            );
+        }
+    }
+}
