@@ -302,13 +302,27 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBo
                 first = first.min(h + rest);
                 credit = credit.max(1.0 - tail / d);
             }
-            if first.is_finite() {
+            if first.is_finite() && credit > 0.0 {
                 init.push([first, credit]);
             }
         }
         lines.push(BoundLine { label, per_second, intercept, valid_from_s: valid_from, initial: init });
     }
     let steady = lines.iter().map(|l| l.per_second).fold(1000.0, f64::min) * 3600.0;
+    // Keep the lines that are the least at some horizon of a grid (the
+    // minimum over fewer valid lines is still a bound), the LP's first.
+    let grid = [first_done, 60.0, 300.0, 1000.0, 3600.0, 36_000.0];
+    let mut keep = vec![false; lines.len()];
+    for &t in grid.iter().filter(|t| t.is_finite()) {
+        let best = (0..lines.len()).min_by(|&a, &b| lines[a].at(t).total_cmp(&lines[b].at(t)));
+        if let Some(i) = best {
+            keep[i] = true;
+        }
+    }
+    if let Some(i) = (0..lines.len()).min_by(|&a, &b| lines[a].per_second.total_cmp(&lines[b].per_second)) {
+        keep[i] = true;
+    }
+    let lines: Vec<BoundLine> = lines.into_iter().zip(keep).filter(|(_, k)| *k).map(|(l, _)| l).collect();
 
     // Limiting resources: priced ones, a step's whole module group as written.
     let total: f64 = prices.iter().sum();
