@@ -19,15 +19,12 @@ fn examples() {
             b.wafers_within(1000.0),
             b.limiting
         );
-        for l in &b.lines {
-            eprintln!(
-                "  {} {:.3}/h int {:.2} from {:.1} init {}",
-                l.label,
-                l.per_second * 3600.0,
-                l.intercept,
-                l.valid_from_s,
-                l.initial.iter().map(|c| c[1]).sum::<f64>()
-            );
-        }
+        // Above the best schedules known (radial 101.0, track 310 wafers in the hour).
+        let known = if name == "radial" { 101.0 } else { 310.0 };
+        assert!(b.wafers_per_hour_within(3600.0) > known && b.steady_wafers_per_hour > known, "{name}");
+        assert_eq!(b.wafers_within(b.first_done_s - 1e-6), 0.0);
     }
+    let r = bound("radial");
+    assert!((r.steady_wafers_per_hour - 117.07).abs() < 0.01);
+    assert!((r.wafers_per_hour_within(3600.0) - 114.53).abs() < 0.01);
 }
