@@ -131,8 +131,12 @@ pub fn evaluate_with(
 
 /// Evaluates a baseline by name.
 pub fn evaluate_baseline(program: &Arc<Program>, name: &str, o: &ReportOptions) -> Result<Evaluation, CliError> {
+    if name.starts_with("rollout") {
+        ctool_runtime::planner::RolloutOptions::parse(name, o.seed)
+            .map_err(|e| CliError::Usage(format!("`{name}`: {e}")))?;
+    }
     if policy::by_name(name, program, o.seed).is_none() {
-        let names: Vec<&str> = policy::BASELINES.iter().map(|b| b.0).collect();
+        let names: Vec<&str> = policy::BASELINES.iter().chain(policy::PLANNERS).map(|b| b.0).collect();
         return Err(CliError::Usage(format!("unknown policy `{name}`; baselines: {}", names.join(", "))));
     }
     let (n, p, seed) = (name.to_string(), program.clone(), o.seed);

@@ -316,6 +316,13 @@ impl Env {
         Ok(())
     }
 
+    /// Replaces the variation generator by a fresh seeded one, keeping the
+    /// state (the rollout planner's continuations: fresh futures from the
+    /// same present). No allocation in the seeded mode.
+    pub fn reseed_noise(&mut self, seed: u64, stream: u64) {
+        self.noise = Noise::Xo(Xoshiro::new(seed, stream));
+    }
+
     fn write_obs(&mut self) {
         obs::write(&self.p, &self.s, self.cfg.obs, self.cfg.horizon, &mut self.obs);
     }

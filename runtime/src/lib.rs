@@ -42,6 +42,6 @@ pub mod vm;
 pub use env::{Env, EnvConfig, EnvError, EnvSnapshot, Event, State, StepResult};
 pub use eval::{evaluate, Evaluation, Protocol};
 pub use obs::ObsKind;
-pub use policy::Policy;
+pub use policy::{planner, Policy};
 pub use rng::RngMode;
 pub use vec_env::{VecEnv, VecEnvOptions};

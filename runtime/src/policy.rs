@@ -6,9 +6,12 @@
 //! * [`PaperTrack`]: the reference's Env B rule set (semantics §9.2),
 //!   written against the roles the program gives each robot.
 
+pub mod planner;
+
 use crate::env::Env;
 use crate::rng::Xoshiro;
 use ctool_program::{ActionId, Command, ModuleId, Program, RobotId};
+use planner::{Rollout, RolloutOptions};
 
 /// A scheduler: picks the current robot's action.
 pub trait Policy: Send {
@@ -40,8 +43,21 @@ pub const BASELINES: &[(&str, &str)] = &[
     ("paper-track", "the reference's Env B rule set (three or more robots in track roles)"),
 ];
 
-/// A baseline by name (one of [`BASELINES`]); `seed` seeds `random`.
+/// Policies [`by_name`] knows besides the [`BASELINES`] (not evaluated by
+/// default: they cost far more), each with a one-line description.
+pub const PLANNERS: &[(&str, &str)] = &[(
+    "rollout",
+    "rollout planner over a base policy: rollout:base=greedy|lookahead,h=SECONDS,n=SAMPLES,w=WEIGHT,seed=SEED,moves=on|off",
+)];
+
+/// A baseline by name (one of [`BASELINES`]), or the rollout planner
+/// (`rollout` or `rollout:KEY=VALUE,...`, [`RolloutOptions::parse`]);
+/// `seed` seeds `random` and the planner.
 pub fn by_name(name: &str, program: &Program, seed: u64) -> Option<Box<dyn Policy>> {
+    if name.starts_with("rollout") {
+        let o = RolloutOptions::parse(name, seed).ok()?;
+        return Some(Box::new(Rollout::new(program, o)));
+    }
     match name {
         "random" => Some(Box::new(RandomPolicy::new(seed))),
         "greedy" => Some(Box::new(Greedy::new(program))),
@@ -56,6 +72,7 @@ pub fn by_name(name: &str, program: &Program, seed: u64) -> Option<Box<dyn Polic
 pub fn fits(name: &str, program: &Program) -> Result<(), String> {
     match name {
         "paper-track" => PaperTrack::fits(program),
+        n if n.starts_with("rollout") => RolloutOptions::parse(n, 0).map(|_| ()).map_err(|e| e.to_string()),
         _ => Ok(()),
     }
 }

@@ -29,6 +29,11 @@ pub struct Args {
     /// Episodes.
     #[command(flatten)]
     pub episodes: EpisodeArgs,
+    /// A baseline to show beside the runs (repeatable; any `--policy` name
+    /// of `simulate`, e.g. `rollout:base=lookahead,h=120,n=4`) [default:
+    /// greedy, lookahead and, where it fits, paper-track]
+    #[arg(long = "baseline")]
+    pub baselines: Vec<String>,
     /// Write the event log of the first run's first episode.
     #[arg(long)]
     pub log: Option<PathBuf>,
@@ -94,14 +99,16 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     });
     let benv = loaded[0].1.env_config(&program, protocol.dt, protocol.horizon);
     let mut baselines: Vec<(String, Evaluation)> = Vec::new();
-    for name in comparison_baselines(&program) {
-        let p = program.clone();
-        let seed = protocol.first_seed;
-        let chosen = Chosen {
-            make: Box::new(move || policy::by_name(name, &p, seed).expect("a known baseline")),
-            env: benv.clone(),
-        };
-        baselines.push((name.to_string(), run_protocol(&spec, &chosen, &protocol, name, None)?));
+    let names: Vec<String> = if a.baselines.is_empty() {
+        comparison_baselines(&program).into_iter().map(str::to_string).collect()
+    } else {
+        a.baselines.clone()
+    };
+    for name in names {
+        let chosen =
+            Chosen { env: benv.clone(), ..super::simulate::choose_baseline(&name, &program, protocol.first_seed)? };
+        let e = run_protocol(&spec, &chosen, &protocol, &name, None)?;
+        baselines.push((name, e));
     }
     let ceiling = &spec.compiled.ceiling;
     match a.format {

@@ -18,6 +18,11 @@ pub struct Args {
     /// Episodes.
     #[command(flatten)]
     pub episodes: EpisodeArgs,
+    /// A baseline to evaluate beside the run (repeatable; any `--policy`
+    /// name of `simulate`, e.g. `rollout:base=lookahead,h=120,n=4`)
+    /// [default: random, greedy, lookahead, paper-track]
+    #[arg(long = "baseline")]
+    pub baselines: Vec<String>,
     /// Gantt window start, s.
     #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
     pub from: f64,
@@ -39,7 +44,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     };
     let p = a.episodes.resolve(defaults)?.protocol;
     a.episodes.check_cost(&p, &spec.program)?;
-    let o = crate::report::ReportOptions {
+    let mut o = crate::report::ReportOptions {
         seeds: p.episodes,
         seed: p.first_seed,
         dt: p.dt,
@@ -49,6 +54,9 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         to: a.to,
         ..Default::default()
     };
+    if !a.baselines.is_empty() {
+        o.baselines = a.baselines.clone();
+    }
     let trained = crate::report::trained_policy(&a.run, &spec.program)
         .map_err(|e| CliError::Input(format!("cannot load the trained policy of `{}`: {e}", a.run.display())))?;
     let page = crate::report::build_report(&a.run, &spec, &o, trained)?;

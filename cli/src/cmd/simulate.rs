@@ -25,8 +25,11 @@ use std::time::Instant;
 pub struct Args {
     /// The spec (`.ctool`, or a reference `.json` imported on the fly).
     pub spec: PathBuf,
-    /// Scheduler: random, greedy, lookahead, paper-track, or a run folder
-    /// with a trained policy (e.g. examples/policies/radial).
+    /// Scheduler: random, greedy, lookahead, paper-track, the rollout
+    /// planner (`rollout` or `rollout:base=lookahead,h=120,n=4`: base policy
+    /// greedy|lookahead, continuation length h in simulated s, n sampled
+    /// continuations per candidate; also w=WEIGHT, seed=SEED, moves=on|off),
+    /// or a run folder with a trained policy (e.g. examples/policies/radial).
     #[arg(long, default_value = "greedy")]
     pub policy: String,
     /// Episodes.
@@ -96,21 +99,35 @@ pub fn choose(name: &str, spec: &Spec, seed: u64) -> Result<Chosen, CliError> {
         let base = l.policy();
         return Ok(Chosen { make: Box::new(move || Box::new(base.clone()) as Box<dyn Policy>), env });
     }
-    if policy::by_name(name, &program, seed).is_none() {
-        let names: Vec<&str> = policy::BASELINES.iter().map(|b| b.0).collect();
+    choose_baseline(name, &program, seed)
+}
+
+/// A baseline or planner by name (`policy::by_name`) for `program`, with
+/// the usage error that says what is wrong with the name.
+pub fn choose_baseline(
+    name: &str,
+    program: &std::sync::Arc<ctool_compiler::Program>,
+    seed: u64,
+) -> Result<Chosen, CliError> {
+    if name.starts_with("rollout") {
+        ctool_runtime::planner::RolloutOptions::parse(name, seed)
+            .map_err(|e| CliError::Usage(format!("`{name}`: {e}")))?;
+    }
+    if policy::by_name(name, program, seed).is_none() {
+        let names: Vec<&str> = policy::BASELINES.iter().chain(policy::PLANNERS).map(|b| b.0).collect();
         return Err(CliError::Usage(format!(
             "unknown policy `{name}`; baselines: {}, or a run folder",
             names.join(", ")
         )));
     }
-    policy::fits(name, &program).map_err(|why| {
+    policy::fits(name, program).map_err(|why| {
         CliError::Usage(format!("`{name}` does not fit `{}`: {why}; use greedy or lookahead", program.tool))
     })?;
     let n = name.to_string();
     let p = program.clone();
     Ok(Chosen {
         make: Box::new(move || policy::by_name(&n, &p, seed).expect("a known baseline")),
-        env: EnvConfig::from_program(&program),
+        env: EnvConfig::from_program(program),
     })
 }
 
