@@ -169,6 +169,9 @@ pub struct Env {
     info: Vec<ModInfo>,
     s: State,
     noise: Noise,
+    /// Per module, a generator of its own that replaces `noise` when set
+    /// (the rollout planner's continuations: common random numbers).
+    module_noise: Vec<Xoshiro>,
     obs: Vec<f64>,
     mask: Vec<bool>,
     /// Mask range currently set (so clearing it is cheap).
@@ -253,6 +256,7 @@ impl Env {
             info,
             s: State::initial(p),
             noise: Noise::Xo(Xoshiro::new(0, cfg.stream)),
+            module_noise: Vec::new(),
             obs: vec![0.0; obs_len],
             mask: vec![false; n_actions],
             mask_range: (0, 0),
@@ -306,6 +310,7 @@ impl Env {
         }
         self.s.clone_from(&snap.state);
         self.noise.clone_from(&snap.noise);
+        self.module_noise.clear();
         self.phi_prev = snap.phi_prev;
         self.done_prev = snap.done_prev;
         self.seed = snap.seed;
@@ -317,10 +322,23 @@ impl Env {
     }
 
     /// Replaces the variation generator by a fresh seeded one, keeping the
-    /// state (the rollout planner's continuations: fresh futures from the
-    /// same present). No allocation in the seeded mode.
+    /// state (fresh futures from the same present). No allocation in the
+    /// seeded mode. Ends per-module draws.
     pub fn reseed_noise(&mut self, seed: u64, stream: u64) {
         self.noise = Noise::Xo(Xoshiro::new(seed, stream));
+        self.module_noise.clear();
+    }
+
+    /// Draws every later variation factor of module `m` from a generator of
+    /// its own, `(seed, stream)` = `(seed, m)`, instead of the env's shared
+    /// one, until the next [`Env::reseed_noise`] or [`Env::reset`]: the n-th
+    /// process of a module gets the same factor whatever order the modules
+    /// are served in (common random numbers for the rollout planner). No
+    /// allocation once set.
+    pub fn reseed_noise_per_module(&mut self, seed: u64) {
+        let n = self.info.len();
+        self.module_noise.clear();
+        self.module_noise.extend((0..n).map(|m| Xoshiro::new(seed, m as u64)));
     }
 
     fn write_obs(&mut self) {
@@ -398,6 +416,7 @@ impl Env {
         self.seed = seed;
         self.ended = false;
         self.events.clear();
+        self.module_noise.clear();
         self.noise = match self.cfg.rng {
             RngMode::Reference => Noise::Py(Box::new(PyRandom::new(42))),
             RngMode::Seeded => Noise::Xo(Xoshiro::new(seed, self.cfg.stream)),
@@ -457,7 +476,7 @@ impl Env {
                 let wafer = self.p.wafers - self.s.before + 1;
                 self.s.before -= 1;
                 self.s.modules[m].slot = Slot { wafer, step: k };
-                let _ = self.draw_factor(); // drawn, then the fill forces the time to 0
+                let _ = self.draw_factor(m); // drawn, then the fill forces the time to 0
                 self.s.modules[m].remaining = 0.0;
             }
         }
@@ -499,12 +518,15 @@ impl Env {
         }
     }
 
-    fn draw_factor(&mut self) -> f64 {
+    fn draw_factor(&mut self, m: usize) -> f64 {
         let v = self.cfg.variation;
         if v == 0.0 {
             return 1.0;
         }
-        self.noise.uniform(1.0 - v, 1.0 + v)
+        match self.module_noise.get_mut(m) {
+            Some(x) => (1.0 - v) + 2.0 * v * x.random(),
+            None => self.noise.uniform(1.0 - v, 1.0 + v),
+        }
     }
 
     /// The progress potential Φ, evaluated in the reference's exact order (§7.1).
@@ -749,7 +771,7 @@ impl Env {
                 } else {
                     let slot = std::mem::take(&mut self.s.modules[t].slot);
                     if self.info[t].kind == ModuleKind::Airlock {
-                        let d = self.info[t].process * self.draw_factor();
+                        let d = self.info[t].process * self.draw_factor(t);
                         self.s.modules[t].remaining = d;
                         if self.record {
                             self.events.push(Event::ProcessStart { module: run.target, wafer: 0, duration: d });
@@ -770,7 +792,7 @@ impl Env {
                     }
                 } else {
                     self.s.modules[t].slot = Slot { wafer: slot.wafer, step: slot.step + 1 };
-                    let d = self.info[t].process * self.draw_factor();
+                    let d = self.info[t].process * self.draw_factor(t);
                     self.s.modules[t].remaining = d;
                     if self.record {
                         self.events.push(Event::ProcessStart { module: run.target, wafer, duration: d });

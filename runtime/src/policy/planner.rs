@@ -17,7 +17,14 @@
 //!   drawn when it started and is part of the present state; continuations
 //!   keep it.
 //! * **Common random numbers.** Sample `k` of every candidate uses the same
-//!   generator, so candidates are compared on the same futures.
+//!   generators, one per module ([`Env::reseed_noise_per_module`]): the
+//!   n-th process of a module gets the same factor under every candidate,
+//!   whatever order the robots serve the modules in, so candidates are
+//!   compared on the same futures.
+//! * **Candidates.** The current robot's legal picks, places and no-op, and
+//!   the base policy's own action (with `moves=on` also its legal moves:
+//!   several times the cost). A decision with one candidate is the base
+//!   policy's, without simulation.
 //! * **Same dynamics.** Continuations run in clones of the episode's own
 //!   environment (same time step, horizon, reward and reservations).
 //! * **Value at the horizon.** Wafers completed plus `weight` times the
@@ -30,7 +37,7 @@
 //!   so a decision does not depend on the thread count.
 //!
 //! Options, as a policy name: `rollout` or
-//! `rollout:base=lookahead,h=120,n=4,w=1,seed=0,moves=off` (see
+//! `rollout:base=lookahead,h=60,n=2,w=1,seed=0,moves=off` (see
 //! [`RolloutOptions::parse`]).
 
 use super::{Greedy, Lookahead, Policy};
@@ -100,7 +107,7 @@ pub struct RolloutOptions {
 
 impl Default for RolloutOptions {
     fn default() -> Self {
-        RolloutOptions { base: Base::Lookahead, horizon: 120.0, samples: 4, weight: 1.0, seed: 0, moves: false }
+        RolloutOptions { base: Base::Lookahead, horizon: 60.0, samples: 2, weight: 1.0, seed: 0, moves: false }
     }
 }
 
@@ -128,7 +135,7 @@ pub enum RolloutError {
 impl RolloutOptions {
     /// Parses `rollout` or `rollout:base=greedy|lookahead,h=SECONDS,n=SAMPLES,
     /// w=WEIGHT,seed=SEED,moves=on|off`, every option optional (defaults:
-    /// lookahead, 120 s, 4 samples, weight 1, seed `seed`, moves off).
+    /// lookahead, 60 s, 2 samples, weight 1, seed `seed`, moves off).
     pub fn parse(name: &str, seed: u64) -> Result<RolloutOptions, RolloutError> {
         let rest = match name.strip_prefix("rollout") {
             Some("") => "",
@@ -179,7 +186,7 @@ impl RolloutOptions {
         Ok(o)
     }
 
-    /// The canonical name: `rollout:base=lookahead,h=120,n=4,w=1,seed=0,moves=off`.
+    /// The canonical name: `rollout:base=lookahead,h=60,n=2,w=1,seed=0,moves=off`.
     pub fn name(&self) -> String {
         format!(
             "rollout:base={},h={},n={},w={},seed={},moves={}",
@@ -323,7 +330,7 @@ fn continuation(
 ) -> (f64, u64) {
     let env = &mut w.env;
     env.restore(snap).expect("a snapshot of the same tool");
-    env.reseed_noise(seed.0, seed.1);
+    env.reseed_noise_per_module(mix(seed.0 ^ mix(seed.1)));
     let t_end = env.time() + o.horizon;
     let start = env.state().substeps;
     env.step(first);
