@@ -1,7 +1,8 @@
-//! `ctoolc train` end to end: an interrupted run (SIGTERM sent by the test)
-//! resumes to the same final weights as an uninterrupted one; `eval` works on
+//! `ctoolc train` end to end: an interrupted run (SIGTERM sent by the test
+//! while the run is paused before an update) resumes to the same final weights as an uninterrupted one; `eval` works on
 //! the run; a run refuses a spec it was not trained on.
 
+use std::io::{BufRead, Read};
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -64,24 +65,37 @@ fn interrupted_run_resumes_to_the_same_weights() {
     assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
 
     let b = d.join("b");
-    let mut child = ctoolc().args(["train"]).arg(&spec).arg("--out").arg(&b).arg("--config").arg(&cfg).spawn().unwrap();
-    // Wait for the first periodic checkpoint, then interrupt.
-    let t0 = std::time::Instant::now();
-    while !b.join("checkpoints").join("ckpt-0000020.json").exists() {
-        assert!(t0.elapsed().as_secs() < 120, "no checkpoint appeared");
-        std::thread::sleep(std::time::Duration::from_millis(20));
+    // The run pauses before its 25th update (`trainer/src/hook.rs`), after
+    // the checkpoint of update 20; SIGTERM ends the pause, and the run stops.
+    let mut child = ctoolc()
+        .args(["train"])
+        .arg(&spec)
+        .arg("--out")
+        .arg(&b)
+        .arg("--config")
+        .arg(&cfg)
+        .env("CTOOL_TEST_PAUSE", "update:25")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut seen = String::new();
+    while !seen.contains("ctool-test: paused at update 25") {
+        let mut line = String::new();
+        assert!(err.read_line(&mut line).unwrap() > 0, "the run ended before the pause: {seen}");
+        seen.push_str(&line);
     }
     let kill = Command::new("kill").arg("-TERM").arg(child.id().to_string()).status().unwrap();
     assert!(kill.success());
+    err.read_to_string(&mut seen).unwrap();
     let status = child.wait().unwrap();
-    let interrupted = status.code() == Some(130);
-    // (If the run was already finishing, it may have completed normally.)
-    assert!(interrupted || status.success(), "{status:?}");
-    if interrupted {
-        let st = ctoolc().args(["train"]).arg(&spec).arg("--out").arg(&b).arg("--resume").output().unwrap();
-        assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
-        assert!(String::from_utf8_lossy(&st.stderr).contains("resuming from"));
-    }
+    assert_eq!(status.code(), Some(130), "{status:?}: {seen}");
+    // The rollout of update 25 was discarded; the checkpoint holds 24.
+    assert!(b.join("checkpoints").join("ckpt-0000024.json").exists(), "{seen}");
+    assert_eq!(std::fs::read_to_string(b.join("metrics.csv")).unwrap().lines().count(), 1 + 24);
+    let st = ctoolc().args(["train"]).arg(&spec).arg("--out").arg(&b).arg("--resume").output().unwrap();
+    assert!(st.status.success(), "{}", String::from_utf8_lossy(&st.stderr));
+    assert!(String::from_utf8_lossy(&st.stderr).contains("resuming from ckpt-0000024"));
     assert_eq!(final_weights(&a), final_weights(&b));
     // The metrics of the resumed run have one row per update, no duplicates.
     let rows = std::fs::read_to_string(b.join("metrics.csv")).unwrap();
@@ -142,4 +156,80 @@ fn shipped_policies_load_and_run_on_their_tools() {
         let out = String::from_utf8_lossy(&st.stdout);
         assert!(out.contains("ppo (best)") && out.contains("greedy") && out.contains("ceiling"), "{out}");
     }
+}
+
+/// Each flag of `train` that overrides the configuration sets its key over
+/// the file's value (`config.toml` of the run says what was used), and the
+/// list below is every such flag of `train --help`.
+#[test]
+fn each_override_flag_sets_its_config_key() {
+    // (flag, its value, the key, the file's value, the value it writes)
+    let cases = [
+        ("--seed", "7", "seed", "3", "7"),
+        ("--steps", "64", "total_steps", "32", "64"),
+        ("--envs", "2", "n_envs", "1", "2"),
+        ("--lr", "0.002", "lr", "0.001", "0.002"),
+        ("--obs", "time-left", "obs", "\"reference\"", "\"time-left\""),
+        ("--eval-every", "0", "eval_every", "1", "0"),
+        ("--skip-forced", "false", "skip_forced", "true", "false"),
+        ("--discount", "time", "discount", "\"substep\"", "\"time\""),
+        ("--ent-coef", "0.01", "ent_coef", "0.0", "0.01"),
+        ("--pretrain", "none", "pretrain", "\"greedy\"", "\"\""),
+        ("--dt", "0.5", "dt", "1.0", "0.5"),
+    ];
+    let d = dir("flags");
+    let spec = d.join("tiny.ctool");
+    std::fs::write(&spec, SPEC).unwrap();
+    let mut file = String::from(
+        "n_steps = 32\nbatch_size = 32\nn_epochs = 1\nhidden = [8]\neval_dt = 1.0\neval_horizon = 50.0\n\
+         pretrain_decisions = 50\npretrain_epochs = 1\nhorizon = 100.0\n",
+    );
+    for (_, _, key, value, _) in cases {
+        file.push_str(&format!("{key} = {value}\n"));
+    }
+    let cfg = d.join("train.toml");
+    std::fs::write(&cfg, &file).unwrap();
+    let written = |run: &Path, key: &str| -> String {
+        let text = std::fs::read_to_string(run.join("config.toml")).unwrap();
+        let line = text.lines().find(|l| l.split(" = ").next() == Some(key)).unwrap_or_else(|| panic!("{key}: {text}"));
+        line.split_once(" = ").unwrap().1.to_string()
+    };
+    let train = |out: &Path, extra: &[&str]| {
+        let st = ctoolc().arg("train").arg(&spec).arg("--out").arg(out).arg("--config").arg(&cfg).args(extra).output();
+        let st = st.unwrap();
+        assert!(st.status.success(), "{extra:?}: {}", String::from_utf8_lossy(&st.stderr));
+        String::from_utf8_lossy(&st.stderr).into_owned()
+    };
+    let a = d.join("a");
+    train(&a, &[]);
+    for (_, _, key, value, _) in cases {
+        assert_eq!(written(&a, key), value, "{key} from the file");
+    }
+    let b = d.join("b");
+    let flags: Vec<&str> = cases.iter().flat_map(|c| [c.0, c.1]).collect();
+    train(&b, &flags);
+    for (flag, _, key, _, value) in cases {
+        assert_eq!(written(&b, key), value, "{key} from {flag}");
+    }
+    // --init: the policy of `a` is the starting point.
+    let c = d.join("c");
+    let err = train(&c, &["--init", a.to_str().unwrap()]);
+    assert_eq!(written(&c, "init"), format!("{:?}", a.to_str().unwrap()));
+    assert!(err.contains("starting from the policy of"), "{err}");
+
+    // Every override flag of `train --help` is in the list above.
+    let help = ctoolc().args(["train", "--help"]).output().unwrap();
+    let help = String::from_utf8_lossy(&help.stdout);
+    let mut listed: Vec<&str> = help
+        .split_whitespace()
+        .filter(|w| w.starts_with("--"))
+        .map(|w| w.trim_end_matches([',', '.', ';']))
+        .filter(|w| !["--out", "--config", "--resume", "--threads", "--help", "--init", "--color"].contains(w))
+        .collect();
+    listed.sort();
+    listed.dedup();
+    let mut tested: Vec<&str> = cases.iter().map(|c| c.0).collect();
+    tested.sort();
+    assert_eq!(listed, tested, "{help}");
+    let _ = std::fs::remove_dir_all(&d);
 }

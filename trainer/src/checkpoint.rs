@@ -110,6 +110,8 @@ pub fn save(dir: &Path, stem: &str, c: Contents<'_>) -> Result<PathBuf, TrainErr
     let tmp = dir.join(format!(".{stem}.safetensors.tmp"));
     let map: std::collections::HashMap<String, Tensor> = tensors.into_iter().collect();
     candle_core::safetensors::save(&map, &tmp)?;
+    let kind = if stem.starts_with("ckpt-") { "ckpt" } else { "best" };
+    crate::hook::point(&format!("{kind}-weights"), None);
     std::fs::rename(&tmp, &weights).map_err(|e| io(e, &weights))?;
     let sidecar = Sidecar {
         format: FORMAT.into(),
@@ -127,6 +129,7 @@ pub fn save(dir: &Path, stem: &str, c: Contents<'_>) -> Result<PathBuf, TrainErr
     let json = dir.join(format!("{stem}.json"));
     let tmp = dir.join(format!(".{stem}.json.tmp"));
     std::fs::write(&tmp, serde_json::to_string_pretty(&sidecar).expect("serialisable")).map_err(|e| io(e, &tmp))?;
+    crate::hook::point(&format!("{kind}-sidecar"), None);
     std::fs::rename(&tmp, &json).map_err(|e| io(e, &json))?;
     Ok(weights)
 }
@@ -244,9 +247,30 @@ pub fn save_trainer(dir: &Path, t: &Trainer, state: TrainerState) -> Result<Stri
     save(dir, &stem, c)?;
     for old in list(dir).into_iter().skip(t.cfg.keep_checkpoints.max(1)) {
         let _ = std::fs::remove_file(dir.join(format!("{old}.json")));
+        crate::hook::point("prune", None);
         let _ = std::fs::remove_file(dir.join(format!("{old}.safetensors")));
     }
     Ok(stem)
+}
+
+/// Removes what a killed run can leave behind in a run folder `out`:
+/// temporary files of an unfinished write (`.NAME.tmp`, in `out` and its
+/// `checkpoints`) and the weights of a checkpoint whose sidecar was already
+/// removed when old checkpoints were pruned. Returns the files removed.
+pub fn tidy(out: &Path) -> Vec<PathBuf> {
+    let mut removed = Vec::new();
+    for dir in [out.to_path_buf(), out.join("checkpoints")] {
+        for e in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+            let Ok(name) = e.file_name().into_string() else { continue };
+            let temporary = name.starts_with('.') && name.ends_with(".tmp");
+            let orphan = name.starts_with("ckpt-")
+                && name.strip_suffix(".safetensors").is_some_and(|stem| !dir.join(format!("{stem}.json")).exists());
+            if (temporary || orphan) && std::fs::remove_file(e.path()).is_ok() {
+                removed.push(e.path());
+            }
+        }
+    }
+    removed
 }
 
 /// Restores a trainer from the newest good checkpoint of `dir`; returns the

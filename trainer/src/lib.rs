@@ -30,6 +30,7 @@ pub mod config;
 pub mod error;
 pub mod fastmath;
 pub mod grad;
+pub mod hook;
 pub mod net;
 pub mod policy;
 pub mod ppo;

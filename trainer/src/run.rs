@@ -58,19 +58,47 @@ fn opt(x: Option<f64>) -> String {
     x.map_or(String::new(), |v| format!("{v}"))
 }
 
-/// Keeps only the rows of a CSV (after its header) whose `update` column
-/// (or, for eval.csv, step) is within the resumed state.
+/// Replaces a file's contents atomically (a temporary file, then a rename),
+/// so that a run killed while it rewrites the file keeps the old contents.
+fn replace(path: &Path, text: &str) -> Result<(), TrainError> {
+    let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("file");
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    std::fs::write(&tmp, text).map_err(|e| io(e, &tmp))?;
+    std::fs::rename(&tmp, path).map_err(|e| io(e, path))
+}
+
+/// Keeps the header of a CSV and those of its complete rows that `keep`
+/// accepts (given the row's columns); a complete row has the header's number
+/// of columns and ends with a newline (a row that a killed run was writing
+/// may not). Rewrites the file atomically.
 fn truncate_csv(path: &Path, keep: impl Fn(&[&str]) -> bool) -> Result<(), TrainError> {
     let Ok(text) = std::fs::read_to_string(path) else { return Ok(()) };
-    let mut out = String::new();
-    for (i, line) in text.lines().enumerate() {
-        let cols: Vec<&str> = line.split(',').collect();
-        if i == 0 || keep(&cols) {
+    let mut lines = text.split_inclusive('\n');
+    let Some(header) = lines.next() else { return Ok(()) };
+    let n = header.trim_end().split(',').count();
+    let mut out = header.to_string();
+    for line in lines {
+        let Some(row) = line.strip_suffix('\n') else { continue };
+        let cols: Vec<&str> = row.split(',').collect();
+        if cols.len() == n && keep(&cols) {
             out.push_str(line);
-            out.push('\n');
         }
     }
-    std::fs::write(path, out).map_err(|e| io(e, path))
+    replace(path, &out)
+}
+
+/// Keeps the complete lines of `metrics.jsonl` (ended by a newline) of
+/// updates up to `updates`; rewrites the file atomically.
+fn truncate_jsonl(path: &Path, updates: u64) -> Result<(), TrainError> {
+    let Ok(text) = std::fs::read_to_string(path) else { return Ok(()) };
+    let kept: String = text
+        .split_inclusive('\n')
+        .filter(|l| {
+            l.strip_suffix('\n')
+                .is_some_and(|l| serde_json::from_str::<UpdateStats>(l).is_ok_and(|s| s.update <= updates))
+        })
+        .collect();
+    replace(path, &kept)
 }
 
 /// Paths of a run folder.
@@ -128,13 +156,26 @@ pub fn train(
     let (program, spec_text, spec_source) = (spec.program.clone(), spec.text, spec.source);
     let run = RunDir { dir: out.to_path_buf() };
     let ck = run.checkpoints();
+    for p in checkpoint::tidy(out) {
+        on(Progress::Warning(&format!("removed `{}`, left by an interrupted write", p.display())));
+    }
+    // A run killed before its first checkpoint starts over.
+    let resume = resume && {
+        let any = !checkpoint::list(&ck).is_empty();
+        if !any && out.join("run.json").exists() {
+            on(Progress::Warning(&format!(
+                "`{}` holds no checkpoint yet: starting the run from the beginning",
+                out.display()
+            )));
+        }
+        any || !out.join("run.json").exists()
+    };
     let mut trainer = if resume {
         let (mut t, stem, warnings) = checkpoint::resume(&ck, program.clone())?;
         // The run keeps its configuration; only its length may be extended.
         if cfg.total_steps != t.cfg.total_steps {
             t.cfg.total_steps = cfg.total_steps;
-            std::fs::write(out.join("config.toml"), toml::to_string(&t.cfg).expect("serialisable"))
-                .map_err(|e| io(e, out))?;
+            replace(&out.join("config.toml"), &toml::to_string(&t.cfg).expect("serialisable"))?;
         }
         for w in &warnings {
             on(Progress::Warning(w));
@@ -145,17 +186,11 @@ pub fn train(
         truncate_csv(&out.join("metrics.csv"), |c| {
             c.last().and_then(|u| u.parse::<u64>().ok()).is_some_and(|u| u <= updates)
         })?;
+        crate::hook::point("resume", None);
+        truncate_jsonl(&out.join("metrics.jsonl"), updates)?;
         truncate_csv(&out.join("eval.csv"), |c| {
             c.first().and_then(|s| s.parse::<u64>().ok()).is_some_and(|s| s <= steps)
         })?;
-        if let Ok(text) = std::fs::read_to_string(out.join("metrics.jsonl")) {
-            let kept: String = text
-                .lines()
-                .filter(|l| serde_json::from_str::<UpdateStats>(l).is_ok_and(|s| s.update <= updates))
-                .map(|l| format!("{l}\n"))
-                .collect();
-            std::fs::write(out.join("metrics.jsonl"), kept).map_err(|e| io(e, out))?;
-        }
         t
     } else {
         if ck.exists() && !checkpoint::list(&ck).is_empty() {
@@ -232,10 +267,12 @@ pub fn train(
     let cfg = trainer.cfg.clone();
     let mut last_saved = trainer.updates;
     while trainer.steps < cfg.total_steps {
+        crate::hook::point("update", Some(stop));
         let Some(stats) = trainer.update(stop)? else { break };
-        writeln!(
-            csv,
-            "{},{},{},{},{},{},{},{},{},{},{},{}",
+        // Each row in one write: a killed run leaves at most one partial
+        // row, which a resume drops.
+        let row = format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
             stats.step,
             stats.episodes,
             opt(stats.return_mean),
@@ -248,17 +285,19 @@ pub fn train(
             stats.steps_per_s,
             stats.wall_s,
             stats.update
-        )
-        .map_err(|e| io(e, out))?;
-        writeln!(jsonl, "{}", serde_json::to_string(&stats).expect("serialisable")).map_err(|e| io(e, out))?;
-        csv.flush().map_err(|e| io(e, out))?;
-        jsonl.flush().map_err(|e| io(e, out))?;
+        );
+        csv.write_all(row.as_bytes()).map_err(|e| io(e, out))?;
+        crate::hook::point("metrics", None);
+        let line = format!("{}\n", serde_json::to_string(&stats).expect("serialisable"));
+        jsonl.write_all(line.as_bytes()).map_err(|e| io(e, out))?;
         on(Progress::Update(&stats));
         let last = trainer.steps >= cfg.total_steps;
         if cfg.eval_every > 0 && (trainer.updates % cfg.eval_every as u64 == 0 || last) {
             let (upeh, wafers) = periodic_eval(&trainer, &cfg)?;
-            writeln!(evalcsv, "{},{},{},{}", trainer.steps, upeh, wafers, trainer.wall_s()).map_err(|e| io(e, out))?;
-            evalcsv.flush().map_err(|e| io(e, out))?;
+            crate::hook::point("eval", None);
+            let row = format!("{},{},{},{}\n", trainer.steps, upeh, wafers, trainer.wall_s());
+            evalcsv.write_all(row.as_bytes()).map_err(|e| io(e, out))?;
+            crate::hook::point("eval-row", None);
             let best = trainer.best_upeh.is_none_or(|b| upeh > b);
             if best {
                 trainer.best_upeh = Some(upeh);
@@ -280,4 +319,34 @@ pub fn train(
         checkpoint::save_best(out, &trainer.net, &trainer.program, &cfg, None)?;
     }
     Ok(trainer)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{truncate_csv, truncate_jsonl};
+
+    /// A run killed while it appended a row leaves a partial last line; a
+    /// resume keeps only the complete rows it accepts, whatever their prefix
+    /// would parse as.
+    #[test]
+    fn truncation_drops_partial_rows() {
+        let d = std::env::temp_dir().join(format!("ctool-truncate-{}", std::process::id()));
+        std::fs::create_dir_all(&d).unwrap();
+        let csv = d.join("eval.csv");
+        std::fs::write(&csv, "step,upeh,wafers,wall_s\n64,1,1,0.5\n128,2,2,1.0\n192,3\n1").unwrap();
+        truncate_csv(&csv, |c| c[0].parse::<u64>().is_ok_and(|s| s <= 192)).unwrap();
+        assert_eq!(std::fs::read_to_string(&csv).unwrap(), "step,upeh,wafers,wall_s\n64,1,1,0.5\n128,2,2,1.0\n");
+        truncate_csv(&csv, |c| c[0].parse::<u64>().is_ok_and(|s| s <= 64)).unwrap();
+        assert_eq!(std::fs::read_to_string(&csv).unwrap(), "step,upeh,wafers,wall_s\n64,1,1,0.5\n");
+        let jsonl = d.join("metrics.jsonl");
+        let row = |u: u64| serde_json::to_string(&crate::ppo::UpdateStats { update: u, ..Default::default() }).unwrap();
+        let partial = &row(3)[..20];
+        std::fs::write(&jsonl, format!("{}\n{}\n{}\n{partial}", row(1), row(2), row(3))).unwrap();
+        truncate_jsonl(&jsonl, 2).unwrap();
+        assert_eq!(std::fs::read_to_string(&jsonl).unwrap(), format!("{}\n{}\n", row(1), row(2)));
+        // No temporary file is left.
+        let left: Vec<_> = std::fs::read_dir(&d).unwrap().map(|e| e.unwrap().file_name()).collect();
+        assert_eq!(left.len(), 2, "{left:?}");
+        let _ = std::fs::remove_dir_all(&d);
+    }
 }
