@@ -10,7 +10,8 @@ collect.sh) and the held-out evaluations in docs/results/eval/*.json
 Numbers not made here (measured by a command given beside their table):
 the simulator and Python speed tables (`ctoolc bench`, python/bench.py), the
 `random` column of the baselines table (`ctoolc simulate SPEC --policy random
---dt 0.1 --horizon 3600 --episodes 5`), training throughput (`/usr/bin/time
+--dt 0.1 --horizon 3600 --episodes 5`; runtime/tests/policies.rs checks the
+radial value), training throughput (`/usr/bin/time
 ctoolc train ...`) and the shipped policies (`ctoolc eval
 examples/policies/NAME`). The greedy, lookahead and paper-track values of the
 baselines table are the baseline rows of the evaluation JSON (the same
@@ -105,7 +106,7 @@ table(
     "Baselines (greedy, lookahead, paper-track columns)",
     "the baseline rows of eval/radial-ppo-ft.json, eval/track-ppo.json, eval/track-paper-ppo.json",
     [
-        f"| radial | 2.0 ± 2.0 | {pm(base_r['greedy'])} | {pm(base_r['lookahead'])} | – (no Env A rule set) | 58 | 96 ± 5 | {ceil_r:.1f} (Chamber2) |",
+        f"| radial | 63.2 ± 1.4 | {pm(base_r['greedy'])} | {pm(base_r['lookahead'])} | – (no Env A rule set) | 58 | 96 ± 5 | {ceil_r:.1f} (Chamber2) |",
         f"| track | – | {pm(base_t['greedy'])} | {pm(base_t['lookahead'])} | {pm(base_t['paper-track'])} | – | – | {ceil_t:.1f} (UnitA–D) |",
         f"| track-paper (UnitG 30 s) | – | {pm(base_tp['greedy'])} | {pm(base_tp['lookahead'])} | {pm(base_tp['paper-track'])} | 276 | 304 ± 1 | {ceil_tp:.1f} (UnitA–D) |",
     ],
