@@ -107,8 +107,8 @@ table(
     "the baseline rows of eval/radial-ppo-ft.json, eval/track-ppo.json, eval/track-paper-ppo.json",
     [
         f"| radial | 63.2 ± 1.4 | {pm(base_r['greedy'])} | {pm(base_r['lookahead'])} | – (no Env A rule set) | 58 | 96 ± 5 | {ceil_r:.1f} (Chamber2) |",
-        f"| track | – | {pm(base_t['greedy'])} | {pm(base_t['lookahead'])} | {pm(base_t['paper-track'])} | – | – | {ceil_t:.1f} (UnitA–D) |",
-        f"| track-paper (UnitG 30 s) | – | {pm(base_tp['greedy'])} | {pm(base_tp['lookahead'])} | {pm(base_tp['paper-track'])} | 276 | 304 ± 1 | {ceil_tp:.1f} (UnitA–D) |",
+        f"| track | 203.6 ± 2.1 | {pm(base_t['greedy'])} | {pm(base_t['lookahead'])} | {pm(base_t['paper-track'])} | – | – | {ceil_t:.1f} (UnitA–D) |",
+        f"| track-paper (UnitG 30 s) | 203.8 ± 2.4 | {pm(base_tp['greedy'])} | {pm(base_tp['lookahead'])} | {pm(base_tp['paper-track'])} | 276 | 304 ± 1 | {ceil_tp:.1f} (UnitA–D) |",
     ],
 )
 
