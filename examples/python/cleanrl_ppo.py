@@ -176,7 +176,7 @@ def main() -> None:
 
     upeh = evaluate(agent, program, a.eval_episodes, a.eval_dt, a.eval_horizon, seed=1000)
     print(f"deterministic policy: {np.mean(upeh):.1f} UPEH over {a.eval_episodes} episodes "
-          f"(dt {a.eval_dt} s, horizon {a.eval_horizon} s); bound {program.bound.wafers_per_hour:.1f} wafers/h")
+          f"(dt {a.eval_dt} s, horizon {a.eval_horizon} s); bound {program.bound.within(a.eval_horizon):.1f} wafers/h")
 
 
 if __name__ == "__main__":

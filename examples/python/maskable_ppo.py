@@ -75,7 +75,7 @@ def main() -> None:
         upeh.append(info["wafers_done"] * 3600.0 / a.eval_horizon)
     greedy = ctool.evaluate(program, "greedy", episodes=a.eval_episodes, dt=a.eval_dt, horizon=a.eval_horizon)
     print(f"MaskablePPO {np.mean(upeh):.1f} UPEH, greedy {greedy.upeh_mean:.1f} UPEH, "
-          f"bound {program.bound.wafers_per_hour:.1f} wafers/h (seeds 0..{a.eval_episodes - 1}, "
+          f"bound {program.bound.within(a.eval_horizon):.1f} wafers/h (seeds 0..{a.eval_episodes - 1}, "
           f"dt {a.eval_dt} s, horizon {a.eval_horizon} s)")
 
 

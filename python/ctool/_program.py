@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import os
 from dataclasses import dataclass, field
-from typing import Any, Dict, List, NamedTuple, Optional, Tuple, Union
+from typing import Any, Callable, Dict, List, NamedTuple, Optional, Tuple, Union
 
 from . import _core
 
@@ -32,19 +32,33 @@ class Action(NamedTuple):
 class Bound:
     """An upper bound on the tool's throughput that no scheduler can beat.
 
-    For now the compiler's throughput ceiling (``ctoolc check`` prints it):
-    module cycles and robot handling in continuous time, nominal process
-    times.
+    The compiler's robot-aware bound (``ctoolc check`` prints it; derivation
+    in docs/analysis.md): a linear program over the wafer rates every module
+    group and every robot can sustain, with the shortest process times the
+    variation allows, and over a horizon the ramp from the spec's start state.
+    ``float(bound)`` is the steady rate; :meth:`within` the rate over an
+    episode of a given length (what ``simulate``'s "% of bound" uses).
     """
 
-    #: Wafers per hour.
+    #: Steady state, wafers per hour.
     wafers_per_hour: float
-    #: What binds: recipe steps as written, or robot names (several on a tie).
+    #: The saturated resources (module groups as written, robots).
     bottleneck: Tuple[str, ...]
-    #: Which bound this is (``"ceiling"``).
-    kind: str = "ceiling"
-    #: The whole computation (groups and robots), as the compiler reports it.
+    #: Which bound this is (``"lp"``; ``"ceiling"`` when the compiler could
+    #: not compute the LP bound and the module-group ceiling stands in).
+    kind: str = "lp"
+    #: The earliest time a first wafer can be back in the load port, s.
+    first_done_s: float = 0.0
+    #: The whole bound (its lines and limiting resources), as the compiler stores it.
     details: Dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+    _within: Optional[Callable[[float], Optional[float]]] = field(default=None, compare=False, repr=False)
+
+    def within(self, horizon: float = 3600.0) -> float:
+        """The most wafers per hour any schedule finishes in ``horizon`` seconds."""
+        if self._within is None:
+            return self.wafers_per_hour
+        v = self._within(float(horizon))
+        return self.wafers_per_hour if v is None else v
 
     def __float__(self) -> float:
         return self.wafers_per_hour
@@ -162,9 +176,27 @@ class Program:
 
     @property
     def bound(self) -> Bound:
-        """The throughput bound (for now the compiler's ceiling) and its bottleneck."""
+        """The robot-aware throughput bound and what limits it (the
+        module-group ceiling when the compiler has no LP bound)."""
+        raw = self._core.bound_json
+        if raw is None:
+            wph, bottleneck, details = self._core.ceiling
+            return Bound(wafers_per_hour=wph, bottleneck=tuple(bottleneck), kind="ceiling", details=json.loads(details))
+        b = json.loads(raw)
+        return Bound(
+            wafers_per_hour=b["steady_wafers_per_hour"],
+            bottleneck=tuple(r["name"] for r in b["limiting"]),
+            first_done_s=b["first_done_s"],
+            details=b,
+            _within=self._core.bound_within,
+        )
+
+    @property
+    def ceiling(self) -> Bound:
+        """The compiler's module-group ceiling (nominal process times, no
+        robot coordination): ``ctoolc check``'s "throughput ceiling"."""
         wph, bottleneck, details = self._core.ceiling
-        return Bound(wafers_per_hour=wph, bottleneck=tuple(bottleneck), details=json.loads(details))
+        return Bound(wafers_per_hour=wph, bottleneck=tuple(bottleneck), kind="ceiling", details=json.loads(details))
 
     def to_json(self) -> str:
         """The program as JSON, as ``ctoolc compile`` writes it."""

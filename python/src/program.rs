@@ -166,6 +166,17 @@ impl ProgramCore {
     fn ceiling(&self) -> (f64, Vec<String>, String) {
         (self.ceiling_wph, self.bottleneck.clone(), self.ceiling_json.clone())
     }
+    /// The robot-aware throughput bound as JSON (`None` when the compiler
+    /// could not compute one).
+    #[getter]
+    fn bound_json(&self) -> Option<String> {
+        self.program.bound.as_ref().and_then(|b| serde_json::to_string(b).ok())
+    }
+    /// The most wafers per hour any schedule can finish within `horizon`
+    /// seconds from the spec's start state (`None` without a bound).
+    fn bound_within(&self, horizon: f64) -> Option<f64> {
+        self.program.bound.as_ref().map(|b| b.wafers_per_hour_within(horizon))
+    }
     /// The program as JSON (`ctoolc compile`'s output).
     fn to_json(&self) -> String {
         self.program.to_json()

@@ -35,14 +35,25 @@ def test_program_tables():
     assert p.warnings == ""
 
 
-def test_bound_is_the_compiler_ceiling():
+def test_bound_is_the_compilers_lp_bound():
     b = ctool.compile(RADIAL).bound
-    assert b.kind == "ceiling"
-    assert abs(b.wafers_per_hour - 105.882) < 1e-3
+    assert b.kind == "lp"
+    assert abs(b.wafers_per_hour - 117.07) < 0.01
+    assert abs(b.within(3600) - 114.53) < 0.01
     assert b.bottleneck == ("Chamber2.*",)
     assert float(b) == b.wafers_per_hour
-    assert "groups" in b.details
-    assert ctool.compile(TRACK).bound.wafers_per_hour > 0
+    assert b.first_done_s > 0
+    assert b.within(10) == 0.0
+    assert "lines" in b.details
+    assert ctool.compile(TRACK).bound.within(3600) > 308.2
+
+
+def test_ceiling_is_the_module_group_ceiling():
+    c = ctool.compile(RADIAL).ceiling
+    assert c.kind == "ceiling"
+    assert abs(c.wafers_per_hour - 105.882) < 1e-3
+    assert c.bottleneck == ("Chamber2.*",)
+    assert "groups" in c.details
 
 
 def test_reference_json_and_run_folders():

@@ -1,10 +1,11 @@
-//! Hover texts: a module's recipe steps, process time and its group's share
-//! of the throughput ceiling; a robot's arms, speed and reach; a number's
-//! value in SI units.
+//! Hover texts: a module's recipe steps, process time, its group's share
+//! of the throughput ceiling and whether it limits the throughput bound; a
+//! robot's arms, speed and reach; a number's value in SI units.
 
 use super::document::Document;
 use super::symbols::{NumberOcc, NumberRole, Sym};
 use ctool_compiler::ceiling::Ceiling;
+use ctool_program::ThroughputBound;
 use ctool_compiler::model::{Command, ModuleKind, Tool};
 use ctool_grammar::ast::Span;
 use std::fmt::Write as _;
@@ -106,7 +107,7 @@ fn src_text(src: &str, s: Span) -> &str {
     src.get(s.start..s.end).unwrap_or("")
 }
 
-fn module_compiled(tool: &Tool, ceiling: &Ceiling, src: &str, m: usize) -> String {
+fn module_compiled(tool: &Tool, ceiling: &Ceiling, bound: Option<&ThroughputBound>, src: &str, m: usize) -> String {
     let module = &tool.modules[m];
     let mut o = format!("**{}** `{}`\n\n", kind_text(module.kind), module.name);
     let written: Vec<String> = module
@@ -151,6 +152,21 @@ fn module_compiled(tool: &Tool, ceiling: &Ceiling, src: &str, m: usize) -> Strin
             share,
             if bottleneck { " (the bottleneck)" } else { "" }
         );
+        if let Some(b) = bound {
+            let limiting = b.limiting.iter().find(|r| r.name == g.written);
+            let _ = writeln!(
+                o,
+                "- throughput bound (robots included): {:.1} wafers/h steady, {:.1} in {} s; `{}` {}",
+                b.steady_wafers_per_hour,
+                b.wafers_per_hour_within(crate::check::BOUND_HORIZON_S),
+                crate::check::BOUND_HORIZON_S,
+                g.written,
+                match limiting {
+                    Some(r) => format!("is {:.0} % busy at the bound (it limits it)", 100.0 * r.utilization),
+                    None => "does not limit it".to_string(),
+                }
+            );
+        }
     }
     let [x, y, z] = module.position;
     let _ = writeln!(o, "- at ({}, {}, {}) mm", num(x), num(y), num(z));
@@ -246,7 +262,7 @@ pub fn symbol(doc: &Document, sym: &Sym) -> Option<String> {
             if let Some(c) = compiled {
                 let m = c.tool.modules.iter().position(|m| &m.name == name);
                 if let Some(m) = m {
-                    return Some(module_compiled(&c.tool, &c.ceiling, src, m));
+                    return Some(module_compiled(&c.tool, &c.ceiling, c.program.bound.as_ref(), src, m));
                 }
             }
             let m = doc.symbols.modules_named(name).next();
