@@ -59,10 +59,17 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     let mut code = exit::OK;
     let mut reports = Vec::new();
     for path in &a.files {
+        // The budget is the file's: reading and compiling it count too.
+        let started = std::time::Instant::now();
         let src = read_text(path)?;
         let name = path.display().to_string();
         let mut out = check::check_source(&src);
-        let dl = crate::deadlock::run(&mut out, &src, &dl_args);
+        let mut file_args = dl_args.clone();
+        file_args.budget = Some(ctool_compiler::deadlock::budget::Budget {
+            time: budget.time.saturating_sub(started.elapsed()).max(std::time::Duration::from_millis(100)),
+            ..budget
+        });
+        let dl = crate::deadlock::run(&mut out, &src, &file_args);
         if !out.ok() || dl.as_ref().is_some_and(|d| d.failed()) {
             code = exit::INVALID;
         }

@@ -5,9 +5,9 @@
 use super::document::Document;
 use super::symbols::{NumberOcc, NumberRole, Sym};
 use ctool_compiler::ceiling::Ceiling;
-use ctool_program::ThroughputBound;
 use ctool_compiler::model::{Command, ModuleKind, Tool};
 use ctool_grammar::ast::Span;
+use ctool_program::ThroughputBound;
 use std::fmt::Write as _;
 
 /// A unit of the language.

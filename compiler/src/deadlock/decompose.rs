@@ -23,7 +23,7 @@ use super::model::{EnvMove, Label, Model, Setup, Succ};
 use super::{concretise, Analysis, Counterexample, Kind, Method, Options};
 use crate::model::{Command, Tool};
 use crate::program::Program;
-use ctool_program::{ModuleId, RobotId};
+use ctool_program::RobotId;
 use indexmap::IndexSet;
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BTreeSet, BinaryHeap, HashSet};
@@ -42,12 +42,19 @@ pub fn local_model<'a>(p: &'a Program, s: &'a Setup, r: usize) -> Model<'a> {
     let mut m = Model::global(p, s, true);
     m.active = (0..s.n_rob).map(|x| x == r).collect();
     let (mods, arms) = view(p, s, r);
-    // Who places into and picks from each module, other than r.
+    // Who places into and picks from each module, other than r (the actions
+    // by target, so that this is linear in the actions).
+    let mut by_target: Vec<Vec<usize>> = vec![Vec::new(); p.modules.len()];
+    for (i, a) in p.actions.iter().enumerate() {
+        if let Some(t) = a.target {
+            by_target[t.index()].push(i);
+        }
+    }
     for &md in &mods {
         let mut fill: BTreeSet<u8> = BTreeSet::new();
         let mut empty = false;
-        for a in &p.actions {
-            if a.robot.index() == r || a.target != Some(ModuleId::from_index(md)) {
+        for a in by_target[md].iter().map(|&i| &p.actions[i]) {
+            if a.robot.index() == r {
                 continue;
             }
             match a.command {
@@ -112,9 +119,11 @@ pub fn view(p: &Program, s: &Setup, r: usize) -> (Vec<usize>, Vec<usize>) {
         }
     }
     // Whole symmetry classes.
-    let extra: Vec<usize> =
-        mods.iter().filter(|&&m| s.class_of[m] != usize::MAX).flat_map(|&m| s.classes[s.class_of[m]].clone()).collect();
-    mods.extend(extra);
+    // (Each class once: a module per member would be quadratic in its size.)
+    let classes: BTreeSet<usize> = mods.iter().map(|&m| s.class_of[m]).filter(|&c| c != usize::MAX).collect();
+    for c in classes {
+        mods.extend(s.classes[c].iter().copied());
+    }
     (mods.into_iter().collect(), arms.into_iter().collect())
 }
 
@@ -163,9 +172,7 @@ pub fn explore_local(p: &Program, s: &Setup, r: usize, n_patterns: usize, limit:
     let mut terminal = Vec::new();
     let mut forbids = vec![0usize; n_patterns];
     while next < states.len() {
-        if next.is_multiple_of(256)
-            && super::budget::over(super::budget::bytes(states.len(), s.len(), 0), "local model")
-        {
+        if super::budget::over(super::budget::bytes(states.len(), s.len(), 0), "local model") {
             truncated = true;
             break;
         }
@@ -444,12 +451,8 @@ pub fn directed_search(
     let mut succ = Vec::new();
     let bad =
         |s: &[u8]| m.wafers(s) > 0 && (0..m.s.n_rob).all(|r| if terminal { m.terminal(s, r) } else { m.stuck(s, r) });
-    let mut pops = 0u64;
     while let Some(Reverse((_, depth, i))) = heap.pop() {
-        pops += 1;
-        if pops.is_multiple_of(256)
-            && super::budget::over(super::budget::bytes(states.len(), init.len(), heap.len()), "directed search")
-        {
+        if super::budget::over(super::budget::bytes(states.len(), init.len(), heap.len()), "directed search") {
             return (None, states.len());
         }
         let s = states.get_index(i).expect("state").clone();
@@ -498,12 +501,8 @@ pub fn progress_search(m: &Model<'_>, limit: usize) -> (Option<bool>, usize) {
     let mut heap = BinaryHeap::new();
     heap.push(Reverse((h(&init), 0u32, 0usize)));
     let mut succ = Vec::new();
-    let mut pops = 0u64;
     while let Some(Reverse((_, depth, i))) = heap.pop() {
-        pops += 1;
-        if pops.is_multiple_of(256)
-            && super::budget::over(super::budget::bytes(states.len(), init.len(), heap.len()), "progress search")
-        {
+        if super::budget::over(super::budget::bytes(states.len(), init.len(), heap.len()), "progress search") {
             return (None, states.len());
         }
         let s = states.get_index(i).expect("state").clone();

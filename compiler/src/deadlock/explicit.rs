@@ -47,11 +47,9 @@ impl Graph {
         let mut next = 0usize;
         let mut succ: Vec<Succ> = Vec::new();
         while next < states.len() {
-            if next.is_multiple_of(256)
-                && super::budget::over(
-                    super::budget::bytes(states.len(), init_len, graph.edge_count()),
-                    "explicit search",
-                )
+            // Every state: states of a large tool are large, and 256 of them
+            // can add gigabytes of successors.
+            if super::budget::over(super::budget::bytes(states.len(), init_len, graph.edge_count()), "explicit search")
             {
                 truncated = true;
                 break;

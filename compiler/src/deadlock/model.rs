@@ -279,14 +279,52 @@ fn programs_match(p: &Program, x: &[Instr], y: &[Instr], sigma: &dyn Fn(ModuleId
         })
 }
 
+/// The modules an action's mask program mentions: its target, the modules
+/// of its ops and of its deadlock guards. Swapping two modules changes the
+/// program of no other action.
+fn mentioned(p: &Program, a: usize) -> Vec<usize> {
+    let mut out: Vec<usize> = p.actions[a].target.map(|t| t.index()).into_iter().collect();
+    for ins in p.masks.program(a) {
+        match ins.op {
+            Op::ModuleIdle { module }
+            | Op::Unreserved { module }
+            | Op::ReadyToPick { module }
+            | Op::ReadyToPlace { module } => out.push(module.index()),
+            Op::NotDeadlock { guard } => {
+                let g = &p.masks.guards[guard as usize];
+                out.push(g.module.index());
+                out.extend(g.full.iter().map(|m| m.index()));
+            }
+            _ => {}
+        }
+    }
+    out.sort_unstable();
+    out.dedup();
+    out
+}
+
+/// The actions whose programs mention each module (see [`mentioned`]).
+fn actions_mentioning(p: &Program) -> Vec<Vec<u32>> {
+    let mut by_module = vec![Vec::new(); p.modules.len()];
+    for a in 0..p.actions.len() {
+        for m in mentioned(p, a) {
+            by_module[m].push(a as u32);
+        }
+    }
+    by_module
+}
+
 /// True when swapping modules `m1` and `m2` maps the tool onto itself: every
 /// action onto an action of the same robot, command and arm whose mask
-/// program is the image of the original (deadlock guards included).
+/// program is the image of the original (deadlock guards included). Only
+/// the actions whose programs mention `m1` or `m2` can change: the others
+/// are their own images.
 fn swappable(
     p: &Program,
     m1: usize,
     m2: usize,
     by_key: &BTreeMap<(RobotId, Command, u32, ModuleId), Vec<u32>>,
+    mentioning: &[Vec<u32>],
 ) -> bool {
     if p.modules[m1].steps != p.modules[m2].steps || p.modules[m1].steps.is_empty() {
         return false;
@@ -301,7 +339,16 @@ fn swappable(
             m
         }
     };
-    for (&(r, c, arm, t), ids) in by_key {
+    let mut keys = BTreeSet::new();
+    for &a in mentioning[m1].iter().chain(&mentioning[m2]) {
+        let x = &p.actions[a as usize];
+        if let Some(t) = x.target {
+            keys.insert((x.robot, x.command, x.arm, t));
+        }
+    }
+    for key in keys {
+        let (r, c, arm, t) = key;
+        let ids = &by_key[&key];
         let Some(images) = by_key.get(&(r, c, arm, sigma(t))) else { return false };
         if images.len() != ids.len() {
             return false;
@@ -312,14 +359,12 @@ fn swappable(
             }
         }
     }
-    // Guards of actions that target neither module: their full sets must be
-    // invariant; they are covered above, since every action is compared with
-    // its image (itself, for those).
     true
 }
 
 /// The symmetry classes (more than one module), in declaration order of
-/// their first module.
+/// their first module. Metered by the analysis budget: when it runs out,
+/// the remaining modules stay alone (less reduction, the same answers).
 fn symmetry_classes(p: &Program, lp: usize) -> Vec<Vec<usize>> {
     let mut by_key: BTreeMap<(RobotId, Command, u32, ModuleId), Vec<u32>> = BTreeMap::new();
     for a in &p.actions {
@@ -327,12 +372,16 @@ fn symmetry_classes(p: &Program, lp: usize) -> Vec<Vec<usize>> {
             by_key.entry((a.robot, a.command, a.arm, t)).or_default().push(a.id.0);
         }
     }
+    let mentioning = actions_mentioning(p);
     let mut classes: Vec<Vec<usize>> = Vec::new();
     for m in 0..p.modules.len() {
         if m == lp || p.modules[m].steps.is_empty() || p.modules[m].kind == ModuleKind::LoadPort {
             continue;
         }
-        match classes.iter_mut().find(|c| swappable(p, c[0], m, &by_key)) {
+        if super::budget::over(0, "the symmetry classes") {
+            break;
+        }
+        match classes.iter_mut().find(|c| swappable(p, c[0], m, &by_key, &mentioning)) {
             Some(c) => c.push(m),
             None => classes.push(vec![m]),
         }
@@ -415,22 +464,22 @@ impl<'a> Model<'a> {
         }
     }
 
-    /// True when `m` is the first module of its class with its content (the
-    /// representative that transitions use).
-    fn representative(&self, s: &[u8], m: usize, pinned: &[usize]) -> bool {
-        let c = self.s.class_of[m];
-        if c == usize::MAX || pinned.contains(&m) {
-            return true;
-        }
-        for &o in &self.s.classes[c] {
-            if o == m {
-                return true;
+    /// For every module: whether it is the first module of its class with
+    /// its content (the representative that transitions use); modules in no
+    /// class and pinned modules always are. One pass over the classes per
+    /// state (a test per module would be quadratic in a class's size).
+    fn representatives(&self, s: &[u8], pinned: &[usize]) -> Vec<bool> {
+        let mut rep = vec![true; self.s.n_mod];
+        for class in &self.s.classes {
+            let mut seen = [false; 256];
+            for &o in class {
+                if pinned.contains(&o) {
+                    continue;
+                }
+                rep[o] = !std::mem::replace(&mut seen[s[o] as usize], true);
             }
-            if s[o] == s[m] && !pinned.contains(&o) {
-                return false;
-            }
         }
-        true
+        rep
     }
 
     fn pattern_of(&self, ins: &Instr) -> Option<u32> {
@@ -557,6 +606,7 @@ impl<'a> Model<'a> {
     pub fn successors(&self, s: &[u8], out: &mut Vec<Succ>) {
         out.clear();
         let pinned = self.pinned(s);
+        let rep = self.representatives(s, &pinned);
         for r in 0..self.s.n_rob {
             if !self.active[r] {
                 continue;
@@ -574,7 +624,7 @@ impl<'a> Model<'a> {
             for &a in &self.s.moves[r] {
                 let act = &self.p.actions[a as usize];
                 let t = act.target.expect("target").index();
-                if t != self.s.lp && !self.representative(s, t, &pinned) {
+                if t != self.s.lp && !rep[t] {
                     continue;
                 }
                 if self.eval(s, a as usize).is_some() {
@@ -601,13 +651,13 @@ impl<'a> Model<'a> {
             let mut v = s.to_vec();
             match *e {
                 EnvMove::Fill { module, step } => {
-                    if v[module] != 0 || pinned.contains(&module) || !self.representative(s, module, &pinned) {
+                    if v[module] != 0 || pinned.contains(&module) || !rep[module] {
                         continue;
                     }
                     v[module] = step;
                 }
                 EnvMove::Empty { module } => {
-                    if v[module] == 0 || pinned.contains(&module) || !self.representative(s, module, &pinned) {
+                    if v[module] == 0 || pinned.contains(&module) || !rep[module] {
                         continue;
                     }
                     v[module] = 0;

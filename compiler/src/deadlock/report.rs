@@ -29,7 +29,7 @@ pub fn module_list(tool: &Tool, set: &[usize]) -> Vec<String> {
             let prefix = &name[..i];
             let matched: Vec<usize> =
                 (0..tool.modules.len()).filter(|&o| tool.modules[o].name.starts_with(prefix)).collect();
-            if matched.len() < 2 || !matched.iter().all(|o| sorted.contains(o)) {
+            if matched.len() < 2 || !matched.iter().all(|o| sorted.binary_search(o).is_ok()) {
                 continue;
             }
             // The largest coverage; then a prefix that ends at a separator

@@ -421,12 +421,14 @@ impl Resolver {
         let mut ok = true;
         for s in &rc.steps {
             let mut modules = Vec::new();
+            // A set beside the list: a step may list tens of thousands of modules.
+            let mut listed = std::collections::BTreeSet::new();
             let mut spans = Vec::new();
             for p in &s.patterns {
                 match self.expand(p, names, "a recipe step") {
                     Some(ms) => {
                         for m in ms {
-                            if modules.contains(&m) {
+                            if !listed.insert(m) {
                                 self.diags.push(
                                     Diagnostic::warning(
                                         codes::resolve::DUPLICATE_TARGET,

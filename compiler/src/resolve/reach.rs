@@ -93,13 +93,15 @@ impl Resolver {
                 }
             };
             let mut targets: Vec<(usize, Span)> = Vec::new();
+            // A set beside the list: a clause may reach tens of thousands of modules.
+            let mut listed = std::collections::BTreeSet::new();
             for p in &c.targets {
                 // A pattern that matches nothing was reported by `expand`.
                 let Some(ms) = self.expand(p, names, &format!("a `{}` clause", c.kind.keyword())) else {
                     continue;
                 };
                 for m in ms {
-                    if targets.iter().any(|t| t.0 == m) {
+                    if !listed.insert(m) {
                         self.diags.push(
                             Diagnostic::warning(
                                 codes::resolve::DUPLICATE_TARGET,
