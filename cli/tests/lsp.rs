@@ -641,8 +641,8 @@ fn timed(c: &mut Client, method: &str, pos: (usize, usize), extra: Value) -> (Va
     (r, t.elapsed())
 }
 
-/// A 5 MB document: the compiler takes many minutes on it (it is quadratic
-/// in the number of modules in places), but the server does not wait for it.
+/// A 5 MB document (more modules than ctool supports, so the compiler refuses
+/// it), but the server does not wait for the compiler.
 /// A syntax error is reported within 2 s of the change, also at the end of a
 /// burst of changes (they are parsed once), and requests are answered within
 /// 2 s while the compiler still runs on an older version.
@@ -727,8 +727,8 @@ fn a_5_mb_document_stays_responsive() {
 }
 
 /// The compiler's diagnostics after a change, on the largest generated tool
-/// whose compile meets 2 s (the compiler takes about 16 s for 10 000 modules
-/// and many minutes for 5 MB; see docs/editors.md). `CTOOL_LSP_BIG_MODULES`
+/// whose compile meets 2 s in the test build (see docs/editors.md for the
+/// compiler's times). `CTOOL_LSP_BIG_MODULES`
 /// sets the number of modules, for measuring.
 #[test]
 fn compiler_diagnostics_of_a_large_document_within_2_s() {
