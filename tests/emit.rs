@@ -129,19 +129,21 @@ fn compiled_example_programs_are_current() {
     }
 }
 
-/// `runtime/tests/data/pair-actions.program.json` (the runtime's mask tests,
-/// `runtime/tests/masks.rs`, need a program with the pair rule and do not
-/// depend on the compiler) is what `ctoolc compile` writes for
-/// `runtime/tests/data/pair-actions.ctool`.
+/// The programs in `runtime/tests/data/` (the runtime's mask tests,
+/// `runtime/tests/masks.rs`, need a program with the pair rule and one with
+/// step-restricted deadlock guards, and do not depend on the compiler) are
+/// what `ctoolc compile` writes for their `.ctool` files.
 #[test]
 fn runtime_test_programs_are_current() {
-    let path = Path::new(HERE).join("../runtime/tests/data/pair-actions.ctool");
-    let (compiled, _) = compile(&path);
-    let file = Path::new(HERE).join("../runtime/tests/data/pair-actions.program.json");
-    let stored = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("cannot read {}: {e}", file.display()));
-    assert!(
-        stored == compiled.program.to_json() + "\n",
-        "{} is stale: run `ctoolc compile runtime/tests/data/pair-actions.ctool -o runtime/tests/data/pair-actions.program.json`",
-        file.display()
-    );
+    for stem in ["pair-actions", "reentrant-steps"] {
+        let path = Path::new(HERE).join(format!("../runtime/tests/data/{stem}.ctool"));
+        let (compiled, _) = compile(&path);
+        let file = Path::new(HERE).join(format!("../runtime/tests/data/{stem}.program.json"));
+        let stored = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("cannot read {}: {e}", file.display()));
+        assert!(
+            stored == compiled.program.to_json() + "\n",
+            "{} is stale: run `ctoolc compile runtime/tests/data/{stem}.ctool -o runtime/tests/data/{stem}.program.json`",
+            file.display()
+        );
+    }
 }

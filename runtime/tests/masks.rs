@@ -26,6 +26,10 @@ fn programs() -> Vec<(&'static str, Arc<Program>)> {
         // The pair rule on (runtime/tests/data/pair-actions.ctool, compiled;
         // tests/emit.rs keeps it current).
         ("pair-actions", load("tests/data/pair-actions.program.json")),
+        // A re-entrant recipe whose deadlock guards keep a step set (the
+        // chambers hand out wafers of steps 2 and 4; one pattern is for step
+        // 2 only): runtime/tests/data/reentrant-steps.ctool.
+        ("reentrant-steps", load("tests/data/reentrant-steps.program.json")),
     ]
 }
 
