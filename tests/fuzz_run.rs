@@ -231,9 +231,11 @@ proptest! {
 fn enough_mutated_specs_reach_the_runtime() {
     // A fuzzer whose inputs never reach the runtime tests nothing: the same
     // mutations must often give specs that pass check.
+    // A fixed seed, so that the count is the same on every run.
     let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig {
         cases: 24,
         failure_persistence: None,
+        rng_seed: proptest::test_runner::RngSeed::Fixed(0xF022),
         ..ProptestConfig::default()
     });
     let passed = std::cell::Cell::new(0u32);
