@@ -196,20 +196,32 @@ impl<'a> IntoIterator for &'a Diagnostics {
     }
 }
 
+/// The longest name (in characters) that [`did_you_mean`] compares.
+pub const SUGGEST_MAX_CHARS: usize = 128;
+
 /// The closest candidate to `name`, if it is close enough to be a plausible
 /// typo: a high Jaro-Winkler similarity, or (for short names, where that
 /// measure is too strict) one edit away by Damerau-Levenshtein: one letter
 /// added, dropped, replaced or two neighbours swapped (`VMT` for `VTM`).
 /// Names of one or two characters only match by a swap (`MP` for `PM`),
 /// so that `A` does not suggest `B`. Comparison ignores case; the closest
-/// by edit distance wins, then the most similar, then the first.
+/// by edit distance wins, then the most similar, then the first. Names
+/// longer than [`SUGGEST_MAX_CHARS`] are never compared: no typo makes a
+/// name that long, and the edit distance is quadratic in the length (a
+/// 5 MB name took seconds against a dozen candidates).
 pub fn did_you_mean<'a, I>(name: &str, candidates: I) -> Option<&'a str>
 where
     I: IntoIterator<Item = &'a str>,
 {
+    if name.len() > 4 * SUGGEST_MAX_CHARS || name.chars().count() > SUGGEST_MAX_CHARS {
+        return None;
+    }
     let name = name.to_lowercase();
     let mut best: Option<(usize, f64, &str)> = None;
     for c in candidates {
+        if c.len() > 4 * SUGGEST_MAX_CHARS || c.chars().count() > SUGGEST_MAX_CHARS {
+            continue;
+        }
         let lc = c.to_lowercase();
         let score = strsim::jaro_winkler(&name, &lc);
         let dist = strsim::damerau_levenshtein(&name, &lc);
@@ -255,5 +267,21 @@ mod tests {
         assert_eq!(did_you_mean("sec", ["s", "ms", "min", "mm/s", "m/s", "%"]), None);
         assert_eq!(did_you_mean("Robot", ["LP", "PM.1"]), None);
         assert_eq!(did_you_mean("foo", ["horizon", "dt"]), None);
+    }
+
+    #[test]
+    fn long_names_are_not_compared() {
+        let long = "N".repeat(super::SUGGEST_MAX_CHARS);
+        let typo = format!("{}M", &long[1..]);
+        assert_eq!(did_you_mean(&typo, [long.as_str()]), Some(long.as_str()));
+        // One character more and neither side is compared; a 5 MB name
+        // returns at once instead of after seconds of edit distances.
+        let longer = format!("{long}N");
+        assert_eq!(did_you_mean(&longer, [long.as_str()]), None);
+        assert_eq!(did_you_mean(&long, [longer.as_str()]), None);
+        let huge = "N".repeat(5_000_000);
+        let t0 = std::time::Instant::now();
+        assert_eq!(did_you_mean(&huge, ["PM1", "LoadPort", "NNNN"]), None);
+        assert!(t0.elapsed().as_secs_f64() < 0.5);
     }
 }
