@@ -129,20 +129,35 @@ fn compiled_example_programs_are_current() {
     }
 }
 
-/// The programs in `runtime/tests/data/` (the runtime's mask tests,
-/// `runtime/tests/masks.rs`, need a program with the pair rule and one with
-/// step-restricted deadlock guards, and do not depend on the compiler) are
-/// what `ctoolc compile` writes for their `.ctool` files.
+/// The programs in `runtime/tests/data/` (the runtime's own tests,
+/// `runtime/tests/masks.rs`, `policies.rs` and `decisions.rs`, need a
+/// program with the pair rule, one with step-restricted deadlock guards,
+/// small tools where a baseline's best decision is known, and radial with
+/// free selection, and do not depend on the compiler) are what the
+/// compiler makes of their `.ctool` files: `ctoolc compile` for those that
+/// pass every check, `compile_source` (no deadlock analysis) for the small
+/// tools that can deadlock by design (the baselines must avoid it).
+/// `CTOOL_BLESS=1 cargo test -p ctool-tests --test emit` rewrites them.
 #[test]
 fn runtime_test_programs_are_current() {
-    for stem in ["pair-actions", "reentrant-steps"] {
+    let full = ["pair-actions", "reentrant-steps", "radial-free"];
+    let small = ["preposition", "swap", "minimal"];
+    for stem in full.iter().chain(&small) {
         let path = Path::new(HERE).join(format!("../runtime/tests/data/{stem}.ctool"));
-        let (compiled, _) = compile(&path);
+        let program = if full.contains(stem) {
+            compile(&path).0.program
+        } else {
+            let src = std::fs::read_to_string(&path).unwrap();
+            ctool_compiler::compile_source(&src).unwrap_or_else(|d| panic!("{stem}: {d:#?}")).program
+        };
         let file = Path::new(HERE).join(format!("../runtime/tests/data/{stem}.program.json"));
+        if std::env::var_os("CTOOL_BLESS").is_some() {
+            std::fs::write(&file, program.to_json() + "\n").unwrap();
+        }
         let stored = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("cannot read {}: {e}", file.display()));
         assert!(
-            stored == compiled.program.to_json() + "\n",
-            "{} is stale: run `ctoolc compile runtime/tests/data/{stem}.ctool -o runtime/tests/data/{stem}.program.json`",
+            stored == program.to_json() + "\n",
+            "{} is stale: run `CTOOL_BLESS=1 cargo test -p ctool-tests --test emit`",
             file.display()
         );
     }

@@ -39,10 +39,6 @@ pub enum BoundError {
 
 const INF: f64 = f64::INFINITY;
 
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
 /// One transfer edge: from `m` at step `k` to `n` at step `k + 1` by `r`.
 #[derive(Clone, Copy, Debug)]
 struct Edge {
@@ -103,7 +99,9 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBo
         }
     };
     let initial = |m: usize| !init_steps(m).is_empty();
-    let travel = |e: &Edge| dist(tool.modules[e.m].position, tool.modules[e.n].position) / tool.robots[e.r].speed;
+    let travel = |e: &Edge| {
+        ctool_program::distance(tool.modules[e.m].position, tool.modules[e.n].position) / tool.robots[e.r].speed
+    };
 
     let mut edges = Vec::new();
     for e in g.graph.edge_indices() {
@@ -209,7 +207,8 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBo
             let loaded = ek.iter().map(|e| travel(e)).fold(INF, f64::min);
             let empty = if single {
                 let p = ek.iter().map(|e| tool.modules[e.m].position);
-                p.flat_map(|b| from.iter().map(move |&a| dist(a, b))).fold(INF, f64::min) / robot.speed
+                p.flat_map(|b| from.iter().map(move |&a| ctool_program::distance(a, b))).fold(INF, f64::min)
+                    / robot.speed
             } else {
                 0.0
             };

@@ -75,10 +75,6 @@ fn module_cycle(tool: &Tool, m: usize) -> f64 {
     }
 }
 
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
 /// Computes the ceiling.
 pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Ceiling {
     let lp = tool.loadport();
@@ -158,7 +154,10 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Ceiling {
             for e in g.graph.edge_indices() {
                 let (a, b) = g.graph.edge_endpoints(e).expect("edge");
                 if g.graph[a].1 == k && g.graph[e].contains(&r) {
-                    best = best.min(dist(tool.modules[g.graph[a].0].position, tool.modules[g.graph[b].0].position));
+                    best = best.min(ctool_program::distance(
+                        tool.modules[g.graph[a].0].position,
+                        tool.modules[g.graph[b].0].position,
+                    ));
                 }
             }
             travel += best / robot.speed / robot.arms as f64;

@@ -13,11 +13,6 @@ use std::collections::BTreeMap;
 
 pub use ctool_program::py_round;
 
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let (dx, dy, dz) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
-    (dx * dx + dy * dy + dz * dz).sqrt()
-}
-
 /// Source lines and columns through one line index (a scan per action is
 /// quadratic on large tools).
 struct Lines<'a> {
@@ -189,7 +184,7 @@ fn progress(tool: &Tool) -> Progress {
                     && acts.iter().any(|x| x.command == Command::Place && x.target == Some(b))
             })
             .map_or(1.0, |r| r.speed);
-        d.push(py_round(dist(tool.modules[a].position, tool.modules[b].position) / speed, 5));
+        d.push(py_round(ctool_program::distance(tool.modules[a].position, tool.modules[b].position) / speed, 5));
     }
     let mut ap = vec![0.0];
     for &x in &p {

@@ -174,3 +174,97 @@ fn reservations_and_rejects() {
     assert!(b.contains(&Op::Unreserved { module: m("PM.2") }), "{b:?}");
     assert_eq!(b.last(), Some(&Op::Reject { reason: Reason::Deadlock }), "{b:?}");
 }
+
+/// The progress constants' travel times (semantics §7): d_k is the 3-D
+/// distance between the first modules of steps k - 1 and k over the speed
+/// of the *first* robot with both a pick on the one and a place on the
+/// other. The decoys come first and each has only half of what it takes
+/// (a pick on the source or a place on the target, or other commands on
+/// them), with speeds of their own, so that choosing any of them shows.
+#[test]
+fn progress_travel_times_pick_the_first_robot_that_does_the_transfer() {
+    let p = compile(
+        r#"
+tool speeds {
+    handling 1 s
+    variation none
+    loadport LP at (0, 0, 0)
+    module A at (300, 400, 1200) process 10 s
+    module B at (300, 400, 500) process 20 s
+    robot D1 arms 1 speed 250 mm/s at (0, 0, 0) {
+        pick from A
+        place into LP
+        move to LP, A
+    }
+    robot D2 arms 1 speed 500 mm/s at (0, 0, 0) {
+        pick from B
+        place into A, B
+        move to A, B
+    }
+    robot D3 arms 1 speed 125 mm/s at (0, 0, 0) {
+        pick from LP, A
+        place into LP
+        move to LP, A
+    }
+    robot G arms 1 speed 2000 mm/s at (0, 0, 0) {
+        pick from LP, A, B
+        place into LP, A, B
+        move to LP, A, B
+    }
+    recipe LP -> A -> B -> LP
+}
+"#,
+    );
+    // LP -> A: 1300 mm (300, 400, 1200); A -> B: 700 mm (z only); B -> LP:
+    // sqrt(300² + 400² + 500²) = 707.10678 mm; all at G's 2000 mm/s.
+    let d = &p.progress.d;
+    assert_eq!(d.len(), 4, "{d:?}");
+    assert_eq!(d[0], 0.0);
+    assert_eq!(d[1], 0.65, "LP -> A: {d:?}");
+    assert_eq!(d[2], 0.35, "A -> B: {d:?}");
+    assert_eq!(d[3], 0.35355, "B -> LP: {d:?}");
+    assert_eq!(p.progress.p, vec![0.0, 10.0, 20.0, 0.0]);
+    assert_eq!(p.progress.am, vec![0.0, 0.65, 1.0, 1.35355]);
+    assert!((p.progress.done_value - (30.0 + 1.35355)).abs() < 1e-9, "{}", p.progress.done_value);
+}
+
+/// A tool whose process modules take no time normalises its time features
+/// by 1 (the reference would divide by zero), and one whose modules all sit
+/// at the origin its positions by 1.
+#[test]
+fn zero_process_times_and_positions_scale_by_one() {
+    let p = compile(
+        r#"
+tool zero {
+    handling 1 s
+    variation none
+    loadport LP at (0, 0, 0)
+    module PM at (0, 0, 0) process 0 s
+    robot R arms 1 speed 1000 mm/s at (0, 0, 0) {
+        pick from LP, PM
+        place into LP, PM
+    }
+    recipe LP -> PM -> LP
+}
+"#,
+    );
+    assert_eq!(p.observation.time_scale, 1.0);
+    assert_eq!(p.observation.position_scale, 1.0);
+    let q = compile(&TOOL.replace("process 5 s", "process 0.5 s").replace("process 8 s", "process 0.25 s"));
+    assert_eq!(q.observation.time_scale, 2.0);
+    assert_eq!(q.observation.position_scale, 0.001);
+}
+
+/// A step listed twice in a deadlock pattern is the same step set: the
+/// guards of the re-entrant program (whose step-2 pattern keeps a step
+/// test) are unchanged by `step 2, 2`.
+#[test]
+fn a_repeated_pattern_step_is_the_same_step_set() {
+    let src = std::fs::read_to_string(root("runtime/tests/data/reentrant-steps.ctool")).unwrap();
+    let (p, q) = (compile(&src), compile(&src.replace("        step 2\n", "        step 2, 2\n")));
+    assert!(p.masks.guards.iter().any(|g| g.steps.is_some()), "a guard keeps its step set");
+    assert_eq!(p.masks.guards, q.masks.guards);
+    for a in 0..p.actions.len() {
+        assert_eq!(ops(&p, a), ops(&q, a), "action {a}");
+    }
+}

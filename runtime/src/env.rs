@@ -193,11 +193,6 @@ pub struct Env {
     ended: bool,
 }
 
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    let (dx, dy, dz) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
-    (dx * dx + dy * dy + dz * dz).sqrt()
-}
-
 impl Env {
     /// A new environment (call [`Env::reset`] before stepping).
     pub fn new(program: Arc<Program>, cfg: EnvConfig) -> Result<Env, EnvError> {
@@ -665,7 +660,7 @@ impl Env {
                 rs.last_move = Some(t);
                 let q = self.info[t.index()].pos;
                 rs.action = Some(Running { command: Command::Move, arm: 0, target: t });
-                rs.remaining = dist(rs.pos, q) / self.p.robots[r].speed;
+                rs.remaining = ctool_program::distance(rs.pos, q) / self.p.robots[r].speed;
                 let duration = rs.remaining;
                 if self.record {
                     self.events.push(Event::Issued { robot: act.robot, action: a, duration });
@@ -685,7 +680,7 @@ impl Env {
                 }
                 rs.idle_flag = false;
                 rs.action = Some(Running { command: act.command, arm: act.arm, target: t });
-                rs.remaining = dist(rs.pos, q) / self.p.robots[r].speed + self.p.handling;
+                rs.remaining = ctool_program::distance(rs.pos, q) / self.p.robots[r].speed + self.p.handling;
                 let duration = rs.remaining;
                 if self.record {
                     self.events.push(Event::Issued { robot: act.robot, action: a, duration });
@@ -741,7 +736,7 @@ impl Env {
             self.complete(r, run);
         } else {
             let p = rs.pos;
-            let rho = dist(p, q);
+            let rho = ctool_program::distance(p, q);
             let s = speed * dt;
             if s >= rho {
                 rs.pos = q;
@@ -752,7 +747,7 @@ impl Env {
             }
         }
         let new = self.s.robots[r].pos;
-        self.s.moving_dist += dist(old, new) as u64;
+        self.s.moving_dist += ctool_program::distance(old, new) as u64;
     }
 
     /// A pick or place completes: the wafer changes hands.

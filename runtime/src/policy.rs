@@ -110,10 +110,6 @@ impl Policy for RandomPolicy {
     }
 }
 
-fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
-    ((a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2) + (a[2] - b[2]).powi(2)).sqrt()
-}
-
 fn ready_to_place(env: &Env, m: usize) -> bool {
     env.state().ready_to_place(env.program(), ModuleId::from_index(m))
 }
@@ -202,7 +198,7 @@ impl Policy for Greedy {
             let act = &p.actions[a];
             let Some(t) = act.target else { continue };
             let t = t.index();
-            let d = dist(rs.pos, p.modules[t].position);
+            let d = ctool_program::distance(rs.pos, p.modules[t].position);
             let prio = match act.command {
                 Command::Place => {
                     let w = rs.arms[(act.arm - 1) as usize].step;

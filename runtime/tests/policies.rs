@@ -39,19 +39,53 @@ fn radial_baselines_score_what_the_results_report() {
     assert!(policy::by_name("paper-track", &p, 0).is_none() || policy::fits("paper-track", &p).is_err());
 }
 
-/// The track row, over 600 s at dt 1 s (the hour-long protocol is checked
+/// The track row, over 1800 s at dt 1 s (the hour-long protocol is checked
 /// by `ctoolc simulate` in docs/results/regen.py's listing): the order of
 /// the baselines holds and the values are pinned.
 #[test]
 fn track_baselines_keep_their_order() {
     let p = program("track");
-    let short = Protocol { dt: 1.0, horizon: 600.0, episodes: 3, first_seed: 0, rng: RngMode::Seeded };
+    let short = Protocol { dt: 1.0, horizon: 1800.0, episodes: 3, first_seed: 0, rng: RngMode::Seeded };
     let (g, gw) = paper(&p, "greedy", short);
     let (l, lw) = paper(&p, "lookahead", short);
     let (t, tw) = paper(&p, "paper-track", short);
-    eprintln!("track 600 s: greedy {gw:?}, lookahead {lw:?}, paper-track {tw:?}");
+    eprintln!("track 1800 s: greedy {gw:?}, lookahead {lw:?}, paper-track {tw:?}");
     assert!(l >= g && g > t && t > 200.0, "{l} {g} {t}");
+    assert_eq!([gw, lw, tw], PINNED_TRACK.map(|w| w.to_vec()));
 }
+
+/// Wafers per seed (0-2) over 1800 s at dt 1 s on track: greedy, lookahead,
+/// paper-track.
+const PINNED_TRACK: [[u32; 3]; 3] = [[149, 147, 149], [148, 149, 148], [140, 138, 140]];
+
+fn test_program(stem: &str) -> Arc<Program> {
+    let path = format!("{}/tests/data/{stem}.program.json", env!("CARGO_MANIFEST_DIR"));
+    Arc::new(Program::from_json(&std::fs::read_to_string(path).unwrap()).unwrap())
+}
+
+/// The rules for re-entrant modules (greedy keeps a re-entrant module for
+/// the wafers coming back to it, and limits the wafers in the tool) and for
+/// a tool with a second robot and pair actions: the wafers per seed are
+/// pinned (any change to the rules shows), and neither baseline stalls.
+#[test]
+fn baselines_on_a_reentrant_tool_and_on_pair_actions() {
+    let short = Protocol { dt: 0.1, horizon: 1800.0, episodes: 3, first_seed: 0, rng: RngMode::Seeded };
+    let mut got = Vec::new();
+    for stem in ["reentrant-steps", "pair-actions"] {
+        let p = test_program(stem);
+        for name in ["greedy", "lookahead"] {
+            let (_, w) = paper(&p, name, short);
+            assert!(w.iter().all(|&x| x > 0), "{stem} {name}: {w:?}");
+            got.push(w);
+        }
+    }
+    eprintln!("{got:?}");
+    assert_eq!(got, PINNED_OTHER.iter().map(|v| v.to_vec()).collect::<Vec<_>>());
+}
+
+/// Wafers per seed (0-2) over 1800 s at dt 0.1 s: reentrant-steps greedy,
+/// lookahead; pair-actions greedy, lookahead.
+const PINNED_OTHER: [[u32; 3]; 4] = [[31, 31, 31], [31, 31, 31], [104, 103, 103], [104, 103, 103]];
 
 fn reference_env(p: &Arc<Program>, dt: f64, horizon: f64) -> Env {
     let mut cfg = EnvConfig::from_program(p);
@@ -137,6 +171,24 @@ fn random_policy_is_seeded_and_legal() {
     };
     assert_eq!(run(4), run(4));
     assert_ne!(run(4), run(5));
+    // An episode's generator is seeded by the policy's seed XOR the
+    // episode's: policy 1 in episode 1 draws what policy 0 draws in episode 0.
+    let episode = |policy_seed: u64, episode_seed: u64| {
+        let mut pol = RandomPolicy::new(policy_seed);
+        pol.reset(episode_seed);
+        let mut env = Env::new(p.clone(), EnvConfig::from_program(&p)).unwrap();
+        env.reset(0);
+        (0..2000)
+            .map(|_| {
+                let a = pol.act(&env);
+                env.step(a);
+                a
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(episode(1, 1), episode(0, 0));
+    assert_eq!(episode(6, 3), episode(5, 0));
+    assert_ne!(episode(1, 0), episode(0, 0));
     let kinds: std::collections::BTreeSet<_> = run(4).iter().map(|&a| p.actions[a].command).collect();
     assert_eq!(kinds.len(), 4, "{kinds:?}");
     assert_eq!(RandomPolicy::new(0).name(), "random");
@@ -151,4 +203,10 @@ fn baselines_by_name() {
     }
     assert!(policy::by_name("nonsense", &p, 0).is_none());
     assert!(policy::fits("greedy", &p).is_ok());
+    // The planner's names are checked by `fits` too.
+    assert!(policy::fits("rollout:h=30,n=2", &p).is_ok());
+    assert!(policy::fits("rollout", &p).is_ok());
+    for bad in ["rollout:h=0", "rollout:n=0", "rollout:base=ppo", "rollout:ev=maybe"] {
+        assert!(policy::fits(bad, &p).unwrap_err().contains("rollout"), "{bad}");
+    }
 }

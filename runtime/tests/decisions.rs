@@ -4,20 +4,21 @@
 //! several tools and seeds: a robot never fills its last free arm with a
 //! wafer it cannot deliver (the rule of `Greedy` in runtime/src/policy.rs).
 
-use ctool_compiler::model::Command;
-use ctool_compiler::Program;
-use ctool_program::{ActionId, ModuleId, RobotId};
+use ctool_program::{ActionId, Command, ModuleId, Program, RobotId};
 use ctool_runtime::eval::run_episode;
 use ctool_runtime::policy::{Greedy, Lookahead, Policy};
 use ctool_runtime::{Env, EnvConfig};
 use std::sync::Arc;
 
-fn root(rel: &str) -> String {
-    format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"))
+/// A program of `runtime/tests/data/` (their `.ctool` files beside them;
+/// `tests/emit.rs` keeps them current) or of `examples/programs/`.
+fn program(rel: &str) -> Arc<Program> {
+    let path = format!("{}/{rel}", env!("CARGO_MANIFEST_DIR"));
+    Arc::new(Program::from_json(&std::fs::read_to_string(&path).unwrap_or_else(|e| panic!("{path}: {e}"))).unwrap())
 }
 
-fn compile(src: &str) -> Arc<Program> {
-    Arc::new(ctool_compiler::compile_source(src).unwrap_or_else(|d| panic!("{d:#?}")).program)
+fn data(stem: &str) -> Arc<Program> {
+    program(&format!("tests/data/{stem}.program.json"))
 }
 
 fn env(p: &Arc<Program>) -> Env {
@@ -84,20 +85,7 @@ fn assert_choice(pol: &mut dyn Policy, e: &Env, want: ActionId) {
 /// one it stands at.
 #[test]
 fn lookahead_prepositions_at_the_module_that_finishes_first() {
-    let p = compile(
-        "tool preposition {
-            handling 1.5 s
-            loadport LP at (0, 0, 0)
-            module PM.1 at (1000, 0, 0) process 30 s
-            module PM.2 at (1000, 2000, 0) process 30 s
-            robot R arms 1 speed 1000 mm/s at (0, 0, 0) {
-                pick arm 1 from LP, PM.*
-                place arm 1 into LP, PM.*
-                move to LP, PM.*
-            }
-            recipe LP -> PM.* -> LP
-        }",
-    );
+    let p = data("preposition");
     let mut e = env(&p);
     take(&mut e, action(&p, Command::Pick, 1, "LP"));
     take(&mut e, action(&p, Command::Place, 1, "PM.2"));
@@ -117,18 +105,6 @@ fn lookahead_prepositions_at_the_module_that_finishes_first() {
     assert_choice(&mut greedy, &e, action(&p, Command::Pick, 1, "PM.2"));
 }
 
-const SWAP: &str = "tool swap {
-    handling 1.5 s
-    loadport LP at (0, 0, 0)
-    module PM at (1000, 0, 0) process 30 s
-    robot R arms 2 speed 1000 mm/s at (500, 0, 0) {
-        pick arm 1, 2 from LP, PM
-        place arm 1, 2 into LP, PM
-        move to LP, PM
-    }
-    recipe LP -> PM -> LP
-}";
-
 /// A dual-arm robot holding the next wafer while the chamber processes:
 /// it must not fill its last arm from the load port (nothing could take
 /// that wafer), and when the chamber is done it swaps: picks the finished
@@ -136,7 +112,7 @@ const SWAP: &str = "tool swap {
 /// emptied (before taking the finished one home).
 #[test]
 fn dual_arm_swap_and_last_arm_kept_free() {
-    let p = compile(SWAP);
+    let p = data("swap");
     let mut e = env(&p);
     take(&mut e, action(&p, Command::Pick, 1, "LP"));
     take(&mut e, action(&p, Command::Place, 1, "PM"));
@@ -231,13 +207,12 @@ impl<P: Policy> Policy for LastArmRule<P> {
 #[test]
 fn greedy_and_lookahead_never_fill_the_last_arm_with_an_undeliverable_wafer() {
     let mut tools: Vec<(String, Arc<Program>)> = Vec::new();
-    for f in ["examples/radial.ctool", "examples/track.ctool", "tests/fixtures/pass/minimal.ctool"] {
-        tools.push((f.to_string(), compile(&std::fs::read_to_string(root(f)).unwrap())));
+    for name in ["radial", "track"] {
+        tools.push((name.to_string(), program(&format!("../examples/programs/{name}.program.json"))));
     }
-    tools.push(("swap".into(), compile(SWAP)));
-    let radial = std::fs::read_to_string(root("examples/radial.ctool")).unwrap();
-    let free = radial.replacen("start empty", "start empty\n    options { selection free }", 1);
-    tools.push(("radial, selection free".into(), compile(&free)));
+    for stem in ["minimal", "swap", "radial-free"] {
+        tools.push((stem.to_string(), data(stem)));
+    }
     let mut last_arm = 0;
     for (name, p) in &tools {
         for seed in 0..3 {
@@ -258,4 +233,104 @@ fn greedy_and_lookahead_never_fill_the_last_arm_with_an_undeliverable_wafer() {
         }
     }
     assert!(last_arm > 1000, "the rule was exercised ({last_arm} last-arm picks)");
+}
+
+/// Greedy keeps a re-entrant module for the wafer coming back to it
+/// (`runtime/tests/data/reentrant-steps`: LP -> PM.* -> Cool -> PM.* -> LP):
+/// while a wafer at Cool (step 3) still needs a PM, a new wafer is not put
+/// into a free PM although that place is legal; a wafer back from Cool goes
+/// in first; once no wafer waits for the PMs' later step, the new one goes.
+#[test]
+fn greedy_keeps_a_reentrant_module_for_the_wafer_coming_back() {
+    let p = data("reentrant-steps");
+    let mut e = env(&p);
+    let (pm1, cool) = (module(&p, "PM.1").index(), module(&p, "Cool").index());
+    let is_place_into_pm = |a: ActionId| {
+        let x = p.action(a);
+        x.command == Command::Place && x.target.is_some_and(|t| p.modules[t.index()].name.starts_with("PM"))
+    };
+    take(&mut e, action(&p, Command::Pick, 1, "LP"));
+    take(&mut e, action(&p, Command::Place, 1, "PM.1"));
+    wait(&mut e, |e| e.state().modules[pm1].remaining == 0.0);
+    take(&mut e, action(&p, Command::Pick, 1, "PM.1"));
+    take(&mut e, action(&p, Command::Place, 1, "Cool"));
+    take(&mut e, action(&p, Command::Pick, 1, "LP"));
+    // A wafer at Cool (step 3), a new one on arm 1, both PMs free.
+    assert!(e.state().modules[cool].slot.full());
+    assert!(e.is_valid(action(&p, Command::Place, 1, "PM.1")) && e.is_valid(action(&p, Command::Place, 1, "PM.2")));
+    let mut g = Greedy::new(&p);
+    let a = g.act(&e);
+    assert!(!is_place_into_pm(a), "greedy put the new wafer into a PM: {}", describe(&p, a));
+    // The wafer back from Cool goes into a PM (its step 4).
+    wait(&mut e, |e| e.state().modules[cool].remaining == 0.0);
+    take(&mut e, action(&p, Command::Pick, 2, "Cool"));
+    let a = g.act(&e);
+    assert!(is_place_into_pm(a) && p.action(a).arm == 2, "{}", describe(&p, a));
+    take(&mut e, a);
+    // Nothing waits for a PM's step 4 now: the new wafer goes into the other PM.
+    let a = g.act(&e);
+    assert!(is_place_into_pm(a) && p.action(a).arm == 1, "{}", describe(&p, a));
+}
+
+/// The action of robot `robot` doing `cmd` with `arm` (ignored for moves) on `target`.
+fn action_of(p: &Program, robot: &str, cmd: Command, arm: u32, target: &str) -> ActionId {
+    let r = RobotId::from_index(p.robots.iter().position(|x| x.name == robot).unwrap());
+    let t = module(p, target);
+    let a = p
+        .robot_actions(r)
+        .find(|&a| {
+            p.actions[a].command == cmd
+                && p.actions[a].target == Some(t)
+                && (cmd == Command::Move || p.actions[a].arm == arm)
+        })
+        .unwrap_or_else(|| panic!("no action {robot} {cmd:?} arm {arm} {target}"));
+    ActionId::from_index(a)
+}
+
+/// Takes `a` at the first decision of its robot where it is valid (every
+/// other decision a no-op).
+fn take_when_valid(e: &mut Env, a: ActionId) {
+    let r = e.program().action(a).robot;
+    for _ in 0..200_000 {
+        if e.current_robot() == r && e.is_valid(a) {
+            e.step(a);
+            return;
+        }
+        let n = e.noop();
+        e.step(n);
+    }
+    panic!("{} never became valid", describe(e.program(), a));
+}
+
+/// Lookahead's second rule, on radial: the ATM holds a new wafer while the
+/// entry airlock pumps back empty (after the VTM took the previous wafer
+/// out); greedy waits at the load port, lookahead goes to the airlock.
+#[test]
+fn lookahead_goes_to_an_airlock_pumping_back_for_a_held_wafer() {
+    let p = program("../examples/programs/radial.program.json");
+    let mut e = env(&p);
+    let ae = module(&p, "Airlock_Entry").index();
+    for (robot, cmd, target) in [
+        ("ATM", Command::Pick, "LoadPort"),
+        ("ATM", Command::Place, "Airlock_Entry"),
+        ("VTM", Command::Pick, "Airlock_Entry"),
+        ("ATM", Command::Pick, "LoadPort"),
+    ] {
+        take_when_valid(&mut e, action_of(&p, robot, cmd, 1, target));
+    }
+    let atm = RobotId::from_index(0);
+    for _ in 0..200_000 {
+        if e.current_robot() == atm && e.state().robot(atm).remaining == 0.0 {
+            break;
+        }
+        let n = e.noop();
+        e.step(n);
+    }
+    let s = e.state();
+    assert!(s.robot(atm).arms[0].full(), "the ATM holds the new wafer");
+    assert!(!s.modules[ae].slot.full() && s.modules[ae].remaining > 0.0, "the entry airlock pumps back empty");
+    assert_ne!(s.robot(atm).pos, p.modules[ae].position);
+    let (mut greedy, mut look) = (Greedy::new(&p), Lookahead::new(&p));
+    assert_choice(&mut greedy, &e, e.noop());
+    assert_choice(&mut look, &e, action_of(&p, "ATM", Command::Move, 0, "Airlock_Entry"));
 }
