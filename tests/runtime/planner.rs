@@ -61,7 +61,19 @@ fn options_parse_and_name_round_trip() {
     let o = RolloutOptions::parse("rollout:base=greedy,h=60,n=2,w=0.5,seed=3,moves=on", 0).unwrap();
     assert_eq!((o.base, o.horizon, o.samples, o.weight, o.seed, o.moves), (Base::Greedy, 60.0, 2, 0.5, 3, true));
     assert_eq!(RolloutOptions::parse(&o.name(), 0).unwrap(), o);
-    for bad in ["rollout:h=0", "rollout:n=0", "rollout:base=ppo", "rollout:depth=3", "rollouts", "rollout:w=-1"] {
+    assert!(!o.event && !o.name().contains("ev="));
+    let e = RolloutOptions::parse("rollout:ev=on,w=0,h=600", 0).unwrap();
+    assert!(e.event && e.name().ends_with(",ev=on"), "{}", e.name());
+    assert_eq!(RolloutOptions::parse(&e.name(), 0).unwrap(), e);
+    for bad in [
+        "rollout:ev=maybe",
+        "rollout:h=0",
+        "rollout:n=0",
+        "rollout:base=ppo",
+        "rollout:depth=3",
+        "rollouts",
+        "rollout:w=-1",
+    ] {
         assert!(RolloutOptions::parse(bad, 0).is_err(), "{bad}");
         assert!(policy::fits(bad, &example("radial")).is_err(), "{bad}");
     }
@@ -155,6 +167,11 @@ fn deterministic_at_any_thread_count_and_always_valid() {
     assert_eq!(one, two);
     assert_eq!(one, three);
     assert!(one.2 > 0, "the planner should override its base somewhere");
+    // Event-driven continuations (of an episode at dt 0.1 s) alike.
+    let ev = RolloutOptions { event: true, weight: 0.0, horizon: 200.0, ..o };
+    let one = planned_episode(1, &p, &ev);
+    assert_eq!(one, planned_episode(2, &p, &ev));
+    assert!(one.0 > 0);
 }
 
 /// Two single-stage chambers far apart on either side of the load port: a

@@ -103,11 +103,23 @@ pub struct RolloutOptions {
     /// Also consider the robot's legal moves as candidates (otherwise only
     /// its picks, places, the no-op and the base policy's action).
     pub moves: bool,
+    /// Run the continuations event-driven (dt 0: time jumps to the next
+    /// event instead of ticking by the episode's dt): the same rules on a
+    /// continuous clock, many times fewer sub-steps.
+    pub event: bool,
 }
 
 impl Default for RolloutOptions {
     fn default() -> Self {
-        RolloutOptions { base: Base::Lookahead, horizon: 60.0, samples: 2, weight: 1.0, seed: 0, moves: false }
+        RolloutOptions {
+            base: Base::Lookahead,
+            horizon: 60.0,
+            samples: 2,
+            weight: 1.0,
+            seed: 0,
+            moves: false,
+            event: false,
+        }
     }
 }
 
@@ -118,7 +130,7 @@ pub enum RolloutError {
     #[error("not a rollout planner name (`rollout` or `rollout:KEY=VALUE,...`)")]
     NotRollout,
     /// An option the planner does not know.
-    #[error("unknown rollout option `{0}` (known: base, h, n, w, seed, moves)")]
+    #[error("unknown rollout option `{0}` (known: base, h, n, w, seed, moves, ev)")]
     UnknownOption(String),
     /// A bad option value.
     #[error("bad rollout option `{key}={value}`: {why}")]
@@ -132,10 +144,19 @@ pub enum RolloutError {
     },
 }
 
+fn on_off(v: &str) -> Option<bool> {
+    match v {
+        "on" | "true" | "1" => Some(true),
+        "off" | "false" | "0" => Some(false),
+        _ => None,
+    }
+}
+
 impl RolloutOptions {
     /// Parses `rollout` or `rollout:base=greedy|lookahead,h=SECONDS,n=SAMPLES,
-    /// w=WEIGHT,seed=SEED,moves=on|off`, every option optional (defaults:
-    /// lookahead, 60 s, 2 samples, weight 1, seed `seed`, moves off).
+    /// w=WEIGHT,seed=SEED,moves=on|off,ev=on|off`, every option optional
+    /// (defaults: lookahead, 60 s, 2 samples, weight 1, seed `seed`, moves
+    /// off, continuations at the episode's dt).
     pub fn parse(name: &str, seed: u64) -> Result<RolloutOptions, RolloutError> {
         let rest = match name.strip_prefix("rollout") {
             Some("") => "",
@@ -173,29 +194,26 @@ impl RolloutOptions {
                         .ok_or_else(|| bad("the weight is a number >= 0"))?
                 }
                 "seed" => o.seed = value.parse().map_err(|_| bad("the seed is an unsigned integer"))?,
-                "moves" => {
-                    o.moves = match value {
-                        "on" | "true" | "1" => true,
-                        "off" | "false" | "0" => false,
-                        _ => return Err(bad("moves is on or off")),
-                    }
-                }
+                "moves" => o.moves = on_off(value).ok_or_else(|| bad("moves is on or off"))?,
+                "ev" | "event" => o.event = on_off(value).ok_or_else(|| bad("ev is on or off"))?,
                 _ => return Err(RolloutError::UnknownOption(key.to_string())),
             }
         }
         Ok(o)
     }
 
-    /// The canonical name: `rollout:base=lookahead,h=60,n=2,w=1,seed=0,moves=off`.
+    /// The canonical name: `rollout:base=lookahead,h=60,n=2,w=1,seed=0,moves=off`
+    /// (and `,ev=on` when the continuations are event-driven).
     pub fn name(&self) -> String {
         format!(
-            "rollout:base={},h={},n={},w={},seed={},moves={}",
+            "rollout:base={},h={},n={},w={},seed={},moves={}{}",
             self.base.name(),
             self.horizon,
             self.samples,
             self.weight,
             self.seed,
-            if self.moves { "on" } else { "off" }
+            if self.moves { "on" } else { "off" },
+            if self.event { ",ev=on" } else { "" }
         )
     }
 }
@@ -229,6 +247,8 @@ pub struct Rollout {
     /// Workers, built at the first decision from the episode's environment.
     workers: Vec<Worker>,
     program: Option<Arc<Program>>,
+    /// The episode's configuration the workers were built for.
+    config: Option<crate::env::EnvConfig>,
     snap: Option<EnvSnapshot>,
     candidates: Vec<ActionId>,
     /// Per (candidate, sample): score and sub-steps simulated.
@@ -255,6 +275,7 @@ impl Rollout {
             name,
             workers: Vec::new(),
             program: None,
+            config: None,
             snap: None,
             candidates: Vec::new(),
             scores: Vec::new(),
@@ -281,18 +302,28 @@ impl Rollout {
 
     fn ensure_workers(&mut self, env: &Env) {
         let same = self.program.as_ref().is_some_and(|p| Arc::ptr_eq(p, env.program()));
-        if same && !self.workers.is_empty() && self.workers[0].env.config() == env.config() {
+        if same && !self.workers.is_empty() && self.config.as_ref() == Some(env.config()) {
             return;
         }
         let n = rayon::current_num_threads().clamp(1, 64);
         let p = env.program().clone();
+        let event = self.opts.event.then(|| {
+            let mut c = env.config().clone();
+            c.dt = 0.0;
+            c
+        });
         self.workers = (0..n)
             .map(|_| {
-                let mut e = env.clone();
+                // The episode's config with dt 0 is valid when the episode's is.
+                let mut e = match &event {
+                    Some(c) => Env::new(p.clone(), c.clone()).unwrap_or_else(|_| env.clone()),
+                    None => env.clone(),
+                };
                 e.set_recording(false);
                 Worker { env: e, base: BasePolicy::new(self.opts.base, &p) }
             })
             .collect();
+        self.config = Some(env.config().clone());
         self.snap = Some(env.snapshot());
         self.program = Some(p);
     }
