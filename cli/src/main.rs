@@ -41,14 +41,15 @@ enum Cmd {
     Lsp(cmd::lsp::Args),
 }
 
-/// Process settings for training: the kernel thread count (candle and rayon
-/// read `RAYON_NUM_THREADS`; the user's own setting wins) and glibc's
+/// Process settings for training: candle's kernels on one thread (candle
+/// reads `RAYON_NUM_THREADS`; the user's own setting wins), since `--threads`
+/// runs the trainer's shards on a pool of its own; and glibc's
 /// allocator kept from returning every large tensor buffer to the kernel
 /// (by default each buffer above 128 KiB is an mmap/munmap pair: a quarter
 /// of the training's CPU time went to system calls).
-fn tune_for_training(threads: usize) {
+fn tune_for_training() {
     if std::env::var_os("RAYON_NUM_THREADS").is_none() {
-        std::env::set_var("RAYON_NUM_THREADS", threads.max(1).to_string());
+        std::env::set_var("RAYON_NUM_THREADS", "1");
     }
     #[cfg(all(target_os = "linux", target_env = "gnu"))]
     // SAFETY: mallopt only changes allocator thresholds; it is called before
@@ -75,7 +76,7 @@ fn main() -> ExitCode {
         Cmd::Replay(a) => cmd::replay::run(a, &ctx),
         Cmd::Bench(a) => cmd::bench::run(a, &ctx),
         Cmd::Train(a) => {
-            tune_for_training(a.threads);
+            tune_for_training();
             cmd::train::run(a, &ctx)
         }
         Cmd::Eval(a) => cmd::eval::run(a, &ctx),

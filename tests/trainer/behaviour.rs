@@ -81,6 +81,51 @@ fn behaviour_cloning_imitates_its_teacher() {
     assert!((hits as f64 / d.actions.len() as f64) < 0.9, "an untrained network already imitates greedy");
 }
 
+/// DAgger (`pretrain_rounds`): the later rounds run the network and label
+/// the states *it* visits with the teacher's choices, so the labels are the
+/// teacher's and the states the learner's (they differ from the teacher's
+/// own episodes); one round is plain cloning, bit for bit; the rollout
+/// planner can be the teacher; the rounds are reproducible.
+#[test]
+fn dagger_labels_the_learners_states_with_the_teachers_choices() {
+    let p = tiny();
+    let fresh = Trainer::new(p.clone(), cfg()).unwrap();
+    // With a fresh network as the learner, the visited states are its own.
+    let own = fresh.demonstrations("greedy", 500).unwrap();
+    let learner = fresh.labelled("greedy", true, 500, 1).unwrap();
+    assert_ne!(own.obs, learner.obs, "the learner's episodes visit other states");
+    // Every label is the teacher's choice in that state: replaying greedy
+    // on the stored state's observation is not possible, but its labels are
+    // valid actions of the stored masks.
+    let na = p.actions.len();
+    for (k, &a) in learner.actions.iter().enumerate() {
+        assert!(learner.masks[k * na + a as usize], "label {k} is masked");
+    }
+    // One round is `pretrain`.
+    let mut a = Trainer::new(p.clone(), cfg()).unwrap();
+    let mut b = Trainer::new(p.clone(), cfg()).unwrap();
+    assert_eq!(a.pretrain("greedy", 1500, 4, 1e-3).unwrap(), b.pretrain_rounds("greedy", 1500, 4, 1e-3, 1).unwrap());
+    let w = |t: &Trainer| -> Vec<Vec<f32>> {
+        t.net.named_vars().iter().map(|(_, v)| v.as_tensor().flatten_all().unwrap().to_vec1::<f32>().unwrap()).collect()
+    };
+    assert_eq!(w(&a), w(&b));
+    // Three rounds: reproducible, and they imitate on the learner's own states.
+    let mut c = Trainer::new(p.clone(), cfg()).unwrap();
+    let acc = c.pretrain_rounds("greedy", 1500, 4, 1e-3, 3).unwrap();
+    let mut d = Trainer::new(p.clone(), cfg()).unwrap();
+    assert_eq!(acc, d.pretrain_rounds("greedy", 1500, 4, 1e-3, 3).unwrap());
+    assert_eq!(w(&c), w(&d));
+    assert!(acc >= 0.9, "imitation accuracy after DAgger {acc}");
+    // The planner as teacher (a short continuation to keep the test fast).
+    let mut e = Trainer::new(p.clone(), cfg()).unwrap();
+    let acc = e.pretrain_rounds("rollout:base=greedy,h=10,n=1,ev=on", 400, 2, 1e-3, 2).unwrap();
+    assert!(acc > 0.5, "{acc}");
+    // Unknown teachers and out-of-range rounds are refused.
+    assert!(e.pretrain("ppo", 10, 1, 1e-3).unwrap_err().to_string().contains("rollout planner"));
+    assert!(Trainer::new(p.clone(), TrainConfig { pretrain_rounds: 0, ..cfg() }).is_err());
+    assert!(Trainer::new(p, TrainConfig { pretrain_rounds: 101, ..cfg() }).is_err());
+}
+
 /// On a one-robot tool at dt = 1 s every sub-step advances the clock by
 /// exactly 1 s, so γ per second is γ per sub-step: the same transitions,
 /// discounts and trained weights, bit for bit (forced decisions skipped or

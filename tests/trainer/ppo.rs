@@ -182,6 +182,43 @@ fn checkpoint_round_trip_and_exact_resume() {
     let _ = std::fs::remove_dir_all(&dir);
 }
 
+/// The shards are part of the run's arithmetic, the threads are not: the
+/// same configuration trains to the same bits on one thread and on two
+/// (and three), shard counts of 1, 2 and 3 alike; two shards train to
+/// nearly the weights of one (the same sums in another order).
+#[test]
+fn training_gives_the_same_bits_at_any_thread_count() {
+    let p = tiny();
+    let stop = AtomicBool::new(false);
+    let run = |shards: usize, threads: usize| {
+        let cfg = TrainConfig { total_steps: 256 * 2, n_envs: 5, shards, ..small_cfg() };
+        let mut t = Trainer::new(p.clone(), cfg).unwrap();
+        t.set_threads(threads).unwrap();
+        assert_eq!(t.threads(), threads);
+        let mut stats = Vec::new();
+        for _ in 0..2 {
+            let mut s = t.update(&stop).unwrap().unwrap();
+            s.steps_per_s = 0.0;
+            s.wall_s = 0.0;
+            stats.push(s);
+        }
+        (weights(&t), stats)
+    };
+    for shards in [1, 2, 3] {
+        let one = run(shards, 1);
+        assert_eq!(one, run(shards, 2), "{shards} shards: 1 thread vs 2");
+        assert_eq!(one, run(shards, 3), "{shards} shards: 1 thread vs 3");
+    }
+    let (a, b) = (run(1, 1).0, run(2, 2).0);
+    let diff = a.iter().flatten().zip(b.iter().flatten()).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+    assert!(diff < 1e-3, "two shards moved the weights by {diff}");
+    // Out of range.
+    let e = Trainer::new(p.clone(), TrainConfig { shards: 0, ..small_cfg() }).err().unwrap();
+    assert!(e.to_string().contains("shards"), "{e}");
+    let e = Trainer::new(p, TrainConfig { shards: 65, ..small_cfg() }).err().unwrap();
+    assert!(e.to_string().contains("at most 64"), "{e}");
+}
+
 #[test]
 fn fast_inference_matches_candle() {
     let mut rng = Rng::new(3, 0);
@@ -217,6 +254,7 @@ fn init_starts_from_another_runs_policy() {
         &dir.join("a"),
         cfg.clone(),
         false,
+        1,
         &stop,
         |_| {},
     )
@@ -230,6 +268,7 @@ fn init_starts_from_another_runs_policy() {
         &dir.join("b"),
         b_cfg.clone(),
         false,
+        1,
         &stop,
         |_| {},
     )
@@ -248,6 +287,7 @@ fn init_starts_from_another_runs_policy() {
         &dir.join("c"),
         c_cfg,
         false,
+        1,
         &stop,
         |_| {},
     )
@@ -260,6 +300,7 @@ fn init_starts_from_another_runs_policy() {
         &dir.join("d"),
         d_cfg,
         false,
+        1,
         &stop,
         |_| {}
     )
@@ -311,6 +352,7 @@ fn nan_weights_are_refused_at_load() {
         &dir,
         cfg,
         false,
+        1,
         &stop,
         |_| {},
     )

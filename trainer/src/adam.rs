@@ -5,6 +5,7 @@
 
 use candle_core::backprop::GradStore;
 use candle_core::{Result, Tensor, Var};
+use rayon::prelude::*;
 
 /// Adam's state for a list of parameters.
 pub struct Adam {
@@ -67,7 +68,12 @@ impl Adam {
         if gs.len() != self.vars.len() {
             candle_core::bail!("{} gradients for {} parameters", gs.len(), self.vars.len())
         }
-        let sq: f64 = gs.iter().flatten().map(|g| g.iter().map(|&x| (x as f64) * (x as f64)).sum::<f64>()).sum();
+        // Per-parameter sums added in order: the same bits on any thread count.
+        let par = rayon::current_num_threads() > 1;
+        let sum_sq =
+            |g: &Option<Vec<f32>>| g.as_ref().map_or(0.0, |g| g.iter().map(|&x| (x as f64) * (x as f64)).sum::<f64>());
+        let sums: Vec<f64> = if par { gs.par_iter().map(sum_sq).collect() } else { gs.iter().map(sum_sq).collect() };
+        let sq: f64 = gs.iter().zip(&sums).filter(|(g, _)| g.is_some()).map(|(_, s)| s).sum();
         let norm = sq.sqrt();
         let scale = match max_norm {
             Some(mx) if norm > mx => (mx / (norm + 1e-6)) as f32,
@@ -81,11 +87,13 @@ impl Adam {
         // up to rounding, one division fewer per element).
         let step = lr * bc2.sqrt() / bc1;
         let eps_hat = eps * bc2.sqrt();
-        for (i, g) in gs.into_iter().enumerate() {
-            let Some(g) = g else { continue };
-            let var = &self.vars[i].1;
+        // Each parameter on its own (elementwise): in parallel when the
+        // caller runs in a pool of several threads.
+        type Item<'a> = (((&'a (String, Var), &'a mut Vec<f32>), &'a mut Vec<f32>), Option<Vec<f32>>);
+        let one = |(((var, m), v), g): Item<'_>| -> Result<()> {
+            let Some(g) = g else { return Ok(()) };
+            let var = &var.1;
             let mut w = var.as_tensor().flatten_all()?.to_vec1::<f32>()?;
-            let (m, v) = (&mut self.m[i], &mut self.v[i]);
             for (((w, m), v), &g) in w.iter_mut().zip(m.iter_mut()).zip(v.iter_mut()).zip(&g) {
                 let gk = g * scale;
                 *m = b1 * *m + (1.0 - b1) * gk;
@@ -93,7 +101,17 @@ impl Adam {
                 *w -= step * *m / (v.sqrt() + eps_hat);
             }
             let t = Tensor::from_vec(w, var.as_tensor().shape().clone(), var.as_tensor().device())?;
-            var.set(&t)?;
+            var.set(&t)
+        };
+        if par {
+            self.vars
+                .par_iter()
+                .zip(self.m.par_iter_mut())
+                .zip(self.v.par_iter_mut())
+                .zip(gs.into_par_iter())
+                .try_for_each(one)?;
+        } else {
+            self.vars.iter().zip(self.m.iter_mut()).zip(self.v.iter_mut()).zip(gs).try_for_each(one)?;
         }
         Ok(norm)
     }

@@ -133,11 +133,45 @@ pub fn normalise(a: &mut [f32]) {
     }
 }
 
+/// How GAE's λ applies between two decisions.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Lambda {
+    /// λ per decision.
+    PerDecision(f32),
+    /// λ per unit of the discount: a transition whose discount is γ^k
+    /// (k sub-steps, or k simulated seconds) carries λ^k = discount^e with
+    /// `e` = ln λ / ln γ, so that λ's reach in time does not shrink when
+    /// decisions come closer together (dt 0.1 s).
+    PerDiscountUnit {
+        /// ln λ / ln γ.
+        exponent: f32,
+    },
+}
+
+impl Lambda {
+    /// λ per decision, or per unit of the discount `gamma` (0 < γ < 1).
+    pub fn new(lambda: f64, gamma: f64, per_unit: bool) -> Lambda {
+        if per_unit {
+            Lambda::PerDiscountUnit { exponent: (lambda.ln() / gamma.ln()) as f32 }
+        } else {
+            Lambda::PerDecision(lambda as f32)
+        }
+    }
+    /// λ for a transition with discount `d`.
+    #[inline]
+    fn of(self, d: f32) -> f32 {
+        match self {
+            Lambda::PerDecision(l) => l,
+            Lambda::PerDiscountUnit { exponent } => d.powf(exponent),
+        }
+    }
+}
+
 /// GAE(λ) over `n_steps` transitions of `n_envs` envs; `last_values[i]` is
 /// V of env `i`'s observation after the rollout. A truncated transition is
 /// bootstrapped with the value of its final observation; a terminated one
 /// is not. Returns `(advantages, returns)`.
-pub fn gae(b: &Buffer, n_envs: usize, last_values: &[f32], lambda: f32) -> (Vec<f32>, Vec<f32>) {
+pub fn gae(b: &Buffer, n_envs: usize, last_values: &[f32], lambda: Lambda) -> (Vec<f32>, Vec<f32>) {
     let n = b.len();
     let n_steps = n / n_envs;
     let mut adv = vec![0.0f32; n];
@@ -155,7 +189,7 @@ pub fn gae(b: &Buffer, n_envs: usize, last_values: &[f32], lambda: f32) -> (Vec<
                 (next_value, 1.0)
             };
             let delta = b.rewards[k] + d * bootstrap - b.values[k];
-            next_adv = delta + d * lambda * cont * next_adv;
+            next_adv = delta + d * lambda.of(d) * cont * next_adv;
             adv[k] = next_adv;
             next_value = b.values[k];
         }
@@ -182,7 +216,7 @@ mod tests {
             actions: vec![0, 0, 0],
             ..Default::default()
         };
-        let (adv, ret) = gae(&b, 1, &[2.0], 0.5);
+        let (adv, ret) = gae(&b, 1, &[2.0], Lambda::PerDecision(0.5));
         // t = 2: delta = 3 + 0.9 * 2 - 1.5 = 3.3; adv = 3.3
         // t = 1 (truncated): delta = 2 + 0.9 * 4 - 1 = 4.6; adv = 4.6 (no carry)
         // t = 0: delta = 1 + 0.9 * 1.0 - 0.5 = 1.4; adv = 1.4 + 0.9 * 0.5 * 4.6 = 3.47
@@ -195,7 +229,40 @@ mod tests {
         let mut b2 = b.clone();
         b2.truncated[1] = false;
         b2.terminated[1] = true;
-        let (adv2, _) = gae(&b2, 1, &[2.0], 0.5);
+        let (adv2, _) = gae(&b2, 1, &[2.0], Lambda::PerDecision(0.5));
         assert!((adv2[1] - 1.0).abs() < 1e-6); // 2 - 1
+    }
+
+    /// λ per unit of the discount: with every transition one unit long it
+    /// is λ per decision; a transition two units long carries λ².
+    #[test]
+    fn lambda_per_discount_unit() {
+        let (g, l) = (0.9f64, 0.5f64);
+        let b = Buffer {
+            rewards: vec![1.0, 2.0, 3.0],
+            values: vec![0.5, 1.0, 1.5],
+            discounts: vec![0.9, 0.9, 0.9],
+            terminated: vec![false; 3],
+            truncated: vec![false; 3],
+            final_values: vec![0.0; 3],
+            actions: vec![0, 0, 0],
+            ..Default::default()
+        };
+        let per_unit = Lambda::new(l, g, true);
+        let (a, _) = gae(&b, 1, &[2.0], per_unit);
+        let (want, _) = gae(&b, 1, &[2.0], Lambda::PerDecision(0.5));
+        for (x, w) in a.iter().zip(&want) {
+            assert!((x - w).abs() < 1e-5, "{a:?} vs {want:?}");
+        }
+        // The first transition covers two units: discount 0.81, λ 0.25.
+        let mut b2 = b.clone();
+        b2.discounts[0] = 0.81;
+        let (a2, _) = gae(&b2, 1, &[2.0], per_unit);
+        let delta0 = 1.0 + 0.81 * 1.0 - 0.5;
+        let want0 = delta0 + 0.81 * 0.25 * a2[1];
+        assert!((a2[0] - want0).abs() < 1e-5, "{a2:?}");
+        // λ = 1 is 1 whatever the discount; λ = 0 is 0 for any discount < 1.
+        assert_eq!(Lambda::new(1.0, g, true).of(0.81), 1.0);
+        assert_eq!(Lambda::new(0.0, g, true).of(0.81), 0.0);
     }
 }

@@ -15,6 +15,17 @@ pub enum Discount {
     Time,
 }
 
+/// How GAE's λ applies between two decisions.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LambdaUnit {
+    /// λ per decision (SB3's and the reference's).
+    Decision,
+    /// λ per unit of `discount` (a sub-step, or a simulated second): a
+    /// transition discounted by γ^k carries λ^k.
+    Discount,
+}
+
 /// Everything a run needs besides the spec.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -25,6 +36,11 @@ pub struct TrainConfig {
     pub n_steps: usize,
     /// Minibatch size.
     pub batch_size: usize,
+    /// Shards of the network's work (rollout inference and minibatch
+    /// gradients), which `--threads` runs in parallel; part of the run's
+    /// arithmetic, so a run gives the same bits at any thread count.
+    /// Runs made before this key existed used 1.
+    pub shards: usize,
     /// Epochs per update.
     pub n_epochs: usize,
     /// Adam learning rate.
@@ -40,6 +56,9 @@ pub struct TrainConfig {
     pub discount: Discount,
     /// GAE λ.
     pub gae_lambda: f64,
+    /// How `gae_lambda` applies: per decision, or per unit of the discount
+    /// (per simulated second with `discount = "time"`).
+    pub gae_lambda_unit: LambdaUnit,
     /// PPO clip range.
     pub clip: f64,
     /// Entropy bonus coefficient.
@@ -98,6 +117,11 @@ pub struct TrainConfig {
     pub pretrain_epochs: usize,
     /// Learning rate of behaviour cloning.
     pub pretrain_lr: f64,
+    /// Rounds of cloning: 1 clones the teacher's own episodes; each further
+    /// round (DAgger) runs the network so far, labels the states it visits
+    /// with the teacher's choices (another `pretrain_decisions`), adds them
+    /// to the data and fits again.
+    pub pretrain_rounds: usize,
 }
 
 /// Reward weights for a run (semantics §7).
@@ -137,6 +161,7 @@ impl Default for TrainConfig {
             n_envs: 20,
             n_steps: 256,
             batch_size: 256,
+            shards: 2,
             n_epochs: 10,
             lr: 5e-5,
             lr_schedule: "constant".into(),
@@ -144,6 +169,7 @@ impl Default for TrainConfig {
             gamma: 0.995,
             discount: Discount::Substep,
             gae_lambda: 0.95,
+            gae_lambda_unit: LambdaUnit::Decision,
             clip: 0.2,
             ent_coef: 0.0,
             vf_coef: 0.5,
@@ -170,6 +196,7 @@ impl Default for TrainConfig {
             pretrain_decisions: 100_000,
             pretrain_epochs: 8,
             pretrain_lr: 1e-3,
+            pretrain_rounds: 1,
         }
     }
 }
@@ -206,6 +233,8 @@ impl TrainConfig {
             ("n_steps", self.n_steps),
             ("batch_size", self.batch_size),
             ("n_epochs", self.n_epochs),
+            ("shards", self.shards),
+            ("pretrain_rounds", self.pretrain_rounds),
         ] {
             if v == 0 {
                 return Err((key, format!("{key} must be >= 1")));
@@ -225,6 +254,15 @@ impl TrainConfig {
                 return Err((key, format!("{key} must be in [0, 1], not {v}")));
             }
         }
+        if self.gae_lambda_unit == LambdaUnit::Discount && !(self.gamma > 0.0 && self.gamma < 1.0) {
+            return Err((
+                "gae_lambda_unit",
+                format!(
+                    "gae_lambda_unit = \"discount\" needs 0 < gamma < 1 (a transition's length is read from its discount), not gamma = {}",
+                    self.gamma
+                ),
+            ));
+        }
         for (key, v) in [("dt", self.dt), ("eval_dt", self.eval_dt)] {
             if !(v >= 0.0 && v.is_finite()) {
                 return Err((key, format!("{key} must be >= 0 s (0 = event-driven), not {v}")));
@@ -240,6 +278,15 @@ impl TrainConfig {
         }
         if ctool_runtime::ObsKind::parse(&self.obs).is_none() {
             return Err(("obs", format!("obs must be `reference` or `time-left`, not `{}`", self.obs)));
+        }
+        if self.pretrain_rounds > 100 {
+            return Err((
+                "pretrain_rounds",
+                format!("pretrain_rounds must be at most 100, not {}", self.pretrain_rounds),
+            ));
+        }
+        if self.shards > 64 {
+            return Err(("shards", format!("shards must be at most 64, not {}", self.shards)));
         }
         if self.hidden.is_empty() || self.hidden.contains(&0) {
             return Err(("hidden", "hidden needs at least one layer, each of at least one unit".into()));
@@ -310,5 +357,18 @@ mod tests {
         assert!(c.validate().unwrap_err().to_string().contains("lr_schedule"));
         let t: TrainConfig = TrainConfig::from_toml("lr_schedule = \"linear\"").unwrap();
         assert_eq!(t.lr_schedule, "linear");
+    }
+
+    #[test]
+    fn lambda_unit_key() {
+        use super::LambdaUnit;
+        assert_eq!(TrainConfig::default().gae_lambda_unit, LambdaUnit::Decision);
+        let t = TrainConfig::from_toml("gae_lambda_unit = \"discount\"\ndiscount = \"time\"").unwrap();
+        assert_eq!(t.gae_lambda_unit, LambdaUnit::Discount);
+        let e = TrainConfig::from_toml("gae_lambda_unit = \"second\"").unwrap_err().to_string();
+        assert!(e.contains("gae_lambda_unit") || e.contains("decision"), "{e}");
+        let t = TrainConfig::from_toml("gae_lambda_unit = \"discount\"\ngamma = 1.0").unwrap();
+        let e = t.validate().unwrap_err().to_string();
+        assert!(e.contains("0 < gamma < 1"), "{e}");
     }
 }

@@ -255,7 +255,9 @@ struct Head {
 }
 
 impl Head {
-    fn new(net: &ActorCritic, obs: &[f32], b: usize) -> Result<Head> {
+    /// The forward pass of `b` rows; each row's loss is weighted `inv_b`
+    /// (1 / the rows of the whole minibatch, of which these may be a shard).
+    fn new(net: &ActorCritic, obs: &[f32], b: usize, inv_b: f32) -> Result<Head> {
         let x = Tensor::from_slice(obs, (b, obs.len() / b.max(1)), &candle_core::Device::Cpu)?;
         let cache = net.forward_cached(&x)?;
         let logits = cache.logits()?;
@@ -266,7 +268,7 @@ impl Head {
             logits,
             values,
             na,
-            inv_b: 1.0 / b as f32,
+            inv_b,
             logp: vec![0.0; na],
             p: vec![0.0; na],
             d_logits: vec![0.0; b * na],
@@ -291,7 +293,23 @@ pub struct Minibatch<'a> {
     pub returns: &'a [f32],
 }
 
-/// Loss terms of one minibatch (means over its rows).
+impl<'a> Minibatch<'a> {
+    /// Rows `r` of the minibatch (`l` observations and `na` mask entries
+    /// per row).
+    pub fn rows(&self, r: std::ops::Range<usize>, l: usize, na: usize) -> Minibatch<'a> {
+        Minibatch {
+            obs: &self.obs[r.start * l..r.end * l],
+            masks: &self.masks[r.start * na..r.end * na],
+            actions: &self.actions[r.clone()],
+            old_logp: &self.old_logp[r.clone()],
+            adv: &self.adv[r.clone()],
+            returns: &self.returns[r],
+        }
+    }
+}
+
+/// Loss terms of one minibatch (means over its rows; sums in
+/// [`ppo_grads_part`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct LossStats {
     /// Clipped-surrogate loss.
@@ -306,6 +324,29 @@ pub struct LossStats {
     pub clip_frac: f64,
 }
 
+impl LossStats {
+    /// Adds the sums of another shard.
+    pub fn add(&mut self, o: &LossStats) {
+        self.policy_loss += o.policy_loss;
+        self.value_loss += o.value_loss;
+        self.entropy += o.entropy;
+        self.approx_kl += o.approx_kl;
+        self.clip_frac += o.clip_frac;
+    }
+
+    /// Sums over `n` rows as means.
+    pub fn mean(self, n: usize) -> LossStats {
+        let n = n as f64;
+        LossStats {
+            policy_loss: self.policy_loss / n,
+            value_loss: self.value_loss / n,
+            entropy: self.entropy / n,
+            approx_kl: self.approx_kl / n,
+            clip_frac: self.clip_frac / n,
+        }
+    }
+}
+
 /// Gradients (in [`ActorCritic::named_vars`] order) of
 /// `policy_loss + vf_coef · value_loss - ent_coef · entropy`, and the loss terms.
 pub fn ppo_grads(
@@ -316,8 +357,25 @@ pub fn ppo_grads(
     vf_coef: f32,
 ) -> Result<(Vec<Vec<f32>>, LossStats)> {
     let b = mb.actions.len();
+    let (grads, sums) = ppo_grads_part(net, mb, clip, ent_coef, vf_coef, b)?;
+    Ok((grads, sums.mean(b)))
+}
+
+/// The gradients of [`ppo_grads`] for a shard of a minibatch of `total`
+/// rows: each of `mb`'s rows weighted `1 / total`, so that the shards'
+/// gradients add up to the minibatch's; the loss terms are sums over the
+/// shard's rows ([`LossStats::mean`] turns their total into means).
+pub fn ppo_grads_part(
+    net: &ActorCritic,
+    mb: &Minibatch<'_>,
+    clip: f32,
+    ent_coef: f32,
+    vf_coef: f32,
+    total: usize,
+) -> Result<(Vec<Vec<f32>>, LossStats)> {
+    let b = mb.actions.len();
     let Head { cache, logits, values, na, inv_b, mut logp, mut p, mut d_logits, mut d_values } =
-        Head::new(net, mb.obs, b)?;
+        Head::new(net, mb.obs, b, 1.0 / total as f32)?;
     let mut st = LossStats::default();
     for i in 0..b {
         let (z, m) = (&logits[i * na..(i + 1) * na], &mb.masks[i * na..(i + 1) * na]);
@@ -343,12 +401,6 @@ pub fn ppo_grads(
         st.approx_kl += ((r - 1.0) - log_ratio) as f64;
         st.clip_frac += if (r - 1.0).abs() > clip { 1.0 } else { 0.0 };
     }
-    let n = b as f64;
-    st.policy_loss /= n;
-    st.value_loss /= n;
-    st.entropy /= n;
-    st.approx_kl /= n;
-    st.clip_frac /= n;
     let grads = net.backward(&cache, d_logits, d_values)?;
     Ok((grads, st))
 }
@@ -366,7 +418,7 @@ pub fn clone_grads(
 ) -> Result<(Vec<Vec<f32>>, usize)> {
     let b = actions.len();
     let Head { cache, logits, values, na, inv_b, mut logp, mut p, mut d_logits, mut d_values } =
-        Head::new(net, obs, b)?;
+        Head::new(net, obs, b, 1.0 / b as f32)?;
     let mut hits = 0;
     for i in 0..b {
         let (z, m) = (&logits[i * na..(i + 1) * na], &masks[i * na..(i + 1) * na]);

@@ -36,6 +36,7 @@ pub mod policy;
 pub mod ppo;
 pub mod rng;
 pub mod run;
+pub mod shard;
 
 pub use error::TrainError;
 pub use policy::{LoadedPolicy, NetPolicy};

@@ -3,13 +3,14 @@
 //! Rollouts run on a [`VecEnv`] that skips forced decisions.
 
 use crate::adam::Adam;
-use crate::buffer::{gae, normalise, Buffer, MinibatchRows};
+use crate::buffer::{gae, normalise, Buffer, Lambda, MinibatchRows};
 use crate::config::env_config;
 use crate::config::{Discount, TrainConfig};
 use crate::error::TrainError;
-use crate::grad::{self, Minibatch};
+use crate::grad::Minibatch;
 use crate::net::{self, ActorCritic};
 use crate::rng::Rng;
+use crate::shard::{self, Threads};
 use candle_core::{Device, Tensor};
 use ctool_program::{ActionId, Program};
 use ctool_runtime::vec_env::{self, VecEnvOptions, VecEnvSnapshot};
@@ -102,6 +103,7 @@ pub struct Trainer {
     finished: Vec<(f64, u32)>,
     actions: Vec<usize>,
     ids: Vec<ActionId>,
+    threads: Threads,
 }
 
 /// The rollout environments' options for a configuration.
@@ -147,6 +149,7 @@ impl Trainer {
             finished: Vec::new(),
             actions: Vec::new(),
             ids: Vec::new(),
+            threads: Threads::default(),
         })
     }
 
@@ -154,6 +157,22 @@ impl Trainer {
     /// of a resumed run included; evaluations and checkpoints excluded).
     pub fn wall_s(&self) -> f64 {
         self.wall_before
+    }
+
+    /// Runs the configuration's shards on `n` threads (default 1). The
+    /// results do not depend on it (see [`crate::shard`]).
+    pub fn set_threads(&mut self, n: usize) -> Result<(), TrainError> {
+        self.threads = Threads::new(n).map_err(|e| TrainError::Config(format!("cannot start {n} threads: {e}")))?;
+        Ok(())
+    }
+
+    /// The threads the shards run on.
+    pub fn threads(&self) -> usize {
+        self.threads.count()
+    }
+
+    pub(crate) fn threads_handle(&self) -> Threads {
+        self.threads.clone()
     }
 
     /// The device (CPU).
@@ -237,7 +256,8 @@ impl Trainer {
                 self.finished.clear();
                 return Ok(false);
             }
-            let (logp, values) = self.net.infer(&self.obs_tensor(&self.vec.obs)?, &self.vec.masks)?;
+            let (logp, values) =
+                shard::infer(&self.net, &self.threads, self.cfg.shards, &self.vec.obs, &self.vec.masks, l, na)?;
             net::sample(&logp, &self.vec.masks, na, &mut self.rng, &mut self.actions);
             for i in 0..n {
                 let a = self.actions[i];
@@ -248,7 +268,8 @@ impl Trainer {
                 self.buf.values.push(values[i]);
                 self.ids[i] = ActionId::from_index(a);
             }
-            self.vec.step(&self.ids);
+            let (vec, ids) = (&mut self.vec, &self.ids);
+            self.threads.install(|| vec.step(ids));
             // Transition `base + i` is env `i`'s decision of this round.
             let base = self.buf.len() - n;
             for i in 0..n {
@@ -292,7 +313,12 @@ impl Trainer {
                 self.buf.final_values[*k] = v;
             }
         }
-        let (adv, ret) = gae(&self.buf, n, &last_values, self.cfg.gae_lambda as f32);
+        let lambda = Lambda::new(
+            self.cfg.gae_lambda,
+            self.cfg.gamma,
+            self.cfg.gae_lambda_unit == crate::config::LambdaUnit::Discount,
+        );
+        let (adv, ret) = gae(&self.buf, n, &last_values, lambda);
 
         self.opt.lr = self.cfg.lr_at(steps0);
         let total = self.buf.len();
@@ -316,8 +342,8 @@ impl Trainer {
                 if self.cfg.norm_adv && chunk.len() > 1 {
                     normalise(&mut mb.adv);
                 }
-                let (grads, st) =
-                    grad::ppo_grads(&self.net, &mb.view(), clip, self.cfg.ent_coef as f32, self.cfg.vf_coef as f32)?;
+                let coef = (clip, self.cfg.ent_coef as f32, self.cfg.vf_coef as f32);
+                let (grads, st) = shard::ppo_grads(&self.net, &self.threads, self.cfg.shards, &mb.view(), coef, l, na)?;
                 if !(st.policy_loss.is_finite() && st.value_loss.is_finite()) {
                     // Stop before the update writes NaN into the weights.
                     return Err(TrainError::Diverged {
@@ -325,7 +351,8 @@ impl Trainer {
                         what: format!("policy loss {}, value loss {}", st.policy_loss, st.value_loss),
                     });
                 }
-                self.opt.step_flat(grads.into_iter().map(Some).collect(), Some(self.cfg.max_grad_norm))?;
+                let (opt, max_norm) = (&mut self.opt, self.cfg.max_grad_norm);
+                self.threads.install(|| opt.step_flat(grads.into_iter().map(Some).collect(), Some(max_norm)))?;
                 pl += st.policy_loss;
                 vl += st.value_loss;
                 ent += st.entropy;

@@ -143,13 +143,15 @@ pub struct RunSpec<'a> {
     pub source: &'a str,
 }
 
-/// Trains (or resumes) a run in `out`. `stop` ends it cleanly: a final
+/// Trains (or resumes) a run in `out` on `threads` threads (the bits do
+/// not depend on them: [`crate::shard`]). `stop` ends it cleanly: a final
 /// checkpoint is written and the metrics flushed.
 pub fn train(
     spec: RunSpec<'_>,
     out: &Path,
     cfg: TrainConfig,
     resume: bool,
+    threads: usize,
     stop: &AtomicBool,
     mut on: impl FnMut(Progress<'_>),
 ) -> Result<Trainer, TrainError> {
@@ -172,6 +174,7 @@ pub fn train(
     };
     let mut trainer = if resume {
         let (mut t, stem, warnings) = checkpoint::resume(&ck, program.clone())?;
+        t.set_threads(threads)?;
         // The run keeps its configuration; only its length may be extended.
         if cfg.total_steps != t.cfg.total_steps {
             t.cfg.total_steps = cfg.total_steps;
@@ -215,6 +218,7 @@ pub fn train(
         std::fs::write(out.join("metrics.jsonl"), "").map_err(|e| io(e, out))?;
         std::fs::write(out.join("eval.csv"), "step,upeh,wafers,wall_s\n").map_err(|e| io(e, out))?;
         let mut t = Trainer::new(program.clone(), cfg.clone())?;
+        t.set_threads(threads)?;
         if !cfg.init.is_empty() {
             let from = Path::new(&cfg.init);
             let l = LoadedPolicy::load(from, &program)?;
@@ -239,9 +243,19 @@ pub fn train(
             on(Progress::Warning(&format!("starting from the policy of `{}` ({})", from.display(), l.stem)));
         }
         if !cfg.pretrain.is_empty() {
-            let acc = t.pretrain(&cfg.pretrain, cfg.pretrain_decisions, cfg.pretrain_epochs, cfg.pretrain_lr)?;
+            let acc = t.pretrain_rounds(
+                &cfg.pretrain,
+                cfg.pretrain_decisions,
+                cfg.pretrain_epochs,
+                cfg.pretrain_lr,
+                cfg.pretrain_rounds,
+            )?;
+            let rounds = match cfg.pretrain_rounds {
+                0 | 1 => String::new(),
+                r => format!(" per round, {r} rounds (DAgger)"),
+            };
             on(Progress::Warning(&format!(
-                "behaviour cloning of `{}`: {} decisions, {} epochs, imitation accuracy {:.1} %",
+                "behaviour cloning of `{}`: {} decisions{rounds}, {} epochs, imitation accuracy {:.1} %",
                 cfg.pretrain,
                 cfg.pretrain_decisions,
                 cfg.pretrain_epochs,

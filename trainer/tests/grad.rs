@@ -5,6 +5,7 @@ use candle_core::{DType, Device, Tensor};
 use ctool_trainer::grad::{clone_grads, ppo_grads, Minibatch};
 use ctool_trainer::net::{self, ActorCritic};
 use ctool_trainer::rng::Rng;
+use ctool_trainer::shard::{self, Threads};
 
 struct Data {
     obs: Vec<f32>,
@@ -175,5 +176,47 @@ fn rollout_log_probabilities_equal_the_update_s() {
     // Masked actions have probability 0 in the rollout's distribution.
     for (l, &m) in logp.iter().zip(&d.masks) {
         assert_eq!(m, l.exp() > 0.0 || *l > -80.0, "{l} {m}");
+    }
+}
+
+/// The sharded gradient (the sum of the shards' gradients) is the
+/// minibatch's gradient: bit for bit with one shard, within rounding with
+/// several, and the same bits on one thread or two; likewise the sharded
+/// inference.
+#[test]
+fn sharded_gradients_and_inference() {
+    let mut rng = Rng::new(8, 1);
+    let (one, two) = (Threads::new(1).unwrap(), Threads::new(2).unwrap());
+    for (name, net) in nets() {
+        perturb(&net, &mut rng);
+        let d = data(&net, 31, 9, 6, &mut rng);
+        let mb = Minibatch {
+            obs: &d.obs,
+            masks: &d.masks,
+            actions: &d.actions,
+            old_logp: &d.old,
+            adv: &d.adv,
+            returns: &d.ret,
+        };
+        let coef = (0.2, 0.01, 0.5);
+        let (g1, s1) = ppo_grads(&net, &mb, coef.0, coef.1, coef.2).unwrap();
+        assert_eq!((g1.clone(), s1), shard::ppo_grads(&net, &two, 1, &mb, coef, 9, 6).unwrap(), "{name}");
+        let (want, _) = autograd_ppo(&net, &d, 0.2, 0.01, 0.5);
+        for shards in [2, 3, 31, 40] {
+            let (g, st) = shard::ppo_grads(&net, &one, shards, &mb, coef, 9, 6).unwrap();
+            assert_eq!((g.clone(), st), shard::ppo_grads(&net, &two, shards, &mb, coef, 9, 6).unwrap());
+            assert_close(&format!("{name}, {shards} shards"), &g, &want);
+            assert!((st.policy_loss - s1.policy_loss).abs() < 1e-5 && (st.entropy - s1.entropy).abs() < 1e-5);
+            assert_eq!(st.clip_frac, s1.clip_frac);
+        }
+        let (logp, v) = net.infer(&Tensor::from_slice(&d.obs, (31, 9), &Device::Cpu).unwrap(), &d.masks).unwrap();
+        assert_eq!((logp.clone(), v.clone()), shard::infer(&net, &two, 1, &d.obs, &d.masks, 9, 6).unwrap());
+        for shards in [2, 5] {
+            let a = shard::infer(&net, &one, shards, &d.obs, &d.masks, 9, 6).unwrap();
+            assert_eq!(a, shard::infer(&net, &two, shards, &d.obs, &d.masks, 9, 6).unwrap());
+            for (x, y) in a.0.iter().chain(&a.1).zip(logp.iter().chain(&v)) {
+                assert!(x == y || (x - y).abs() <= 1e-5 * (1.0 + y.abs()), "{x} vs {y}");
+            }
+        }
     }
 }

@@ -32,9 +32,10 @@ pub struct Args {
     /// Configuration overrides.
     #[command(flatten)]
     pub ov: Overrides,
-    /// Threads for the tensor kernels. One is fastest for these small
-    /// networks (candle's per-call thread hand-off costs more than it
-    /// saves) and lets two runs share a 2-core machine.
+    /// Threads for the configuration's shards (`shards`, default 2): the
+    /// rollout's inference, the environments' steps and the minibatch
+    /// gradients. The results are the same at any thread count; one
+    /// thread lets two runs share a 2-core machine.
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
 }
@@ -201,6 +202,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         out,
         cfg,
         a.resume,
+        a.threads,
         &STOP,
         |p| match p {
             Progress::Update(s) => {
