@@ -13,7 +13,10 @@ the simulator and Python speed tables (`ctoolc bench`, python/bench.py), the
 --dt 0.1 --horizon 3600 --episodes 5`; runtime/tests/policies.rs checks the
 radial value), training throughput (`/usr/bin/time
 ctoolc train ...`) and the shipped policies (`ctoolc eval
-examples/policies/NAME`). The greedy, lookahead and paper-track values of the
+examples/policies/NAME`), the two-thread training table (docs/results/threads.sh),
+the rollout planner's tables (`ctoolc simulate SPEC --policy rollout:...`) and the
+"Against the bound" table (rows of the tables above, the planner's, and the
+distilled runs' evaluations docs/results/eval/radial-distill-*.json). The greedy, lookahead and paper-track values of the
 baselines table are the baseline rows of the evaluation JSON (the same
 protocol: dt 0.1 s, 3600 s, seeds 0-4), checked here too. The paper's columns
 are the paper's (Table IX).
