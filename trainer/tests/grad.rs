@@ -16,6 +16,19 @@ struct Data {
     ret: Vec<f32>,
 }
 
+impl Data {
+    fn minibatch(&self) -> Minibatch<'_> {
+        Minibatch {
+            obs: &self.obs,
+            masks: &self.masks,
+            actions: &self.actions,
+            old_logp: &self.old,
+            adv: &self.adv,
+            returns: &self.ret,
+        }
+    }
+}
+
 fn data(net: &ActorCritic, b: usize, l: usize, na: usize, rng: &mut Rng) -> Data {
     let obs: Vec<f32> = (0..b * l).map(|k| if k % 3 == 0 { 0.0 } else { rng.normal() as f32 }).collect();
     let mut masks = vec![false; b * na];
@@ -127,14 +140,7 @@ fn ppo_gradients_match_autograd() {
         perturb(&net, &mut rng);
         for (clip, ent, vf) in [(0.2, 0.0, 0.5), (0.1, 0.01, 1.0), (0.3, 0.5, 0.25)] {
             let d = data(&net, 32, 9, 6, &mut rng);
-            let mb = Minibatch {
-                obs: &d.obs,
-                masks: &d.masks,
-                actions: &d.actions,
-                old_logp: &d.old,
-                adv: &d.adv,
-                returns: &d.ret,
-            };
+            let mb = d.minibatch();
             let (g, st) = ppo_grads(&net, &mb, clip as f32, ent as f32, vf as f32).unwrap();
             let (want, [pl, vl, en]) = autograd_ppo(&net, &d, clip, ent, vf);
             assert_close(&format!("{name}, clip {clip}, entropy {ent}"), &g, &want);
@@ -190,14 +196,7 @@ fn sharded_gradients_and_inference() {
     for (name, net) in nets() {
         perturb(&net, &mut rng);
         let d = data(&net, 31, 9, 6, &mut rng);
-        let mb = Minibatch {
-            obs: &d.obs,
-            masks: &d.masks,
-            actions: &d.actions,
-            old_logp: &d.old,
-            adv: &d.adv,
-            returns: &d.ret,
-        };
+        let mb = d.minibatch();
         let coef = (0.2, 0.01, 0.5);
         let (g1, s1) = ppo_grads(&net, &mb, coef.0, coef.1, coef.2).unwrap();
         assert_eq!((g1.clone(), s1), shard::ppo_grads(&net, &two, 1, &mb, coef, 9, 6).unwrap(), "{name}");
