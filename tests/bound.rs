@@ -165,3 +165,75 @@ fn examples_stay_below_the_bound() {
         }
     }
 }
+
+/// Mean and standard error of `xs`.
+fn mean_se(xs: &[f64]) -> (f64, f64) {
+    let n = xs.len() as f64;
+    let m = xs.iter().sum::<f64>() / n;
+    let var = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (n - 1.0).max(1.0);
+    (m, (var / n).sqrt())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+
+    /// The mean bound (docs/analysis.md §9, "The mean bound") bounds the expected count, so
+    /// over many seeds the mean stays below it but for sampling noise (four
+    /// standard errors: a bound that is one would fail once in 30,000).
+    #[test]
+    fn no_mean_beats_the_mean_bound(
+        g in gen().prop_filter("variation", |g| g.variation > 0),
+        first in 0u64..1_000_000,
+        horizon in 50.0f64..1500.0,
+    ) {
+        let p = compile(&spec(&g));
+        let b = p.bound.as_ref().expect("a bound");
+        let bound = b.mean_wafers_within(horizon).expect("a mean bound with variation");
+        prop_assert!(bound <= b.wafers_within(horizon) + 1e-9);
+        for (name, _) in BASELINES {
+            if fits(name, &p).is_err() {
+                continue;
+            }
+            let mut n = Vec::new();
+            for seed in first..first + 12 {
+                match episode(&p, name, seed, 0.0, horizon) {
+                    Ok(d) => n.push(d as f64),
+                    Err(e) => return Err(TestCaseError::fail(format!("{e}\n{}", spec(&g)))),
+                }
+            }
+            let (mean, se) = mean_se(&n);
+            prop_assert!(mean <= bound + 4.0 * se + 1e-9, "{name}: mean {mean} ± {se} above the mean bound {bound}\n{}", spec(&g));
+        }
+    }
+}
+
+/// On one chamber served by a dual-arm robot the schedule is plain (swap
+/// the next wafer in as soon as the chamber is done), so the mean bound is
+/// nearly reached, while the bound of the shortest draws is a fifth above.
+#[test]
+fn the_mean_bound_is_tight_on_one_chamber() {
+    let src = "tool one {
+    handling 1 s
+    variation 30 %
+    start empty
+    loadport LP at (0, 0, 0) wafers 400
+    module C at (900, 0, 0) process 60 s
+    robot R arms 2 speed 1000 mm/s at (400, 200, 0) {
+        pick arm 1, 2 from LP, C
+        place arm 1, 2 into LP, C
+        move to LP, C
+    }
+    recipe LP -> C -> LP
+}
+";
+    let p = compile(src);
+    let b = p.bound.clone().expect("a bound");
+    let h = 3600.0;
+    let n: Vec<f64> = (0..32).map(|s| episode(&p, "greedy", s, 0.0, h).unwrap() as f64).collect();
+    let (mean, se) = mean_se(&n);
+    let (bm, bw) = (b.mean_wafers_within(h).expect("a mean bound"), b.wafers_within(h));
+    eprintln!("one chamber: greedy {mean:.2} ± {se:.2} wafers, mean bound {bm:.2}, bound {bw:.2}");
+    assert!(mean <= bm + 4.0 * se, "greedy {mean} ± {se} above the mean bound {bm}");
+    assert!(mean >= 0.97 * bm, "greedy {mean} far below the mean bound {bm}");
+    assert!(bw > 1.2 * bm, "the bound {bw} of the shortest draws should be well above the mean bound {bm}");
+}

@@ -97,13 +97,22 @@ pub fn bound_text(p: &Program) -> String {
         format!(" (limited by {})", l.join(", "))
     };
     let start = if p.start == StartState::Full { "full" } else { "empty" };
-    format!(
+    let mut text = format!(
         "  bound: {:.1} wafers/h steady{limiting}; {:.1} wafers/h in {} s from {start} (first wafer back after {:.1} s)\n",
         b.steady_wafers_per_hour,
         b.wafers_per_hour_within(BOUND_HORIZON_S),
         BOUND_HORIZON_S,
         b.first_done_s
-    )
+    );
+    if let Some(m) = &b.mean {
+        text.push_str(&format!(
+            "  mean bound: {:.1} wafers/h steady; {:.1} wafers/h in {} s (the mean over process-time draws of any schedule that does not know the draws to come)\n",
+            m.steady_wafers_per_hour,
+            b.mean_wafers_per_hour_within(BOUND_HORIZON_S).unwrap_or(0.0),
+            BOUND_HORIZON_S,
+        ));
+    }
+    text
 }
 
 /// The bound in the JSON report of `check`.
@@ -123,6 +132,22 @@ pub struct JsonBound {
     pub variation: f64,
     /// Resources at 100 % at the steady-state optimum.
     pub limiting: Vec<ctool_program::BoundResource>,
+    /// With variation: the bound on the mean over process-time draws.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean: Option<JsonMeanBound>,
+}
+
+/// The mean bound in the JSON report of `check` (docs/analysis.md §9, "The mean bound").
+#[derive(Serialize)]
+pub struct JsonMeanBound {
+    /// Steady state, wafers per hour.
+    pub steady_wafers_per_hour: f64,
+    /// The most wafers per hour any schedule finishes on average within `horizon_s`.
+    pub horizon_wafers_per_hour: f64,
+    /// The same in wafers.
+    pub horizon_wafers: f64,
+    /// Resources at 100 % at its steady-state optimum.
+    pub limiting: Vec<ctool_program::BoundResource>,
 }
 
 /// The bound of a program for the JSON report.
@@ -136,6 +161,12 @@ pub fn json_bound(p: &Program) -> Option<JsonBound> {
         first_done_s: b.first_done_s,
         variation: b.variation,
         limiting: b.limiting.clone(),
+        mean: b.mean.as_ref().map(|m| JsonMeanBound {
+            steady_wafers_per_hour: m.steady_wafers_per_hour,
+            horizon_wafers_per_hour: b.mean_wafers_per_hour_within(BOUND_HORIZON_S).unwrap_or(0.0),
+            horizon_wafers: b.mean_wafers_within(BOUND_HORIZON_S).unwrap_or(0.0),
+            limiting: m.limiting.clone(),
+        }),
     })
 }
 

@@ -73,8 +73,25 @@ fn significant(x: f64, digits: i32) -> f64 {
     (x * scale).round() / scale
 }
 
-/// Computes the bound of a checked tool.
+/// Computes the bound of a checked tool, with its mean bound when the
+/// process times vary.
 pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBound, BoundError> {
+    let mut bound = compute_as(tool, g, src, false)?;
+    if tool.variation > 0.0 {
+        // The mean of a count never exceeds its largest value
+        // (`ThroughputBound::mean_wafers_within` takes the least of both).
+        let mut mean = compute_as(tool, g, src, true)?;
+        mean.steady_wafers_per_hour = mean.steady_wafers_per_hour.min(bound.steady_wafers_per_hour);
+        bound.mean = Some(Box::new(mean));
+    }
+    Ok(bound)
+}
+
+/// The bound, or with `mean` the bound on the expected count (docs/analysis.md
+/// §9, "The mean bound"): every module's work per wafer at its mean draws, and its window
+/// widened by what the last, unfinished draw can add (Wald's identity). The
+/// time offsets stay at the shortest draws, valid for every draw.
+fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<ThroughputBound, BoundError> {
     let lp = tool.loadport();
     let kk = tool.recipe.len() as u32;
     let step = |k: u32| &tool.recipe[(k - 1) as usize].modules;
@@ -85,7 +102,19 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBo
     let v = tool.variation;
     let pmin = |m: usize| tool.modules[m].process_time * (1.0 - v);
     let gap = |m: usize| if tool.modules[m].kind == ModuleKind::Airlock { pmin(m) } else { 0.0 };
-    let cycle = |m: usize| pmin(m) + 2.0 * h + gap(m);
+    let airlock = |m: usize| tool.modules[m].kind == ModuleKind::Airlock;
+    let cycle = |m: usize| match mean {
+        // The airlock's pump-back is a second draw per wafer.
+        true => tool.modules[m].process_time * if airlock(m) { 2.0 } else { 1.0 } + 2.0 * h,
+        false => pmin(m) + 2.0 * h + gap(m),
+    };
+    // A unit's window gains the last draw's excess over the mean, v P; an
+    // airlock's its last pump-back and both draws' excess, (1 + 3 v) P.
+    let bonus = |m: usize| match (mean, airlock(m)) {
+        (true, false) => v * tool.modules[m].process_time,
+        (true, true) => (1.0 + 3.0 * v) * tool.modules[m].process_time,
+        (false, _) => gap(m),
+    };
     // Steps at which module m may hold a finished wafer at reset: its first
     // step with `start full`; any of its steps with random initial states.
     let full = tool.start == StartState::Full;
@@ -183,7 +212,7 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBo
             module: true,
             work,
             offset: start.max(0.0) + end,
-            bonus: gap(m),
+            bonus: bonus(m),
         });
     }
     // Robots.
@@ -352,5 +381,6 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBo
         first_done_s: first_done,
         wafers: tool.wafers,
         lines,
+        mean: None,
     })
 }

@@ -64,9 +64,28 @@ pub struct ThroughputBound {
     pub wafers: u32,
     /// The affine bounds; the bound is their minimum.
     pub lines: Vec<BoundLine>,
+    /// With variation (v > 0): the bound on the *expected* count of any
+    /// schedule that does not know the draws to come, over the draws
+    /// (docs/analysis.md §9, "The mean bound"). It compares with a mean over episodes, not
+    /// with one episode. Its own `mean` is `None`; read it through
+    /// [`Self::mean_wafers_within`], which also applies this bound.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mean: Option<Box<ThroughputBound>>,
 }
 
 impl ThroughputBound {
+    /// With variation: the most wafers any schedule that does not know the
+    /// draws to come finishes within `h` seconds on average over the draws
+    /// (the least of [`Self::mean`]'s lines and this bound's).
+    pub fn mean_wafers_within(&self, h: f64) -> Option<f64> {
+        self.mean.as_ref().map(|m| m.wafers_within(h).min(self.wafers_within(h)))
+    }
+
+    /// [`Self::mean_wafers_within`] as wafers per hour over the horizon.
+    pub fn mean_wafers_per_hour_within(&self, h: f64) -> Option<f64> {
+        self.mean_wafers_within(h).map(|w| if h <= 0.0 { 0.0 } else { w * 3600.0 / h })
+    }
+
     /// The most wafers any schedule can finish within `h` seconds.
     pub fn wafers_within(&self, h: f64) -> f64 {
         if h < self.first_done_s {

@@ -44,8 +44,9 @@ class Bound:
     wafers_per_hour: float
     #: The saturated resources (module groups as written, robots).
     bottleneck: Tuple[str, ...]
-    #: Which bound this is (``"lp"``; ``"ceiling"`` when the compiler could
-    #: not compute the LP bound and the module-group ceiling stands in).
+    #: Which bound this is (``"lp"``; ``"mean"`` for :attr:`Program.mean_bound`;
+    #: ``"ceiling"`` when the compiler could not compute the LP bound and the
+    #: module-group ceiling stands in).
     kind: str = "lp"
     #: The earliest time a first wafer can be back in the load port, s.
     first_done_s: float = 0.0
@@ -189,6 +190,27 @@ class Program:
             first_done_s=b["first_done_s"],
             details=b,
             _within=self._core.bound_within,
+        )
+
+    @property
+    def mean_bound(self) -> Optional[Bound]:
+        """With process-time variation: the bound on the *mean* count over
+        the draws of any scheduler that does not know the draws to come
+        (docs/analysis.md §9, "The mean bound"; compare it with a mean over episodes).
+        ``None`` without variation, where it equals :attr:`bound`."""
+        raw = self._core.bound_json
+        if raw is None:
+            return None
+        m = json.loads(raw).get("mean")
+        if m is None:
+            return None
+        return Bound(
+            wafers_per_hour=m["steady_wafers_per_hour"],
+            bottleneck=tuple(r["name"] for r in m["limiting"]),
+            kind="mean",
+            first_done_s=m["first_done_s"],
+            details=m,
+            _within=self._core.mean_bound_within,
         )
 
     @property

@@ -177,6 +177,12 @@ impl ProgramCore {
     fn bound_within(&self, horizon: f64) -> Option<f64> {
         self.program.bound.as_ref().map(|b| b.wafers_per_hour_within(horizon))
     }
+    /// With variation: the most wafers per hour any schedule that does not
+    /// know the draws to come finishes within `horizon` seconds on average
+    /// (`None` without variation or bound).
+    fn mean_bound_within(&self, horizon: f64) -> Option<f64> {
+        self.program.bound.as_ref().and_then(|b| b.mean_wafers_per_hour_within(horizon))
+    }
     /// The program as JSON (`ctoolc compile`'s output).
     fn to_json(&self) -> String {
         self.program.to_json()

@@ -48,6 +48,16 @@ def test_bound_is_the_compilers_lp_bound():
     assert ctool.compile(TRACK).bound.within(3600) > 308.2
 
 
+def test_mean_bound_is_below_the_bound():
+    p = ctool.compile(RADIAL)
+    m = p.mean_bound
+    assert m is not None and m.kind == "mean"
+    assert abs(m.wafers_per_hour - 105.88) < 0.01
+    assert abs(m.within(3600) - 103.77) < 0.01
+    assert m.within(3600) < p.bound.within(3600)
+    assert m.within(10) == 0.0
+
+
 def test_ceiling_is_the_module_group_ceiling():
     c = ctool.compile(RADIAL).ceiling
     assert c.kind == "ceiling"

@@ -113,12 +113,18 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     let ceiling = &spec.compiled.ceiling;
     // The bound for the episodes' horizon (docs/analysis.md, "Throughput bound").
     let bound = program.bound.as_ref().map(|b| b.wafers_per_hour_within(protocol.horizon));
-    let of_bound = |m: f64| bound.map_or(String::new(), |b| format!(" ({:.0} % of bound)", pct_of(m, b)));
+    let mean_bound = program.bound.as_ref().and_then(|b| b.mean_wafers_per_hour_within(protocol.horizon));
+    let of_bound = |m: f64| match (bound, mean_bound) {
+        (Some(b), Some(e)) => format!(" ({:.0} % of bound, {:.0} % of mean bound)", pct_of(m, b), pct_of(m, e)),
+        (Some(b), None) => format!(" ({:.0} % of bound)", pct_of(m, b)),
+        _ => String::new(),
+    };
     match a.format {
         Format::Json => {
             let row = |(n, e): &(String, Evaluation)| {
                 serde_json::json!({"policy": n, "upeh_mean": e.upeh_mean, "upeh_ci95": e.upeh_ci95, "episodes": e.upeh(),
-                "pct_of_bound": bound.map(|b| pct_of(e.upeh_mean, b))})
+                "pct_of_bound": bound.map(|b| pct_of(e.upeh_mean, b)),
+                "pct_of_mean_bound": mean_bound.map(|b| pct_of(e.upeh_mean, b))})
             };
             let mut out: Vec<serde_json::Value> = rows.iter().chain(&baselines).map(row).collect();
             if let Some((n, v)) = &across {
@@ -127,7 +133,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
             }
             let doc = serde_json::json!({"tool": program.tool, "dt": protocol.dt, "horizon": protocol.horizon,
                 "episodes": protocol.episodes, "first_seed": protocol.first_seed,
-                "ceiling": ceiling.wafers_per_hour, "bound": bound, "results": out, "ppo_wall_s": wall});
+                "ceiling": ceiling.wafers_per_hour, "bound": bound, "mean_bound": mean_bound, "results": out, "ppo_wall_s": wall});
             crate::outln!("{}", serde_json::to_string_pretty(&doc).expect("serialisable"));
         }
         Format::Text => {
@@ -155,6 +161,13 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
             );
             if let Some(b) = bound {
                 crate::outln!("  {:<width$} {b:6.1} wafers/h in {} s", "bound", protocol.horizon);
+            }
+            if let Some(b) = mean_bound {
+                crate::outln!(
+                    "  {:<width$} {b:6.1} wafers/h in {} s on average over draws",
+                    "mean bound",
+                    protocol.horizon
+                );
             }
             crate::outln!("  policies evaluated in {wall:.2} s");
         }

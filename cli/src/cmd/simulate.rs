@@ -69,6 +69,10 @@ pub struct SimReport {
     pub bound: Option<f64>,
     /// The steady-state bound, wafers per hour.
     pub bound_steady: Option<f64>,
+    /// With variation: the bound on the mean over draws for this horizon,
+    /// wafers per hour (docs/analysis.md §9, "The mean bound"); compare with `upeh_mean`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub mean_bound: Option<f64>,
     /// Mean moving distance per episode, mm.
     pub moving_dist_mean: f64,
     /// Utilisation per recipe step group (mean over its modules and the episodes).
@@ -207,6 +211,7 @@ fn sim_report(spec: &Spec, policy: &str, e: &Evaluation, wall: f64) -> SimReport
         ceiling: c.ceiling.wafers_per_hour,
         bound: program.bound.as_ref().map(|b| b.wafers_per_hour_within(e.protocol.horizon)),
         bound_steady: program.bound.as_ref().map(|b| b.steady_wafers_per_hour),
+        mean_bound: program.bound.as_ref().and_then(|b| b.mean_wafers_per_hour_within(e.protocol.horizon)),
         moving_dist_mean: e.moving_dist_mean,
         groups,
         robots,
@@ -291,6 +296,14 @@ fn report_text(r: &SimReport, spec: &Spec, header: &str) -> String {
             "  bound       {b:.1} wafers/h in {} s (steady {steady:.1}), reached {:.0} %",
             r.horizon,
             pct_of(r.upeh_mean, b)
+        );
+    }
+    if let Some(m) = r.mean_bound {
+        let _ = writeln!(
+            o,
+            "  mean bound  {m:.1} wafers/h in {} s on average, reached {:.0} %",
+            r.horizon,
+            pct_of(r.upeh_mean, m)
         );
     }
     for line in episode_notes(&r.episodes) {
