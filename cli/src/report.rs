@@ -205,7 +205,7 @@ fn ceiling_section(o: &mut String, c: &Compiled) {
     page::heading(o, "h2", "Throughput ceiling");
     let _ = writeln!(
         o,
-        "<p><b>{:.1} wafers/h</b>, bottleneck {} (no schedule can beat this bound).</p>",
+        "<p><b>{:.1} wafers/h</b>, bottleneck {} (module groups at their nominal process times).</p>",
         ce.wafers_per_hour,
         ce.bottleneck.iter().map(|b| format!("<code>{}</code>", escape(b))).collect::<Vec<_>>().join(", ")
     );
@@ -217,6 +217,14 @@ fn ceiling_section(o: &mut String, c: &Compiled) {
             b.wafers_per_hour_within(3600.0),
             b.limiting.iter().map(|r| format!("<code>{}</code>", escape(&r.name))).collect::<Vec<_>>().join(", ")
         );
+        if let (Some(m), Some(within)) = (&b.mean, b.mean_wafers_within(3600.0)) {
+            let _ = writeln!(
+                o,
+                "<p>Mean bound (no schedule that does not know the draws to come beats it on average over them): <b>{:.1} wafers/h</b> steady, {:.1} wafers/h within 3600 s.</p>",
+                m.steady_wafers_per_hour,
+                within
+            );
+        }
     }
     o.push_str("<table><tr><th>group</th><th>modules</th><th>cycle ≥, s</th><th>wafers/h</th></tr>\n");
     for g in &ce.groups {
