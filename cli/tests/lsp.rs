@@ -302,9 +302,15 @@ fn hover_definition_references_symbols() {
     assert!(text.contains("group") && text.contains("PM.1") && text.contains("PM.2"), "{text}");
     let h = c.at("textDocument/hover", pos16(GOOD, "PM.1", 0), json!({}));
     let text = h["result"]["contents"]["value"].as_str().unwrap_or_default().to_string();
-    for want in
-        ["process module", "recipe step 2", "process time 30 s", "wafers/h", "%", "throughput bound (robots included)"]
-    {
+    for want in [
+        "process module",
+        "recipe step 2",
+        "process time 30 s",
+        "wafers/h",
+        "%",
+        "throughput bound (robots included)",
+        "mean bound (on average over the process-time draws)",
+    ] {
         assert!(text.contains(want), "`{want}` missing from {text}");
     }
     assert_eq!(range_start(&h["result"]["range"]), pos16(GOOD, "PM.1", 0));

@@ -166,6 +166,15 @@ fn module_compiled(tool: &Tool, ceiling: &Ceiling, bound: Option<&ThroughputBoun
                     None => "does not limit it".to_string(),
                 }
             );
+            if let (Some(m), Some(within)) = (&b.mean, b.mean_wafers_per_hour_within(crate::check::BOUND_HORIZON_S)) {
+                let _ = writeln!(
+                    o,
+                    "- mean bound (on average over the process-time draws): {:.1} wafers/h steady, {:.1} in {} s",
+                    m.steady_wafers_per_hour,
+                    within,
+                    crate::check::BOUND_HORIZON_S
+                );
+            }
         }
     }
     let [x, y, z] = module.position;
