@@ -122,7 +122,7 @@ fn gen() -> impl Strategy<Value = Gen> {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: crate::proptest_cases(48), ..ProptestConfig::default() })]
 
     #[test]
     fn no_episode_beats_the_bound(
@@ -175,7 +175,7 @@ fn mean_se(xs: &[f64]) -> (f64, f64) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: crate::proptest_cases(24), ..ProptestConfig::default() })]
 
     /// The mean bound (docs/analysis.md §9, "The mean bound") bounds the expected count, so
     /// over many seeds the mean stays below it but for sampling noise (four

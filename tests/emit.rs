@@ -137,7 +137,7 @@ fn compiled_example_programs_are_current() {
 /// compiler makes of their `.ctool` files: `ctoolc compile` for those that
 /// pass every check, `compile_source` (no deadlock analysis) for the small
 /// tools that can deadlock by design (the baselines must avoid it).
-/// `CTOOL_BLESS=1 cargo test -p ctool-tests --test emit` rewrites them.
+/// `CTOOL_BLESS=1 cargo test -p ctool-tests --test integration emit::` rewrites them.
 #[test]
 fn runtime_test_programs_are_current() {
     let full = ["pair-actions", "reentrant-steps", "radial-free"];
@@ -157,7 +157,7 @@ fn runtime_test_programs_are_current() {
         let stored = std::fs::read_to_string(&file).unwrap_or_else(|e| panic!("cannot read {}: {e}", file.display()));
         assert!(
             stored == program.to_json() + "\n",
-            "{} is stale: run `CTOOL_BLESS=1 cargo test -p ctool-tests --test emit`",
+            "{} is stale: run `CTOOL_BLESS=1 cargo test -p ctool-tests --test integration emit::`",
             file.display()
         );
     }

@@ -126,7 +126,7 @@ const TOKENS: &[&str] = &[
 /// `cases` per property, unless `PROPTEST_CASES` asks for another number
 /// (e.g. `PROPTEST_CASES=20000` for a long fuzzing run).
 fn config(cases: u32) -> ProptestConfig {
-    let cases = std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(cases);
+    let cases = crate::proptest_cases(cases);
     ProptestConfig {
         cases,
         // Failures are printed with their minimal input; no regression file

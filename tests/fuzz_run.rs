@@ -210,7 +210,7 @@ fn run_all(p: &Arc<ctool_compiler::Program>) {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 48, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: crate::proptest_cases(48), failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn mutated_specs_that_pass_check_run_without_panics(

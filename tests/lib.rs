@@ -1,1 +1,1 @@
-//! Workspace integration tests live in the `[[test]]` targets of this package.
+//! Workspace integration tests: the `integration` test target of this package (`main.rs`, each file a module).

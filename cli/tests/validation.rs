@@ -316,7 +316,9 @@ fn the_deadlock_analysis_keeps_to_its_budget() {
         (0..16).map(|r| format!("    deadlock {{ holding R{r}.1, R{r}.2 full PM* step 1 }}\n")).collect();
     let spec = dir.join("many.ctool");
     std::fs::write(&spec, format!("tool many {{\n    handling 1 s\n    loadport LP at (0, 0, 0)\n{mods}{robots}    recipe LP -> PM* -> LP\n{pats}}}\n")).unwrap();
-    for args in [vec!["check", "--budget", "1"], vec!["check", "--suggest", "--budget", "1"]] {
+    // 0.3 s, not 1 s: in the test build the directed search reaches its
+    // cap of 400,000 states in about a second, which a 1-s budget raced.
+    for args in [vec!["check", "--budget", "0.3"], vec!["check", "--suggest", "--budget", "0.3"]] {
         let t0 = std::time::Instant::now();
         let mut a = args.clone();
         a.push(spec.to_str().unwrap());

@@ -110,8 +110,13 @@ fn render(s: &Spec) -> String {
     o
 }
 
+/// `default` cases, or `PROPTEST_CASES` for a long run (docs/testing.md).
+fn cases(default: u32) -> u32 {
+    std::env::var("PROPTEST_CASES").ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: cases(200), ..ProptestConfig::default() })]
 
     #[test]
     fn random_valid_tools_compile(s in spec()) {

@@ -323,7 +323,7 @@ fn walk(name: &str, env: &mut Env, seed: u64, steps: usize) -> Result<u64, TestC
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 24, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: crate::proptest_cases(24), ..ProptestConfig::default() })]
 
     #[test]
     fn masks_agree_and_invariants_hold(
