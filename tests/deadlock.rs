@@ -19,8 +19,10 @@
 
 use ctool_compiler::deadlock::{self, suggest::paste, Options, Trace};
 use ctoolc::render::{render_all, Style};
+use rayon::prelude::*;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 const HERE: &str = env!("CARGO_MANIFEST_DIR");
 const SEPARATOR: &str = "----------------------------------------- analysis ------------------------------------------";
@@ -94,15 +96,52 @@ fn check(name: &str, src: &str) -> Checked {
     Checked { report, text }
 }
 
+/// A deadlock fixture analysed once for the tests of this file that need its
+/// analysis (the analysis of the fixtures is most of their time).
+struct Fixture {
+    path: PathBuf,
+    src: String,
+    /// `check` of the source, or the message of its panic.
+    checked: Result<Checked, String>,
+}
+
+fn fixtures() -> &'static [Fixture] {
+    static FIXTURES: OnceLock<Vec<Fixture>> = OnceLock::new();
+    FIXTURES.get_or_init(|| {
+        let files = ctool_files(&Path::new(HERE).join("fixtures/deadlock"));
+        files
+            .into_par_iter()
+            .map(|path| {
+                let src = read(&path);
+                let name = format!("{}.ctool", stem(&path));
+                let checked = catch_unwind(AssertUnwindSafe(|| check(&name, &src))).map_err(|e| {
+                    e.downcast_ref::<String>()
+                        .cloned()
+                        .or_else(|| e.downcast_ref::<&str>().map(|s| s.to_string()))
+                        .unwrap_or_default()
+                });
+                Fixture { path, src, checked }
+            })
+            .collect()
+    })
+}
+
+/// The analysis of `f`; panics (failing that fixture) where it panicked.
+fn checked(f: &Fixture) -> &Checked {
+    f.checked.as_ref().unwrap_or_else(|e| panic!("{}: {e}", f.path.display()))
+}
+
 #[test]
 fn fixtures_have_snapshots_of_their_analysis() {
     let files = ctool_files(&Path::new(HERE).join("fixtures/deadlock"));
     assert!(files.len() >= 10, "only {} deadlock fixtures", files.len());
+    let all = fixtures();
     for_each(&files, |path| {
         let name = format!("{}.ctool", stem(path));
-        let src = read(path);
+        let f = all.iter().find(|f| f.path == path).expect("analysed");
+        let src = &f.src;
         assert!(src.starts_with("// "), "{name}: the first line must say what the fixture shows");
-        let c = check(&name, &src);
+        let c = checked(f);
         let a = &c.report.analysis;
         if name.starts_with("free-") {
             assert!(a.proved, "{name}: not proved");
@@ -114,7 +153,7 @@ fn fixtures_have_snapshots_of_their_analysis() {
             assert!(a.diagnostics.has_errors(), "{name}: the analysis finds nothing");
         }
         // The same input gives byte-identical output.
-        assert_eq!(check(&name, &src).text, c.text, "{name}: not deterministic");
+        assert_eq!(check(&name, src).text, c.text, "{name}: not deterministic");
         let snapshot = format!("{src}{SEPARATOR}\n{}", c.text);
         insta::with_settings!({
             snapshot_path => "snapshots/deadlock",
@@ -130,17 +169,19 @@ fn fixtures_have_snapshots_of_their_analysis() {
 #[test]
 fn suggested_patterns_pasted_back_make_the_check_pass() {
     let files = ctool_files(&Path::new(HERE).join("fixtures/deadlock"));
+    let all = fixtures();
     let mut fixed = 0;
     for_each(&files, |path| {
         let name = stem(path);
-        let src = read(path);
-        let c = check(&name, &src);
+        let f = all.iter().find(|f| f.path == path).expect("analysed");
+        let src = &f.src;
+        let c = checked(f);
         let Some(s) = &c.report.suggestion else { return };
         if s.patterns.is_empty() {
             return;
         }
         assert!(s.verified, "{name}: the suggestion is not verified");
-        let patched = paste(&src, &s.text());
+        let patched = paste(src, &s.text());
         let again = check(&name, &patched);
         assert!(again.report.analysis.proved, "{name}: not proved with the suggested patterns:\n{}", again.text);
         assert!(
@@ -149,9 +190,8 @@ fn suggested_patterns_pasted_back_make_the_check_pass() {
             again.text
         );
     });
-    for path in &files {
-        let c = check(&stem(path), &read(path));
-        fixed += c.report.suggestion.as_ref().is_some_and(|s| !s.patterns.is_empty()) as usize;
+    for f in all {
+        fixed += checked(f).report.suggestion.as_ref().is_some_and(|s| !s.patterns.is_empty()) as usize;
     }
     assert!(fixed >= 8, "only {fixed} fixtures get a suggestion");
 }
@@ -161,17 +201,19 @@ fn the_patternless_examples_are_fixed_by_the_reference_kind() {
     // Without patterns, radial and both tracks deadlock; --suggest finds
     // patterns of the reference's kind ("do not fill your last free arm
     // with a wafer whose next group, served by you, is full").
+    let fixture = |f: &str| {
+        let path = Path::new(HERE).join(format!("fixtures/deadlock/{f}.ctool"));
+        checked(fixtures().iter().find(|x| x.path == path).expect("a deadlock fixture"))
+    };
     for f in ["radial-no-patterns", "track-no-patterns", "track-paper-no-patterns"] {
-        let src = read(&Path::new(HERE).join(format!("fixtures/deadlock/{f}.ctool")));
-        let c = check(f, &src);
+        let c = fixture(f);
         assert!(!c.report.analysis.deadlocks.is_empty(), "{f}: no deadlock");
         let s = c.report.suggestion.as_ref().expect("a suggestion");
         assert!(s.verified, "{f}");
         let text = s.text();
         assert!(text.contains("would fill its last arm"), "{f}: {text}");
     }
-    let src = read(&Path::new(HERE).join("fixtures/deadlock/track-no-patterns.ctool"));
-    let text = check("track", &src).report.suggestion.unwrap().text();
+    let text = fixture("track-no-patterns").report.suggestion.as_ref().expect("a suggestion").text();
     for k in 2..=4 {
         assert!(
             text.contains(&format!("holding MTR{k}.1, MTR{k}.2\n        full UnitB.{k}_*\n        step 3")),

@@ -4,7 +4,7 @@
 //! the seeded generator, `Protocol::PAPER`), in one snapshot
 //! (`tests/snapshots/goldens/throughput.snap`). A change to any number is a
 //! snapshot update to review (`INSTA_UPDATE=always cargo test -p ctool-tests
-//! --test runtime_goldens`, then `git diff tests/snapshots/goldens`).
+//! --test integration runtime::goldens`, then `git diff tests/snapshots/goldens`).
 //!
 //! Provenance: every row is what the command line prints for it,
 //!
@@ -26,7 +26,7 @@ use ctool_runtime::{EnvConfig, Protocol};
 use ctool_trainer::LoadedPolicy;
 use std::fmt::Write as _;
 use std::path::Path;
-use std::sync::Arc;
+use std::sync::{Arc, OnceLock};
 
 fn root(rel: &str) -> String {
     format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"))
@@ -77,18 +77,18 @@ fn shipped(dir: &str) -> Evaluation {
     evaluate(&p, &cfg, &Protocol::PAPER, &make, Hooks::default()).unwrap()
 }
 
-/// The rows of the table whose spec or policy label `only` accepts (all
-/// rows: the snapshot), with the mean UPEH of each.
-fn table(only: &dyn Fn(&str) -> bool) -> (String, Vec<(String, String, f64)>) {
+/// The table's text, and the mean UPEH of each row: (spec or policy
+/// folder, policy, mean).
+type Table = (String, Vec<(String, String, f64)>);
+
+/// The table's rows, with the mean UPEH of each.
+fn table() -> Table {
     let mut out = String::new();
     let mut means = Vec::new();
     let _ = writeln!(out, "paper protocol: dt 0.1 s, horizon 3600 s, seeds 0-4, --rng seeded (wafers = UPEH)");
     let _ = writeln!(out, "{:<26} {:<12} {:<24}   mean UPEH ± 95% CI", "spec", "policy", "wafers, seeds 0 1 2 3 4");
     for spec in listing("examples", "ctool") {
         let label = spec.trim_start_matches("examples/");
-        if !only(label) {
-            continue;
-        }
         let p = program(&spec);
         for &(name, _) in BASELINES {
             if let Err(why) = policy::fits(name, &p) {
@@ -102,9 +102,6 @@ fn table(only: &dyn Fn(&str) -> bool) -> (String, Vec<(String, String, f64)>) {
     }
     for dir in listing("examples/policies", "") {
         let label = dir.trim_start_matches("examples/");
-        if !only(label) {
-            continue;
-        }
         let e = shipped(&dir);
         out.push_str(&row(label, "ppo (best)", &e));
         means.push((label.to_string(), "ppo".to_string(), e.upeh_mean));
@@ -139,15 +136,23 @@ fn check_advertised(means: &[(String, String, f64)]) {
 
 const SNAPSHOT: &str = "tests/snapshots/goldens/throughput.snap";
 
+/// The whole table, computed once for both tests of this file (its
+/// episodes are most of the workspace tests' time).
+fn whole_table() -> &'static Table {
+    static TABLE: OnceLock<Table> = OnceLock::new();
+    TABLE.get_or_init(table)
+}
+
 /// The whole table against its snapshot: every baseline on every example
-/// and every shipped policy. About a minute on one core (the workspace
-/// builds the runtime and trainer with opt-level 3 for the tests; the track
-/// tools, 9 robots and 324,009 sub-steps per episode, are 90 % of it).
-/// Review or update the snapshot with `INSTA_UPDATE=always cargo test -p
-/// ctool-tests --test runtime_goldens`.
+/// and every shipped policy. About 35 CPU-seconds, 21 s on two cores (the
+/// workspace builds the runtime and trainer with opt-level 3 for the tests;
+/// the shipped track policies, 9 robots, 324,009 sub-steps and a network
+/// per decision, are most of it). Review or update the snapshot with
+/// `INSTA_UPDATE=always cargo test -p ctool-tests --test integration
+/// runtime::goldens`.
 #[test]
 fn throughput_goldens() {
-    let (text, means) = table(&|_| true);
+    let (text, means) = whole_table();
     insta::with_settings!({
         snapshot_path => "../snapshots/goldens",
         prepend_module_to_snapshot => false,
@@ -155,18 +160,23 @@ fn throughput_goldens() {
     }, {
         insta::assert_snapshot!("throughput", text);
     });
-    check_advertised(&means);
+    check_advertised(means);
 }
 
 /// The radial rows (every baseline on `examples/radial.ctool` and the
-/// shipped radial policy: a tenth of the cost), computed in the default
-/// suite and found, line for line, in the snapshot of `throughput_goldens`.
+/// shipped radial policy) are found, line for line, in the snapshot file of
+/// `throughput_goldens`, and their means are the advertised ones. (From
+/// when the whole table was opt-in; now it reads the rows of the same
+/// computed table.)
 #[test]
 fn radial_rows_match_the_snapshot() {
-    let (text, means) = table(&|label| label.starts_with("radial.") || label == "policies/radial");
+    let radial = |label: &str| label.starts_with("radial.") || label == "policies/radial";
+    let (text, means) = whole_table();
+    let means: Vec<_> = means.iter().filter(|(label, _, _)| radial(label)).cloned().collect();
     let snap = std::fs::read_to_string(root(SNAPSHOT)).unwrap();
     let lines: Vec<&str> = snap.lines().collect();
-    let rows: Vec<&str> = text.lines().skip(2).collect();
+    let rows: Vec<&str> =
+        text.lines().skip(2).filter(|row| radial(row.split_whitespace().next().unwrap_or_default())).collect();
     assert_eq!(rows.len(), 5, "{text}");
     for row in rows {
         assert!(
