@@ -15,16 +15,17 @@ REFERENCE = ROOT / "tests" / "data" / "reference"
 
 
 def ctoolc_command():
-    """How to run ctoolc: $CTOOLC, the built release binary, or `cargo run --release`."""
+    """How to run ctoolc: $CTOOLC (python/test.sh sets it to the test build's
+    binary), a built release or test-profile binary, or `cargo run --release`."""
     if os.environ.get("CTOOLC"):
         return [os.environ["CTOOLC"]]
     target = Path(os.environ.get("CARGO_TARGET_DIR", ROOT / "target"))
-    exe = target / "release" / "ctoolc"
-    if exe.exists():
-        return [str(exe)]
+    for exe in (target / "release" / "ctoolc", target / "debug" / "ctoolc"):
+        if exe.exists():
+            return [str(exe)]
     if shutil.which("cargo"):
         return ["cargo", "run", "--quiet", "--release", "-p", "ctoolc", "--"]
-    pytest.skip("neither $CTOOLC, target/release/ctoolc nor cargo is available")
+    pytest.skip("neither $CTOOLC, target/{release,debug}/ctoolc nor cargo is available")
 
 
 def ctoolc_json(*args):

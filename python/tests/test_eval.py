@@ -1,5 +1,5 @@
 """ctool.evaluate against `ctoolc simulate` / `ctoolc eval` (the built
-binary: $CTOOLC, target/release/ctoolc, or `cargo run --release -p ctoolc`),
+binary: $CTOOLC, target/{release,debug}/ctoolc, or `cargo run --release -p ctoolc`),
 and policies acting on ctool.Env."""
 
 import numpy as np
