@@ -84,6 +84,11 @@ def main() -> None:
     ap.add_argument("specs", nargs="*", default=["radial", "track"], help="example names or spec paths")
     a = ap.parse_args()
     print(f"# ctool {ctool.__version__}, {os.cpu_count()} CPUs, {a.seconds} s per measurement, dt 0.1 s, horizon 3600 s")
+    if ctool._core.DEBUG_BUILD:
+        print(
+            "# warning: the extension is a test build (python/test.sh: debug assertions, dependencies at opt-level 1);"
+            " for speed install it with `pip install ./python` or `cd python && maturin develop --release`"
+        )
     vec = f"VecEnv, {a.num_envs} envs" + (", copy" if a.copy else "")
     print(f"| spec | Env.step loop | {vec}: loop | {vec}: in step |")
     print("|---|---:|---:|---:|")

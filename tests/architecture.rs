@@ -159,3 +159,52 @@ fn runtime_and_trainer_do_not_depend_on_the_compiler() {
         }
     }
 }
+
+/// Each crate's integration tests are one binary (`tests/main.rs`, every
+/// file a module; docs/testing.md): with `autotests = false` a file that
+/// main.rs does not declare would never run, so every `.rs` file under the
+/// tests folder must be a module of it.
+#[test]
+fn every_integration_test_file_is_a_module_of_the_binary() {
+    let mut undeclared = Vec::new();
+    for (krate, tests) in
+        [("compiler", "compiler/tests"), ("runtime", "runtime/tests"), ("cli", "cli/tests"), ("tests", "tests")]
+    {
+        let dir = Path::new(ROOT).join(tests);
+        let main = std::fs::read_to_string(dir.join("main.rs")).unwrap_or_else(|e| panic!("{krate}: {e}"));
+        // The module paths main.rs declares: `mod a;` and `mod a { mod b; }`.
+        let mut declared = BTreeSet::new();
+        // The blocks open at this line: a module's name, or None for another block.
+        let mut open: Vec<Option<String>> = Vec::new();
+        for line in code(&main).lines().map(str::trim) {
+            let module = line.strip_prefix("mod ").or_else(|| line.strip_prefix("pub mod "));
+            if let Some(rest) = module {
+                let name = rest.trim_end_matches([';', '{', ' ']).to_string();
+                if rest.ends_with('{') {
+                    open.push(Some(name));
+                } else {
+                    let mut path: Vec<String> = open.iter().flatten().cloned().collect();
+                    path.push(name);
+                    declared.insert(path.join("::"));
+                }
+            } else if line.ends_with('{') {
+                open.push(None);
+            } else if line.starts_with('}') {
+                open.pop();
+            }
+        }
+        let mut files = Vec::new();
+        rs_files(&dir, &mut files);
+        for f in files {
+            // Data folders hold no Rust; the tests crate's lib.rs is its (empty) library.
+            if f == dir.join("main.rs") || (krate == "tests" && f == dir.join("lib.rs")) {
+                continue;
+            }
+            let module = module_of(&dir, &f).join("::");
+            if !declared.contains(&module) {
+                undeclared.push(format!("{}: declare the module `{module}` in {tests}/main.rs", f.display()));
+            }
+        }
+    }
+    assert!(undeclared.is_empty(), "test files that no test binary runs:\n{}", undeclared.join("\n"));
+}

@@ -10,6 +10,8 @@ import numpy as np
 import numpy.typing as npt
 
 __version__: str
+#: Whether the extension was built with debug assertions (python/test.sh builds it so).
+DEBUG_BUILD: bool
 
 class SpecError(ValueError):
     """A spec that does not compile."""

@@ -31,6 +31,9 @@ pyo3::create_exception!(
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("SpecError", m.py().get_type::<SpecError>())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    // python/test.sh builds the extension in the test profile (debug
+    // assertions on): speed measurements should say so.
+    m.add("DEBUG_BUILD", cfg!(debug_assertions))?;
     m.add_class::<program::ProgramCore>()?;
     m.add_class::<env::EnvCore>()?;
     m.add_class::<vec::VecEnvCore>()?;
