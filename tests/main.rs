@@ -21,6 +21,7 @@ mod fixtures;
 mod fuzz;
 mod fuzz_run;
 mod loadport;
+mod supervisor;
 
 mod runtime {
     mod baselines;

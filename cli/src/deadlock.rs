@@ -108,6 +108,7 @@ pub fn summary_text(tool: &Tool, r: &Report) -> String {
             }
         }
     }
+    let _ = writeln!(o, "    masks: {}", masks_text(a));
     if !a.classes.is_empty() {
         let _ = writeln!(o, "    symmetric modules counted, not enumerated: {}", class_names(tool, a));
     }
@@ -118,6 +119,40 @@ pub fn summary_text(tool: &Tool, r: &Report) -> String {
             "    picks whose guards may change in flight (issued and completed separately): {}",
             picks.join(", ")
         );
+    }
+    o
+}
+
+/// How permissive the masks are, in one line (docs/analysis.md §10).
+fn masks_text(a: &Analysis) -> String {
+    let m = match &a.masks {
+        Ok(m) => m,
+        Err(why) => return format!("permissiveness not measured: {why}"),
+    };
+    let pairs = |n: usize| {
+        if n == 1 {
+            "1 reachable (state, pick) pair".to_string()
+        } else {
+            format!("{n} reachable (state, pick) pairs")
+        }
+    };
+    let mut o = if m.forbidden == 0 {
+        let what = if m.maximal { "maximally permissive" } else { "not safe" };
+        format!("{what}: the deadlock patterns forbid nothing")
+    } else if m.maximal {
+        format!("maximally permissive: the patterns forbid {}, each unsafe", pairs(m.forbidden))
+    } else if m.forbidden_safe > 0 {
+        format!(
+            "the patterns forbid {}, {} of them safe (the maximally permissive supervisor allows them)",
+            pairs(m.forbidden),
+            m.forbidden_safe
+        )
+    } else {
+        format!("the patterns forbid {}, each unsafe", pairs(m.forbidden))
+    };
+    if m.allowed_unsafe > 0 {
+        let _ =
+            write!(o, "; {} allowed transitions lead to states from which a deadlock can be forced", m.allowed_unsafe);
     }
     o
 }
@@ -206,6 +241,19 @@ pub fn add_json(v: &mut Value, r: Option<&Report>) {
             "states_after": s.states_after,
         })
     });
+    let masks = match &a.masks {
+        Ok(m) => json!({
+            "reachable_states": m.reachable_states,
+            "forbidden": m.forbidden,
+            "forbidden_safe": m.forbidden_safe,
+            "allowed_unsafe": m.allowed_unsafe,
+            "maximal": m.maximal,
+            "unrestricted_states": m.unrestricted_states,
+            "supervisor_states": m.supervisor_states,
+        }),
+        Err(why) => json!({ "measured": false, "why": why }),
+    };
+    v["masks"] = masks;
     v["deadlock"] = json!({
         "proved": a.proved,
         "method": method,

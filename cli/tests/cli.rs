@@ -370,6 +370,9 @@ fn check_proves_the_examples_free_of_deadlocks() {
     let v: serde_json::Value = serde_json::from_str(&stdout(&o)).expect("valid JSON");
     assert_eq!(v["deadlock"]["proved"], true);
     assert_eq!(v["deadlock"]["method"], "decomposition");
+    // Not measured without the global graph, and said so.
+    assert_eq!(v["masks"]["measured"], false);
+    assert!(v["masks"]["why"].as_str().is_some_and(|w| w.contains("decomposition")), "{}", v["masks"]);
 }
 
 #[test]

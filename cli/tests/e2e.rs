@@ -272,11 +272,25 @@ fn check_compile_import_and_fmt() {
             ("warning_count", T::Count),
             ("omitted", T::Count),
             ("deadlock", T::Obj),
+            ("masks", T::Obj),
         ],
     );
     schema("check ceiling", &v["ceiling"], &[("wafers_per_hour", T::Num), ("bottleneck", T::Arr)]);
     schema("check summary", &v["summary"], &[("actions", T::Count), ("robots", T::Arr)]);
     schema("check deadlock", &v["deadlock"], &[("proved", T::Bool), ("method", T::Str)]);
+    schema(
+        "check masks",
+        &v["masks"],
+        &[
+            ("reachable_states", T::Count),
+            ("forbidden", T::Count),
+            ("forbidden_safe", T::Count),
+            ("allowed_unsafe", T::Count),
+            ("maximal", T::Bool),
+            ("unrestricted_states", T::Count),
+            ("supervisor_states", T::Count),
+        ],
+    );
     let d = scratch("compile");
     let out = d.join("radial.program.json");
     run(&["compile", "examples/radial.ctool", "-o", s(&out)], 0);

@@ -21,6 +21,7 @@ pub mod explicit;
 pub mod model;
 pub mod report;
 pub mod suggest;
+pub mod supervisor;
 pub mod trace;
 
 use crate::model::{Command, Tool};
@@ -186,6 +187,9 @@ pub struct Analysis {
     pub undecided: Option<String>,
     /// Its diagnostics (errors for deadlocks and stuck wafers).
     pub diagnostics: Diagnostics,
+    /// How permissive the masks are ([`supervisor::measure`]), or why
+    /// that was not measured.
+    pub masks: Result<supervisor::Permissiveness, String>,
 }
 
 impl Analysis {
@@ -448,6 +452,7 @@ pub fn analyse(tool: &Tool, p: &Program, src: &str, opts: &Options) -> Analysis 
         patterns: vec![PatternUse { forbids: 0, blocks: None, kills: false }; tool.deadlocks.len()],
         undecided: None,
         diagnostics: Diagnostics::new(),
+        masks: Err("the global state space is too large for the explicit search (decomposition)".to_string()),
     };
     let explicit_ok = !opts.force_decomposition && estimate(p, &setup) <= opts.explicit_limit as u128;
     let done = explicit_ok && analyse_explicit(tool, p, &setup, opts, &mut a);
@@ -476,6 +481,7 @@ fn analyse_explicit(tool: &Tool, p: &Program, setup: &Setup, opts: &Options, a: 
     let atomic_states =
         (0..run.graph.len()).filter(|&i| (0..setup.n_rob).all(|r| !two.busy(run.graph.state(i), r))).count();
     a.method = Method::Explicit { states: run.graph.len(), atomic_states };
+    a.masks = supervisor::measure(p, setup, tool.deadlocks.len(), opts.explicit_limit, &run.graph);
     a.no_progress = !run.live[0];
     // Counterexamples prefer paths without overlapping actions: the atomic
     // model (no pick in flight) is a part of the two-phase one.

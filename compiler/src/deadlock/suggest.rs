@@ -658,7 +658,7 @@ fn supervisor(tool: &Tool, p0: &Program, src: &str, opts: &Options) -> Result<Ve
         if g.truncated {
             return Err("the state space is too large".to_string());
         }
-        let (in_w, forbidden, allowed) = sup_round(p, &g);
+        let (in_w, forbidden, allowed) = super::supervisor::synthesise(p, &g);
         if !in_w[0] {
             return Err(if found.is_empty() {
                 "whatever picks are forbidden, some sequence of places leads to a dead state (places cannot be forbidden)"
@@ -730,72 +730,6 @@ fn supervisor(tool: &Tool, p0: &Program, src: &str, opts: &Options) -> Result<Ve
         })
         .collect();
     Ok(out)
-}
-
-/// One supervisor round on an explored graph: W, the picks leaving it and
-/// the picks staying in it (state node, action).
-#[allow(clippy::type_complexity)]
-fn sup_round(p: &Program, g: &explicit::Graph) -> (Vec<bool>, Vec<(usize, usize)>, Vec<(usize, usize)>) {
-    use petgraph::visit::EdgeRef;
-    let n = g.len();
-    let controllable = |l: super::model::Label| match l {
-        super::model::Label::Issue(_) => true,
-        super::model::Label::Act(a) => p.actions[a as usize].command == Command::Pick,
-        _ => false,
-    };
-    let mut in_w = vec![true; n];
-    loop {
-        let mut live = vec![false; n];
-        let mut queue = std::collections::VecDeque::new();
-        for e in g.graph.edge_references() {
-            let (a, b) = (e.source().index(), e.target().index());
-            if e.weight().returned && in_w[a] && in_w[b] && !live[a] {
-                live[a] = true;
-                queue.push_back(a);
-            }
-        }
-        while let Some(x) = queue.pop_front() {
-            for e in g.graph.edges_directed(petgraph::graph::NodeIndex::new(x), petgraph::Direction::Incoming) {
-                let y = e.source().index();
-                if in_w[y] && in_w[x] && !live[y] {
-                    live[y] = true;
-                    queue.push_back(y);
-                }
-            }
-        }
-        let mut changed = false;
-        for i in 0..n {
-            if in_w[i] && !live[i] {
-                in_w[i] = false;
-                changed = true;
-            }
-        }
-        for e in g.graph.edge_references() {
-            let (a, b) = (e.source().index(), e.target().index());
-            if in_w[a] && !in_w[b] && !controllable(e.weight().label) {
-                in_w[a] = false;
-                changed = true;
-            }
-        }
-        if !changed {
-            break;
-        }
-    }
-    let mut forbidden = Vec::new();
-    let mut allowed = Vec::new();
-    for e in g.graph.edge_references() {
-        let (a, b) = (e.source().index(), e.target().index());
-        if !in_w[a] || !controllable(e.weight().label) {
-            continue;
-        }
-        let act = e.weight().label.action().expect("an action") as usize;
-        if in_w[b] {
-            allowed.push((a, act));
-        } else {
-            forbidden.push((a, act));
-        }
-    }
-    (in_w, forbidden, allowed)
 }
 
 /// The text of supervisor patterns, each with its symmetric images.
