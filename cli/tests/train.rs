@@ -233,3 +233,61 @@ fn each_override_flag_sets_its_config_key() {
     assert_eq!(listed, tested, "{help}");
     let _ = std::fs::remove_dir_all(&d);
 }
+
+/// A run folder has one writer: while a `train` holds it (here paused before
+/// an update), a second `train` on the same `--out`, fresh or `--resume`,
+/// is refused at once and changes nothing; the holder SIGKILLed, the lock
+/// is gone with it and `--resume` continues the run.
+#[test]
+fn a_second_train_on_a_held_run_folder_is_refused() {
+    let d = dir("lock");
+    let spec = d.join("tiny.ctool");
+    let cfg = d.join("train.toml");
+    std::fs::write(&spec, SPEC).unwrap();
+    std::fs::write(&cfg, CONFIG).unwrap();
+    let run = d.join("run");
+    let mut holder = ctoolc()
+        .args(["train"])
+        .arg(&spec)
+        .arg("--out")
+        .arg(&run)
+        .arg("--config")
+        .arg(&cfg)
+        .env("CTOOL_TEST_PAUSE", "update:25")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = std::io::BufReader::new(holder.stderr.take().unwrap());
+    let mut seen = String::new();
+    while !seen.contains("ctool-test: paused at update 25") {
+        let mut line = String::new();
+        assert!(err.read_line(&mut line).unwrap() > 0, "the run ended before the pause: {seen}");
+        seen.push_str(&line);
+    }
+    let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
+    for resume in [false, true] {
+        let mut c = ctoolc();
+        c.args(["train"]).arg(&spec).arg("--out").arg(&run).arg("--config").arg(&cfg);
+        if resume {
+            c.arg("--resume");
+        }
+        let o = c.output().unwrap();
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "resume {resume}: {stderr}");
+        assert!(stderr.contains("is in use by another `ctoolc train`"), "resume {resume}: {stderr}");
+        assert_eq!(std::fs::read_to_string(run.join("metrics.csv")).unwrap(), metrics, "the refused run wrote");
+    }
+    holder.kill().unwrap(); // SIGKILL: no cleanup runs
+    holder.wait().unwrap();
+    let o = ctoolc().args(["train"]).arg(&spec).arg("--out").arg(&run).arg("--resume").output().unwrap();
+    let stderr = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{stderr}");
+    assert!(stderr.contains("resuming from ckpt-0000020"), "{stderr}");
+    assert_eq!(final_weights(&run).len(), 64);
+    // Nothing to resume in a folder that does not exist; nothing is created.
+    let none = d.join("none");
+    let o = ctoolc().args(["train"]).arg(&spec).arg("--out").arg(&none).arg("--resume").output().unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("there is no run to resume"));
+    assert!(!none.exists());
+}

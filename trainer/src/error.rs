@@ -36,6 +36,18 @@ pub enum TrainError {
         /// The losses.
         what: String,
     },
+    /// Another process trains in the run folder (it holds the folder's lock).
+    #[error(
+        "`{}` is in use by another `ctoolc train` (it holds `{}`); wait for it to end, or train into another --out",
+        folder.display(),
+        lock.display()
+    )]
+    Busy {
+        /// The run folder.
+        folder: PathBuf,
+        /// Its lock file.
+        lock: PathBuf,
+    },
     /// The environment refused the configuration.
     #[error(transparent)]
     Env(#[from] ctool_runtime::EnvError),

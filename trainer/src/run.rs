@@ -143,6 +143,26 @@ pub struct RunSpec<'a> {
     pub source: &'a str,
 }
 
+/// The lock file of a run folder. The process that trains in the folder
+/// holds an exclusive advisory lock on it (`flock`) from before it reads or
+/// tidies anything until it returns; the system releases it when the
+/// process ends, however it ends (a SIGKILLed run leaves no stale lock).
+pub const LOCK: &str = ".lock";
+
+/// Takes the lock of run folder `out` (creating the folder), or says who
+/// holds it. The lock lasts as long as the returned file is open.
+pub fn lock(out: &Path) -> Result<std::fs::File, TrainError> {
+    std::fs::create_dir_all(out).map_err(|e| io(e, out))?;
+    let path = out.join(LOCK);
+    let f =
+        std::fs::OpenOptions::new().create(true).truncate(false).write(true).open(&path).map_err(|e| io(e, &path))?;
+    match f.try_lock() {
+        Ok(()) => Ok(f),
+        Err(std::fs::TryLockError::WouldBlock) => Err(TrainError::Busy { folder: out.to_path_buf(), lock: path }),
+        Err(std::fs::TryLockError::Error(e)) => Err(io(e, &path)),
+    }
+}
+
 /// Trains (or resumes) a run in `out` on `threads` threads (the bits do
 /// not depend on them: [`crate::shard`]). `stop` ends it cleanly: a final
 /// checkpoint is written and the metrics flushed.
@@ -156,6 +176,12 @@ pub fn train(
     mut on: impl FnMut(Progress<'_>),
 ) -> Result<Trainer, TrainError> {
     let (program, spec_text, spec_source) = (spec.program.clone(), spec.text, spec.source);
+    if resume && !out.is_dir() {
+        return Err(TrainError::Config(format!("`{}` does not exist: there is no run to resume", out.display())));
+    }
+    // Held until this function returns: a second process on the folder is
+    // refused before it tidies or appends anything.
+    let _lock = lock(out)?;
     let run = RunDir { dir: out.to_path_buf() };
     let ck = run.checkpoints();
     for p in checkpoint::tidy(out) {
