@@ -13,6 +13,33 @@ from ._program import Program, SpecLike, compile
 
 #: Seeds drawn for episodes after the first are below this (the runtime takes u64).
 _SEED_LIMIT = 2**63
+# Seeds are the runtime's u64.
+SEED_MAX = 2**64 - 1
+
+
+def check_seed(seed: Any, what: str = "seed") -> int:
+    """``seed`` as the runtime's u64 seed, or a ValueError (TypeError for a
+    non-integer) that names it and the range."""
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)):
+        raise TypeError(f"{what} must be an integer in 0..2**64-1, not {seed!r}")
+    seed = int(seed)
+    if not 0 <= seed <= SEED_MAX:
+        raise ValueError(f"{what} must be in 0..2**64-1, not {seed}")
+    return seed
+
+
+def check_action(action: Any, n_actions: int, what: str = "action") -> int:
+    """``action`` as an action index, or a ValueError (TypeError for a
+    non-integer such as ``1.5`` or ``"pick"``) that names the valid range:
+    an action is never truncated or wrapped."""
+    if isinstance(action, np.ndarray) and action.ndim == 0:
+        action = action[()]
+    if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)):
+        raise TypeError(f"{what} must be an integer action index in 0..{n_actions - 1}, not {action!r}")
+    action = int(action)
+    if not 0 <= action < n_actions:
+        raise ValueError(f"{what} {action} is out of range 0..{n_actions - 1}")
+    return action
 
 
 class Env(gym.Env):
@@ -97,8 +124,8 @@ class Env(gym.Env):
         any, at the first reset). Returns ``(observation, info)``."""
         if seed is None and self._init_seed is not None:
             seed, self._init_seed = self._init_seed, None
-        if seed is not None and seed < 0:
-            raise ValueError(f"seed must be >= 0, not {seed}")
+        if seed is not None:
+            seed = check_seed(seed)
         super().reset(seed=seed)
         if seed is None:
             seed = int(self.np_random.integers(0, _SEED_LIMIT))
@@ -108,7 +135,8 @@ class Env(gym.Env):
     def step(self, action: Any) -> Tuple[np.ndarray, float, bool, bool, Dict[str, Any]]:
         """Takes the current robot's decision ``action`` (an action index).
         Returns ``(observation, reward, terminated, truncated, info)``."""
-        obs, reward, terminated, truncated, invalid, substeps = self._core.step(int(action))
+        action = check_action(action, self._core.n_actions)
+        obs, reward, terminated, truncated, invalid, substeps = self._core.step(action)
         info = self._info()
         info["invalid_action"] = invalid
         info["substeps"] = substeps

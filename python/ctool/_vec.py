@@ -10,6 +10,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from . import _core
+from ._env import check_action, check_seed
 from ._program import Program, SpecLike, compile
 
 _SEED_LIMIT = 2**63
@@ -33,6 +34,11 @@ class VecEnv(VectorEnv):
     (rows valid where ``infos["_final_obs"]``; a dense float32 array rather
     than Gymnasium's object array), ``infos["final_info"]`` has its
     ``wafers_done`` and ``episode_return``.
+
+    A masked action is ignored, as in :class:`ctool.Env`, and reported per
+    env in ``infos["invalid_action"]`` (bool, ``(num_envs,)``). Actions must
+    be integer indices in range: a float, a string or an out-of-range value
+    raises (nothing is truncated or wrapped).
 
     Env ``i``'s episode ``k`` after ``reset(seed=s)`` is seeded
     ``episode_seed(s, i, k)`` (the runtime's ``vec_env::episode_seed``, as the
@@ -71,8 +77,8 @@ class VecEnv(VectorEnv):
         copy: bool = False,
     ) -> None:
         self.program: Program = compile(spec)
-        if seed is not None and seed < 0:
-            raise ValueError(f"seed must be >= 0, not {seed}")
+        if seed is not None:
+            seed = check_seed(seed)
         self._core = _core.VecEnvCore(
             self.program._core,
             num_envs,
@@ -117,8 +123,14 @@ class VecEnv(VectorEnv):
         """Restarts every environment. Returns ``(observations, infos)``."""
         if seed is None and self._init_seed is not None:
             seed, self._init_seed = self._init_seed, None
-        if seed is not None and seed < 0:
-            raise ValueError(f"seed must be >= 0, not {seed}")
+        if isinstance(seed, (list, tuple, np.ndarray)):
+            raise TypeError(
+                "VecEnv.reset takes one base seed, not one per env: env i's episode k is seeded "
+                f"episode_seed(seed, i, k) (VecEnv.episode_seed), so reset(seed={seed[0] if len(seed) else 0}) "
+                "seeds every env, each differently"
+            )
+        if seed is not None:
+            seed = check_seed(seed)
         super().reset(seed=seed)
         if seed is None:
             seed = int(self.np_random.integers(0, _SEED_LIMIT))
@@ -135,7 +147,29 @@ class VecEnv(VectorEnv):
         truncated, infos)``."""
         if not self._started:
             raise RuntimeError("call reset() before step()")
-        self._core.step(np.asarray(actions, dtype=np.int64).reshape(-1))
+        a = np.asarray(actions)
+        if a.ndim > 1 or a.size != self.num_envs:
+            raise ValueError(f"expected {self.num_envs} actions (one per env), got shape {a.shape}")
+        a = a.reshape(-1)
+        n = self.single_action_space.n
+        if a.dtype.kind == "f":
+            raise TypeError(f"actions must be integer action indices in 0..{n - 1}, not floats: {a.tolist()}")
+        if a.dtype.kind not in "iu":
+            # Strings, or Python ints beyond int64: checked one by one, so
+            # that the error names the first bad action.
+            for i, x in enumerate(a.tolist()):
+                check_action(x, n, what=f"action of env {i}")
+        bad = np.flatnonzero((a < 0) | (a >= n))
+        if bad.size:
+            i = int(bad[0])
+            check_action(int(a[i]), n, what=f"action of env {i}")
+        a = a.astype(np.int64)
+        # Masked actions are dropped as in Env (the no-op is taken), and
+        # reported per env: infos["invalid_action"].
+        m = self._masks
+        invalid = ~m[np.arange(self.num_envs), a] if m.shape == (self.num_envs, n) else None
+        self._core.step(a)  # refuses arrays that were resized
+        self._invalid = invalid
         np.logical_or(self._terminated, self._truncated, out=self._ended)
         out = self._out
         return (
@@ -164,6 +198,7 @@ class VecEnv(VectorEnv):
         if stepped:
             infos["substeps"] = out(self._substeps)
             infos["discount"] = out(self._discounts)
+            infos["invalid_action"] = self._invalid
         if stepped and self._ended.any():
             ended = self._ended.copy()
             infos["final_obs"] = out(self._final_obs)

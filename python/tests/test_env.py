@@ -152,9 +152,16 @@ def test_bad_input_raises():
     with pytest.raises(RuntimeError):
         env.step(0)  # before reset
     env.reset(seed=0)
-    for a in [-1, 35, 10**30]:
-        with pytest.raises((ValueError, OverflowError)):
+    for a in [-1, 35, 10**30, np.int64(35)]:
+        with pytest.raises(ValueError, match="out of range 0..34"):
             env.step(a)
+    for a in [1.5, np.float64(2.0), None]:
+        with pytest.raises(TypeError, match="integer action index"):
+            env.step(a)
+    for s in [2**64, -1]:
+        with pytest.raises(ValueError, match=r"seed must be in 0..2\*\*64-1"):
+            env.reset(seed=s)
+    env.step(np.int32(0))  # numpy integers are actions
     with pytest.raises((TypeError, ValueError)):
         env.step("pick")
     with pytest.raises(ValueError):

@@ -136,3 +136,35 @@ def test_bad_input_raises():
     v.masks.resize((1,), refcheck=False)
     with pytest.raises(RuntimeError):
         v.step([0, 0])
+
+
+def test_masked_actions_are_reported_per_env():
+    v = ctool.VecEnv(RADIAL, 3, seed=0)
+    v.reset()
+    m = v.action_masks()
+    valid = [int(np.flatnonzero(m[i])[0]) for i in range(3)]
+    masked = int(np.flatnonzero(~m[1])[0])
+    _, _, _, _, infos = v.step([valid[0], masked, valid[2]])
+    assert infos["invalid_action"].tolist() == [False, True, False]
+    _, _, _, _, infos = v.step([int(np.flatnonzero(v.action_masks()[i])[0]) for i in range(3)])
+    assert not infos["invalid_action"].any()
+
+
+def test_actions_and_seeds_are_checked_not_converted():
+    v = ctool.VecEnv(RADIAL, 2, seed=0)
+    v.reset()
+    with pytest.raises(TypeError, match=r"integer action indices in 0..34, not floats: \[0.0, 1.5\]"):
+        v.step([0, 1.5])
+    with pytest.raises(ValueError, match="action of env 0 10000000000000000000000 is out of range 0..34"):
+        v.step([10**22, 0])
+    with pytest.raises(ValueError, match="action of env 1 35 is out of range"):
+        v.step(np.array([0, 35], dtype=np.uint64))
+    with pytest.raises(TypeError, match="one base seed, not one per env"):
+        v.reset(seed=[0, 1])
+    for s in [2**64, -3]:
+        with pytest.raises(ValueError, match=r"seed must be in 0..2\*\*64-1"):
+            v.reset(seed=s)
+    with pytest.raises(ValueError, match=r"seed must be in 0..2\*\*64-1"):
+        ctool.VecEnv(RADIAL, 2, seed=2**64)
+    v.reset(seed=2**64 - 1)  # the largest seed works
+    v.step(np.array([0, 0], dtype=np.int32))
