@@ -70,10 +70,14 @@ impl CliError {
     /// Prints the error the way every command does: `error: ...` on stderr,
     /// except the error count of a spec, whose diagnostics precede it.
     pub fn print(&self) {
-        match self {
-            CliError::Spec { .. } => eprintln!("{self}"),
-            _ => eprintln!("error: {self}"),
-        }
+        use std::io::Write as _;
+        // Not eprintln!: it panics when stderr is closed (an editor that quit
+        // under `ctoolc lsp`), and the exit code must stay this error's.
+        let mut err = std::io::stderr().lock();
+        let _ = match self {
+            CliError::Spec { .. } => writeln!(err, "{self}"),
+            _ => writeln!(err, "error: {self}"),
+        };
     }
 }
 

@@ -801,3 +801,46 @@ fn the_grammar_knows_every_keyword_and_the_extension_ships_it() {
     let ext = std::fs::read_to_string(format!("{ROOT}/editors/vscode/extension.js")).unwrap();
     assert!(ext.contains("args: [\"lsp\"]"));
 }
+
+/// An editor that quits closes the server's output and error streams before
+/// the server has written everything: the server still ends as the session
+/// says (0 after `shutdown` and `exit`), not with a broken pipe (exit 2) or
+/// a panic writing its error to a closed stderr (exit 101).
+#[test]
+fn a_closed_output_ends_the_session_cleanly() {
+    fn frame(v: &Value) -> Vec<u8> {
+        let b = v.to_string();
+        format!("Content-Length: {}\r\n\r\n{b}", b.len()).into_bytes()
+    }
+    let mut child = Command::new(env!("CARGO_BIN_EXE_ctoolc"))
+        .arg("lsp")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut stdin = child.stdin.take().unwrap();
+    stdin
+        .write_all(&frame(&json!({"jsonrpc": "2.0", "id": 1, "method": "initialize", "params": {"capabilities": {}}})))
+        .unwrap();
+    stdin.flush().unwrap();
+    // The answer to `initialize` is read; then the editor is gone.
+    let mut out = std::io::BufReader::new(child.stdout.take().unwrap());
+    let mut line = String::new();
+    out.read_line(&mut line).unwrap();
+    assert!(line.starts_with("Content-Length"), "{line}");
+    drop(out);
+    drop(child.stderr.take());
+    for m in [
+        json!({"jsonrpc": "2.0", "method": "initialized", "params": {}}),
+        json!({"jsonrpc": "2.0", "method": "textDocument/didOpen", "params": {"textDocument": {"uri": URI, "languageId": "ctool", "version": 1, "text": "tool t {\n"}}}),
+        json!({"jsonrpc": "2.0", "id": 2, "method": "shutdown"}),
+        json!({"jsonrpc": "2.0", "method": "exit"}),
+    ] {
+        // The server may already have stopped reading: a failed write is fine.
+        let _ = stdin.write_all(&frame(&m));
+    }
+    drop(stdin);
+    let status = child.wait().unwrap();
+    assert_eq!(status.code(), Some(0), "{status:?}");
+}

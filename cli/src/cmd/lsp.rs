@@ -7,7 +7,9 @@ use std::process::ExitCode;
 /// Run the language server over stdin and stdout (for editors; docs/editors.md).
 ///
 /// Exit status: 0 after `shutdown` and `exit`, 1 when the client exits or
-/// goes away without `shutdown`.
+/// goes away without `shutdown`. A client that closes the streams while the
+/// server still writes to them (an editor that quits) has gone away: that is
+/// no failure of the server's (no exit 2, nothing printed to a closed stderr).
 #[derive(Clone, Debug, clap::Args)]
 pub struct Args {}
 

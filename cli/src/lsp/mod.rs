@@ -43,8 +43,20 @@ pub enum LspError {
 pub fn serve(input: Box<dyn BufRead + Send>, output: Box<dyn Write + Send>) -> Result<bool, LspError> {
     let (conn, threads) = transport::connect(input, output)?;
     let clean = server::Server::new(conn)?.run();
-    threads.join()?;
-    Ok(clean)
+    match threads.join() {
+        // The client closed its end before the server's last messages were
+        // written (an editor that quits): it is gone, not a failure.
+        Err(e) if closed(&e) => Ok(clean),
+        r => r.map(|()| clean).map_err(LspError::from),
+    }
+}
+
+/// A write failed because the other end of the stream is closed.
+fn closed(e: &std::io::Error) -> bool {
+    matches!(
+        e.kind(),
+        std::io::ErrorKind::BrokenPipe | std::io::ErrorKind::ConnectionReset | std::io::ErrorKind::UnexpectedEof
+    )
 }
 
 /// Serves one client over stdin and stdout.
