@@ -22,7 +22,11 @@ def _env_core(env: Any) -> _core.EnvCore:
 
 class Baseline:
     """A baseline scheduler of the runtime: ``random``, ``greedy``,
-    ``lookahead`` or ``paper-track`` (see :func:`baselines`).
+    ``lookahead`` or ``paper-track`` (see :func:`baselines`), or the rollout
+    planner (``rollout:base=lookahead,h=120,n=1``: its options as
+    ``ctoolc simulate --policy`` takes them). An unknown name raises
+    ``ValueError`` with every name; a policy that cannot schedule a tool
+    (``paper-track`` on a radial one) raises when it meets it.
 
     :meth:`act` picks a legal action for a :class:`ctool.Env`'s current
     decision; the policy is reset at each new episode of the env, as the
@@ -121,7 +125,8 @@ PolicyLike = Union[str, "os.PathLike[str]", Baseline, Policy]
 
 
 def baseline(name: str, seed: int = 0) -> Baseline:
-    """The baseline ``name`` (``random``, ``greedy``, ``lookahead``, ``paper-track``)."""
+    """The baseline ``name`` (``random``, ``greedy``, ``lookahead``, ``paper-track``) or the
+    rollout planner (``rollout:...``): see :class:`Baseline`."""
     return Baseline(name, seed)
 
 

@@ -6,7 +6,7 @@ use crate::config::{obs_kind, rng_mode};
 use crate::env::EnvCore;
 use crate::program::{compile_text, ProgramCore};
 use ctool_runtime::eval::Hooks;
-use ctool_runtime::policy::{self, Greedy, Policy};
+use ctool_runtime::policy::{self, Policy};
 use ctool_runtime::{EnvConfig, Protocol};
 use ctool_trainer::config::{env_config, TrainConfig};
 use ctool_trainer::{LoadedPolicy, NetPolicy};
@@ -38,8 +38,18 @@ pub fn baselines() -> Vec<(&'static str, &'static str)> {
     policy::BASELINES.to_vec()
 }
 
-fn make_baseline(name: &str, p: &ctool_program::Program, seed: u64) -> Box<dyn Policy> {
-    policy::by_name(name, p, seed).unwrap_or_else(|| Box::new(Greedy::new(p)))
+/// The policy `name` for program `p`: a baseline or the rollout planner,
+/// as `ctoolc simulate --policy` takes them, or why it cannot act there.
+fn make_baseline(name: &str, p: &ctool_program::Program, seed: u64) -> Result<Box<dyn Policy>, String> {
+    policy::fits(name, p).map_err(|why| format!("`{name}` cannot schedule `{}`: {why}", p.tool))?;
+    policy::by_name(name, p, seed).ok_or_else(|| unknown(name))
+}
+
+/// The error for a name that is no policy: every name there is.
+fn unknown(name: &str) -> String {
+    let names: Vec<&str> = policy::BASELINES.iter().chain(policy::PLANNERS).map(|b| b.0).collect();
+    let planners: Vec<&str> = policy::PLANNERS.iter().map(|b| b.1).collect();
+    format!("unknown baseline {name:?}; baselines: {} ({})", names.join(", "), planners.join("; "))
 }
 
 /// The runtime policy of a baseline for the program it last acted on,
@@ -65,9 +75,14 @@ impl BaselineCore {
     #[new]
     #[pyo3(signature = (name, seed=0))]
     fn new(name: &str, seed: u64) -> PyResult<Self> {
-        if !policy::BASELINES.iter().any(|b| b.0 == name) {
-            let names: Vec<&str> = policy::BASELINES.iter().map(|b| b.0).collect();
-            return Err(PyValueError::new_err(format!("unknown baseline {name:?}; baselines: {}", names.join(", "))));
+        let known = policy::BASELINES.iter().any(|b| b.0 == name);
+        if !known {
+            if !name.starts_with("rollout") {
+                return Err(PyValueError::new_err(unknown(name)));
+            }
+            // The planner's options are checked here, not at the first act.
+            ctool_runtime::planner::RolloutOptions::parse(name, seed)
+                .map_err(|e| PyValueError::new_err(format!("{name:?}: {e}")))?;
         }
         Ok(BaselineCore { name: name.to_string(), seed, acting: Mutex::new(None) })
     }
@@ -92,7 +107,8 @@ impl BaselineCore {
         let mut g = lock(&self.acting);
         let hash = &e.program().hash;
         if g.as_ref().is_none_or(|a| &a.hash != hash) {
-            let policy = guarded("preparing the baseline", || make_baseline(&self.name, e.program(), self.seed))?;
+            let policy = guarded("preparing the baseline", || make_baseline(&self.name, e.program(), self.seed))?
+                .map_err(PyValueError::new_err)?;
             *g = Some(Acting { hash: hash.clone(), policy, env: (0, 0) });
         }
         let Some(a) = g.as_mut() else { return Err(PyRuntimeError::new_err("no policy")) };
@@ -241,7 +257,9 @@ pub fn evaluate(
     type Make = Box<dyn Fn() -> Box<dyn Policy> + Sync>;
     let (make, cfg): (Make, EnvConfig) = if let Ok(b) = policy.cast::<BaselineCore>() {
         let (name, pp) = (b.get().name.clone(), p.clone());
-        (Box::new(move || make_baseline(&name, &pp, seed)), EnvConfig::from_program(&p))
+        // Checked once here, so that the factory below cannot fail.
+        make_baseline(&name, &pp, seed).map_err(PyValueError::new_err)?;
+        (Box::new(move || make_baseline(&name, &pp, seed).expect("checked above")), EnvConfig::from_program(&p))
     } else if let Ok(t) = policy.cast::<TrainedCore>() {
         let t = t.get();
         if t.program.bind(py).get().program.hash != p.hash {

@@ -90,3 +90,26 @@ def test_evaluation_fields():
     assert e.dt == 1.0 and e.horizon == 500.0
     assert np.isclose(e.upeh[0], e.wafers[0] * 3600 / 500)
     assert list(e) == e.upeh and len(e) == 1 and e[0] == e.upeh[0]
+
+
+def test_the_planner_and_unknown_names():
+    # Every policy the command line has, the planner too, with its results.
+    name = "rollout:h=60,n=1,ev=on"
+    e = ctool.evaluate(RADIAL, name, episodes=2, dt=1.0, horizon=300.0, seed=3)
+    cli = ctoolc_json("simulate", str(RADIAL), "--policy", name, "--dt", "1", "--horizon", "300", "--episodes", "2", "--seed", "3")
+    assert e.wafers == [x["wafers"] for x in cli["episodes"]]
+    assert ctool.baseline(name).name == name
+    # An unknown name is an error that lists the names, never a fallback.
+    with pytest.raises(ValueError, match='unknown baseline "nope"; baselines: random, greedy, lookahead, paper-track, rollout'):
+        ctool.baseline("nope")
+    with pytest.raises(ValueError, match="unknown baseline"):
+        ctool.evaluate(RADIAL, "nope", episodes=1, horizon=60.0)
+    with pytest.raises(ValueError, match="rollout:h=-5"):
+        ctool.baseline("rollout:h=-5")
+    # A policy that cannot schedule the tool says why.
+    with pytest.raises(ValueError, match="`paper-track` cannot schedule `radial`"):
+        ctool.evaluate(RADIAL, "paper-track", episodes=1, horizon=60.0)
+    env = ctool.Env(RADIAL)
+    env.reset(seed=0)
+    with pytest.raises(ValueError, match="cannot schedule"):
+        ctool.baseline("paper-track").act(env)
