@@ -59,7 +59,12 @@ def main() -> None:
     )
     t0 = time.perf_counter()
     model.learn(total_timesteps=a.timesteps)
-    print(f"trained on {a.timesteps} decisions in {time.perf_counter() - t0:.1f} s")
+    # SB3 trains whole rollouts (n_steps x n_envs decisions each), so it may
+    # train on more decisions than asked: say how many it did.
+    print(
+        f"trained on {model.num_timesteps} decisions ({a.timesteps} asked, whole rollouts of "
+        f"{model.n_steps} x {a.n_envs}) in {time.perf_counter() - t0:.1f} s"
+    )
     if a.save:
         model.save(a.save)
 
@@ -77,6 +82,11 @@ def main() -> None:
     print(f"MaskablePPO {np.mean(upeh):.1f} UPEH, greedy {greedy.upeh_mean:.1f} UPEH, "
           f"bound {program.bound.within(a.eval_horizon):.1f} wafers/h (seeds 0..{a.eval_episodes - 1}, "
           f"dt {a.eval_dt} s, horizon {a.eval_horizon} s)")
+    if max(upeh) == 0.0:
+        print(
+            f"note: no wafer finished: {model.num_timesteps} decisions are far too few to learn this tool "
+            "(a radial policy needs about 200,000: --timesteps 200000)"
+        )
 
 
 if __name__ == "__main__":

@@ -32,8 +32,8 @@ def check_action(action: Any, n_actions: int, what: str = "action") -> int:
     """``action`` as an action index, or a ValueError (TypeError for a
     non-integer such as ``1.5`` or ``"pick"``) that names the valid range:
     an action is never truncated or wrapped."""
-    if isinstance(action, np.ndarray) and action.ndim == 0:
-        action = action[()]
+    if isinstance(action, np.ndarray) and action.size == 1:
+        action = action.reshape(())[()]  # what a policy's predict() returns
     if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)):
         raise TypeError(f"{what} must be an integer action index in 0..{n_actions - 1}, not {action!r}")
     action = int(action)
