@@ -75,7 +75,7 @@ fn check_invalid_file_exits_1_with_the_diagnostic_on_stderr() {
     assert_eq!(code(&o), 1);
     let err = stderr(&o);
     assert!(err.contains(FAIL_CODE), "stderr: {err}");
-    assert!(err.contains("did you mean `PM.1`?"), "stderr: {err}");
+    assert!(err.contains("did you mean `PM.1` or `PM.2`?"), "stderr: {err}");
     assert!(err.contains("1 error"), "stderr: {err}");
     assert!(stdout(&o).is_empty(), "stdout: {}", stdout(&o));
 }

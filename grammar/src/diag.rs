@@ -205,11 +205,13 @@ pub const SUGGEST_MAX_CHARS: usize = 128;
 /// added, dropped, replaced or two neighbours swapped (`VMT` for `VTM`).
 /// Names of one or two characters only match by a swap (`MP` for `PM`),
 /// so that `A` does not suggest `B`. Comparison ignores case; the closest
-/// by edit distance wins, then the most similar, then the first. Names
-/// longer than [`SUGGEST_MAX_CHARS`] are never compared: no typo makes a
-/// name that long, and the edit distance is quadratic in the length (a
-/// 5 MB name took seconds against a dozen candidates).
-pub fn did_you_mean<'a, I>(name: &str, candidates: I) -> Option<&'a str>
+/// by edit distance wins, then the most similar; candidates that tie are
+/// all kept, in their order (picking one of `PM.1` and `PM.2` for `PM.3`
+/// would name a module the user may not mean). Names longer than
+/// [`SUGGEST_MAX_CHARS`] are never compared: no typo makes a name that
+/// long, and the edit distance is quadratic in the length (a 5 MB name took
+/// seconds against a dozen candidates).
+pub fn did_you_mean<'a, I>(name: &str, candidates: I) -> Option<Closest<'a>>
 where
     I: IntoIterator<Item = &'a str>,
 {
@@ -217,7 +219,7 @@ where
         return None;
     }
     let name = name.to_lowercase();
-    let mut best: Option<(usize, f64, &str)> = None;
+    let mut best: Option<(usize, f64, Vec<&str>)> = None;
     for c in candidates {
         if c.len() > 4 * SUGGEST_MAX_CHARS || c.chars().count() > SUGGEST_MAX_CHARS {
             continue;
@@ -236,52 +238,87 @@ where
         if !close {
             continue;
         }
-        let better = best.is_none_or(|(bd, bs, _)| dist < bd || dist == bd && score > bs);
-        if better {
-            best = Some((dist, score, c));
+        match &mut best {
+            Some((bd, bs, names)) if dist == *bd && score == *bs => {
+                if !names.contains(&c) {
+                    names.push(c);
+                }
+            }
+            Some((bd, bs, _)) if dist > *bd || dist == *bd && score < *bs => {}
+            _ => best = Some((dist, score, vec![c])),
         }
     }
-    best.map(|(_, _, c)| c)
+    best.map(|(_, _, names)| Closest(names))
+}
+
+/// What [`did_you_mean`] found: the closest name, or the names that are
+/// equally close. Its `Display` is made to sit between backticks:
+/// `` format!("did you mean `{c}`?") `` reads "did you mean `PM.1`?" or
+/// "did you mean `PM.1` or `PM.2`?".
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Closest<'a>(pub Vec<&'a str>);
+
+impl<'a> Closest<'a> {
+    /// The names, in the candidates' order (at least one).
+    pub fn names(&self) -> &[&'a str] {
+        &self.0
+    }
+    /// The names with `suffix` after each (`PM*` for prefixes), formatted as
+    /// the `Display` does.
+    pub fn with_suffix(&self, suffix: &str) -> String {
+        self.0.iter().map(|n| format!("{n}{suffix}")).collect::<Vec<_>>().join("` or `")
+    }
+}
+
+impl std::fmt::Display for Closest<'_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0.join("` or `"))
+    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::did_you_mean;
 
+    /// The names found, for comparisons.
+    fn dym<'a>(name: &str, c: impl IntoIterator<Item = &'a str>) -> Option<Vec<&'a str>> {
+        did_you_mean(name, c).map(|c| c.0)
+    }
+
     #[test]
     fn suggests_plausible_typos() {
-        assert_eq!(did_you_mean("VMT", ["ATM", "VTM"]), Some("VTM"));
-        assert_eq!(did_you_mean("PN.", ["LP", "PM.", "PM."]), Some("PM."));
-        assert_eq!(did_you_mean("PM.3", ["LP", "PM.1", "PM.2"]), Some("PM.1"));
-        assert_eq!(did_you_mean("modle", ["module", "robot"]), Some("module"));
-        assert_eq!(did_you_mean("MP", ["PM", "LP"]), Some("PM"));
-        assert_eq!(did_you_mean("vtm", ["VTM"]), Some("VTM"));
-        assert_eq!(did_you_mean("Chamber2", ["Loader", "Chamber1"]), Some("Chamber1"));
+        assert_eq!(dym("VMT", ["ATM", "VTM"]), Some(vec!["VTM"]));
+        assert_eq!(dym("PN.", ["LP", "PM.", "PM."]), Some(vec!["PM."]));
+        assert_eq!(dym("PM.3", ["LP", "PM.1", "PM.2"]), Some(vec!["PM.1", "PM.2"]));
+        assert_eq!(dym("modle", ["module", "robot"]), Some(vec!["module"]));
+        assert_eq!(dym("MP", ["PM", "LP"]), Some(vec!["PM"]));
+        assert_eq!(dym("vtm", ["VTM"]), Some(vec!["VTM"]));
+        assert_eq!(dym("Chamber2", ["Loader", "Chamber1"]), Some(vec!["Chamber1"]));
     }
 
     #[test]
     fn rejects_unrelated_names() {
-        assert_eq!(did_you_mean("A", ["B", "C"]), None);
-        assert_eq!(did_you_mean("LP", ["PM", "R"]), None);
-        assert_eq!(did_you_mean("XYZ", ["VTM", "ATM"]), None);
-        assert_eq!(did_you_mean("sec", ["s", "ms", "min", "mm/s", "m/s", "%"]), None);
-        assert_eq!(did_you_mean("Robot", ["LP", "PM.1"]), None);
-        assert_eq!(did_you_mean("foo", ["horizon", "dt"]), None);
+        assert_eq!(dym("A", ["B", "C"]), None);
+        assert_eq!(dym("LP", ["PM", "R"]), None);
+        assert_eq!(dym("XYZ", ["VTM", "ATM"]), None);
+        assert_eq!(dym("sec", ["s", "ms", "min", "mm/s", "m/s", "%"]), None);
+        assert_eq!(dym("Robot", ["LP", "PM.1"]), None);
+        assert_eq!(dym("foo", ["horizon", "dt"]), None);
     }
 
     #[test]
     fn long_names_are_not_compared() {
         let long = "N".repeat(super::SUGGEST_MAX_CHARS);
         let typo = format!("{}M", &long[1..]);
-        assert_eq!(did_you_mean(&typo, [long.as_str()]), Some(long.as_str()));
+        assert_eq!(dym(&typo, [long.as_str()]), Some(vec![long.as_str()]));
         // One character more and neither side is compared; a 5 MB name
         // returns at once instead of after seconds of edit distances.
         let longer = format!("{long}N");
-        assert_eq!(did_you_mean(&longer, [long.as_str()]), None);
-        assert_eq!(did_you_mean(&long, [longer.as_str()]), None);
+        assert_eq!(dym(&longer, [long.as_str()]), None);
+        assert_eq!(dym(&long, [longer.as_str()]), None);
         let huge = "N".repeat(5_000_000);
         let t0 = std::time::Instant::now();
-        assert_eq!(did_you_mean(&huge, ["PM1", "LoadPort", "NNNN"]), None);
+        assert_eq!(dym(&huge, ["PM1", "LoadPort", "NNNN"]), None);
         assert!(t0.elapsed().as_secs_f64() < 0.5);
     }
 }

@@ -40,7 +40,7 @@ impl Resolver {
                         &s[..cut]
                     }),
                 ) {
-                    Some(close) => d.with_help(format!("did you mean `{close}*`?")),
+                    Some(close) => d.with_help(format!("did you mean `{}`?", close.with_suffix("*"))),
                     None => d.with_help(format!("{context}: check the module names declared in this tool")),
                 };
                 self.err(d);

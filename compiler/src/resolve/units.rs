@@ -242,7 +242,10 @@ fn bad_unit(n: &ast::Number, unit: &ast::Ident, dim: Dim, what: &str) -> Diagnos
             };
             let fits: Vec<&str> = KNOWN_UNITS.iter().copied().filter(|u| dim.factor(u).is_some()).collect();
             let alias = alias.filter(|a| fits.contains(a));
-            let label = match alias.or_else(|| did_you_mean(&unit.text, fits.iter().copied())) {
+            let close = alias
+                .map(str::to_string)
+                .or_else(|| did_you_mean(&unit.text, fits.iter().copied()).map(|c| c.to_string()));
+            let label = match close {
                 Some(s) => format!("unknown unit; did you mean `{s}`?"),
                 None => "unknown unit".to_string(),
             };
