@@ -362,8 +362,21 @@ fn digits_ok(s: &str, dot: bool) -> bool {
         && s.matches('.').count() <= usize::from(dot)
 }
 
+/// A number as a headline quotes it: whole when short, else its first
+/// characters and its length (a 400-digit number is no headline).
+fn quoted_number(text: &str) -> String {
+    const SHOWN: usize = 16;
+    let n = text.chars().count();
+    if n <= 2 * SHOWN {
+        format!("`{text}`")
+    } else {
+        format!("`{}…` ({n} characters)", text.chars().take(SHOWN).collect::<String>())
+    }
+}
+
 fn bad_number(text: &str, span: Span, bad: BadNumber) -> Diagnostic {
-    let out_of_range = || Diagnostic::error(codes::syntax::BAD_NUMBER, format!("the number `{text}` is out of range"));
+    let shown = quoted_number(text);
+    let out_of_range = || Diagnostic::error(codes::syntax::BAD_NUMBER, format!("the number {shown} is out of range"));
     match bad {
         BadNumber::Malformed => {
             let help = if text.contains(['e', 'E']) {
@@ -372,13 +385,16 @@ fn bad_number(text: &str, span: Span, bad: BadNumber) -> Diagnostic {
             } else {
                 "write a decimal number such as `45`, `1.5` or `1_000`"
             };
-            Diagnostic::error(codes::syntax::BAD_NUMBER, format!("invalid number `{text}`"))
+            Diagnostic::error(codes::syntax::BAD_NUMBER, format!("invalid number {shown}"))
                 .with_primary(span, "not a number")
                 .with_help(help)
         }
         BadNumber::TooLarge => out_of_range()
             .with_primary(span, "too large for a 64-bit float")
-            .with_help("numbers are 64-bit floats: write one below about 1.8e308 in magnitude"),
+            .with_help(
+                "no value ctool reads comes near it: times are at most 1e7 s, coordinates ±1e7 mm, speeds \
+                 1e9 mm/s, the wafer supply 10,000,000 (docs/language.md, `ctool::limits::too-large`)",
+            ),
         BadNumber::TooSmall => out_of_range()
             .with_primary(span, "too close to zero: as a 64-bit float it would be 0")
             .with_help("write `0` if zero is meant; the smallest positive 64-bit float is about 5e-324"),
@@ -435,6 +451,11 @@ mod tests {
         let d = crate::parse(&tool("1e400 s")).expect_err("1e400 is out of range").0;
         assert_eq!(d.len(), 1);
         assert!(d[0].message.contains("out of range"), "{d:?}");
+        assert!(d[0].help.as_deref().is_some_and(|h| h.contains("times are at most 1e7 s")), "{d:?}");
+        // A 400-digit number is not echoed whole.
+        let long = format!("1{}", "0".repeat(400));
+        let d = crate::parse(&tool(&format!("{long} s"))).expect_err("out of range").0;
+        assert_eq!(d[0].message, "the number `1000000000000000…` (401 characters) is out of range");
         let src = tool("2e3s");
         let file = crate::parse(&src).expect("2e3s parses");
         let out = crate::format(&file, &src);
