@@ -100,6 +100,8 @@ ctool_grammar::diagnostic_codes! {
         UNUSED_MODULE = "ctool::check::unused-module";
         /// no robot can move wafers from one recipe step to the next
         UNSERVED_STEP = "ctool::check::unserved-step";
+        /// a robot whose body has no `pick`, `place` or `move`, in a tool with unserved recipe steps: reported instead of them (they are checked once it has a body)
+        IDLE_ROBOT = "ctool::check::idle-robot";
         /// wafers can never reach a module at its step: no path from the load port gets there
         UNREACHABLE_MODULE = "ctool::check::unreachable-module";
         /// wafers placed into a module at its step can never leave towards the load port

@@ -138,9 +138,36 @@ fn movers_into(g: &TransferGraph, m: usize, k: u32) -> BTreeSet<usize> {
 pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
     let mut diags = Diagnostics::new();
     let k_max = g.steps;
+    // A robot that can do nothing, where recipe steps are unserved, is their
+    // likely cause: one error at the robot, not one per step. (A robot
+    // with nothing to do beside robots that serve every step is allowed.)
+    let any_unserved = (1..k_max).any(|k| g.robots_between(k).is_empty());
+    let idle: Vec<&crate::model::Robot> = tool
+        .robots
+        .iter()
+        .filter(|r| any_unserved && tool.actions[r.actions.clone()].iter().all(|a| a.command == Command::NoOp))
+        .collect();
+    for r in &idle {
+        diags.push(
+            Diagnostic::error(
+                codes::check::IDLE_ROBOT,
+                format!("robot `{}` can do nothing: its body has no `pick`, `place` or `move`", r.name),
+            )
+            .with_primary(r.span, "no reach clause")
+            .with_help(format!(
+                "say what `{}` reaches, e.g. `pick arm 1 from LP, PM.*`, `place arm 1 into LP, PM.*` and `move to LP, \
+                 PM.*`, or remove it (the recipe steps are checked once it has a body)",
+                r.name
+            )),
+        );
+    }
     let mut unserved = BTreeSet::new();
     for k in 1..k_max {
         if !g.robots_between(k).is_empty() {
+            continue;
+        }
+        if !idle.is_empty() {
+            unserved.insert(k);
             continue;
         }
         unserved.insert(k);

@@ -389,12 +389,10 @@ fn bad_number(text: &str, span: Span, bad: BadNumber) -> Diagnostic {
                 .with_primary(span, "not a number")
                 .with_help(help)
         }
-        BadNumber::TooLarge => out_of_range()
-            .with_primary(span, "too large for a 64-bit float")
-            .with_help(
-                "no value ctool reads comes near it: times are at most 1e7 s, coordinates ±1e7 mm, speeds \
+        BadNumber::TooLarge => out_of_range().with_primary(span, "too large for a 64-bit float").with_help(
+            "no value ctool reads comes near it: times are at most 1e7 s, coordinates ±1e7 mm, speeds \
                  1e9 mm/s, the wafer supply 10,000,000 (docs/language.md, `ctool::limits::too-large`)",
-            ),
+        ),
         BadNumber::TooSmall => out_of_range()
             .with_primary(span, "too close to zero: as a 64-bit float it would be 0")
             .with_help("write `0` if zero is meant; the smallest positive 64-bit float is about 5e-324"),
