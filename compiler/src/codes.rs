@@ -102,6 +102,8 @@ ctool_grammar::diagnostic_codes! {
         UNSERVED_STEP = "ctool::check::unserved-step";
         /// a robot whose body has no `pick`, `place` or `move`, in a tool with unserved recipe steps: reported instead of them (they are checked once it has a body)
         IDLE_ROBOT = "ctool::check::idle-robot";
+        /// warning: `start full` with fewer wafers in the load port than modules to fill
+        START_FULL_SUPPLY = "ctool::check::start-full-supply";
         /// wafers can never reach a module at its step: no path from the load port gets there
         UNREACHABLE_MODULE = "ctool::check::unreachable-module";
         /// wafers placed into a module at its step can never leave towards the load port

@@ -225,3 +225,40 @@ fn list(items: &[&str]) -> String {
         n => format!("{} and {}", quoted[..n - 1].join(", "), quoted[n - 1]),
     }
 }
+
+/// `start full` puts a wafer from the load port into every module a recipe
+/// step lists (semantics §3.4); with fewer wafers some modules start empty
+/// (the reference runs such a tool, so it is a warning, not an error), and
+/// the deadlock analysis, which starts from the full tool, proves another
+/// start than the one simulated.
+pub fn supply(tool: &Tool) -> Diagnostics {
+    let mut d = Diagnostics::new();
+    if tool.start != crate::model::StartState::Full {
+        return d;
+    }
+    let filled = tool.modules.iter().filter(|m| m.kind != ModuleKind::LoadPort && !m.steps.is_empty()).count();
+    let Some(lp) = tool.modules.iter().find(|m| m.kind == ModuleKind::LoadPort) else { return d };
+    if (tool.wafers as usize) < filled {
+        d.push(
+            Diagnostic::warning(
+                codes::check::START_FULL_SUPPLY,
+                format!(
+                    "`start full` fills {filled} modules, but the load port `{}` holds {} wafer{}",
+                    lp.name,
+                    tool.wafers,
+                    if tool.wafers == 1 { "" } else { "s" }
+                ),
+            )
+            .with_primary(
+                lp.span,
+                format!("{} wafer{} for {filled} modules", tool.wafers, if tool.wafers == 1 { "" } else { "s" }),
+            )
+            .with_help(format!(
+                "the fill leaves the last modules empty, and the deadlock analysis starts from the full tool, not from \
+                 that state: write `wafers {filled}` or more on `{}`, or `start empty`",
+                lp.name
+            )),
+        );
+    }
+    d
+}

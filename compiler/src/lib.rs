@@ -119,6 +119,7 @@ pub fn compile_source(src: &str) -> Result<Compiled, Diagnostics> {
     diags.extend(transfer::check(&tool, &g, src));
     diags.extend(shape);
     diags.extend(flow::reach(&tool, &g, src));
+    diags.extend(flow::supply(&tool));
     if diags.has_errors() {
         return Err(diags);
     }
