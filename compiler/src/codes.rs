@@ -104,6 +104,8 @@ ctool_grammar::diagnostic_codes! {
         IDLE_ROBOT = "ctool::check::idle-robot";
         /// warning: `start full` with fewer wafers in the load port than modules to fill
         START_FULL_SUPPLY = "ctool::check::start-full-supply";
+        /// warning: no wafer can finish within the `run` block's horizon (the earliest return is later)
+        NO_WAFER_IN_HORIZON = "ctool::check::no-wafer-in-horizon";
         /// wafers can never reach a module at its step: no path from the load port gets there
         UNREACHABLE_MODULE = "ctool::check::unreachable-module";
         /// wafers placed into a module at its step can never leave towards the load port

@@ -262,3 +262,29 @@ pub fn supply(tool: &Tool) -> Diagnostics {
     }
     d
 }
+
+/// A run horizon in which no wafer can finish: the earliest return to the
+/// load port (the bound's, with every process at its shortest draw) comes
+/// after it, so every episode of the spec's `run` block counts 0 wafers.
+pub fn horizon(tool: &Tool, bound: &ctool_program::ThroughputBound) -> Diagnostics {
+    let mut d = Diagnostics::new();
+    let h = tool.run.horizon;
+    if bound.first_done_s.is_finite() && bound.first_done_s > h {
+        d.push(
+            Diagnostic::warning(
+                codes::check::NO_WAFER_IN_HORIZON,
+                format!(
+                    "no wafer can finish within the run's horizon of {h} s: the first can return at {:.1} s at the earliest",
+                    bound.first_done_s
+                ),
+            )
+            .with_primary(tool.name_span, "every episode of this tool's `run` block ends with 0 wafers")
+            .with_help(format!(
+                "make the horizon well longer than {:.0} s (`run {{ horizon ... }}`), or check the process and handling \
+                 times and their units",
+                bound.first_done_s.ceil()
+            )),
+        );
+    }
+    d
+}

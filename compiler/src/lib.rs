@@ -128,6 +128,9 @@ pub fn compile_source(src: &str) -> Result<Compiled, Diagnostics> {
     let mut program = lower::lower(&tool, src);
     // Derived data, outside the content hash; `None` for recipes it does not model.
     program.bound = bound::compute(&tool, &g, src).ok();
+    if let Some(b) = &program.bound {
+        diags.extend(flow::horizon(&tool, b));
+    }
     Ok(Compiled { tool, program, ceiling, warnings: diags })
 }
 
