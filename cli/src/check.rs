@@ -255,12 +255,19 @@ pub fn summary(tool: &Tool, src: &str) -> Summary {
     }
 }
 
-/// The text summary.
+/// The text summary of a valid tool.
 pub fn summary_text(s: &Summary, file_name: &str) -> String {
+    summary_text_as(s, file_name, "is valid")
+}
+
+/// The text summary, its first line saying `verdict` of the tool (`check`
+/// says that a tool whose deadlock analysis failed only compiles: "valid"
+/// beside an error read as a contradiction).
+pub fn summary_text_as(s: &Summary, file_name: &str, verdict: &str) -> String {
     let mut o = String::new();
     let _ = writeln!(
         o,
-        "{file_name}: tool `{}` is valid: {}, {}, {}",
+        "{file_name}: tool `{}` {verdict}: {}, {}, {}",
         s.tool,
         count(s.modules, "module"),
         count(s.robots.len(), "robot"),

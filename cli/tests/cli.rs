@@ -395,3 +395,13 @@ fn check_trace_writes_the_counterexample_and_suggest_fixes_it() {
     assert_eq!(code(&ctoolc(&["check", "--trace", trace.to_str().unwrap(), fixture, fixture])), 2);
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+#[test]
+fn a_tool_that_can_deadlock_is_not_called_valid() {
+    let o = ctoolc(&["--color", "never", "check", "tests/fixtures/deadlock/radial-no-patterns.ctool"]);
+    assert_eq!(code(&o), 1);
+    let out = stdout(&o);
+    assert!(out.contains("tool `radial` compiles, but its deadlock analysis failed (see the error)"), "{out}");
+    assert!(!out.contains("is valid"), "{out}");
+    assert!(stderr(&o).contains("1 error"));
+}

@@ -85,7 +85,12 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
                 }
                 match (&out.tool, &out.compiled) {
                     (Some(t), Some(c)) => {
-                        crate::out!("{}", check::summary_text(&check::summary(t, &src), &name));
+                        let verdict = if dl.as_ref().is_some_and(|d| d.failed()) {
+                            "compiles, but its deadlock analysis failed (see the error)"
+                        } else {
+                            "is valid"
+                        };
+                        crate::out!("{}", check::summary_text_as(&check::summary(t, &src), &name, verdict));
                         crate::out!("{}", check::ceiling_text(&c.ceiling));
                         crate::out!("{}", check::bound_text(&c.program));
                         if let Some(r) = &dl {
