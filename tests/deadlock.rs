@@ -284,3 +284,32 @@ fn no_orphan_snapshots() {
         .collect();
     assert!(orphans.is_empty(), "snapshots without a fixture: {orphans:?}");
 }
+
+/// The pattern a counterexample's help shows ("as a pattern that forbids
+/// the last pick") is a whole `deadlock` block: pasted into the tool it
+/// compiles and forbids picks in reachable states. (The dead state may stay
+/// reachable: another pick, or the same one issued before the pattern's
+/// condition holds, may lead there.)
+#[test]
+fn the_pattern_of_a_counterexample_can_be_pasted() {
+    let mut pasted = 0;
+    for f in fixtures() {
+        let c = checked(f);
+        let name = stem(&f.path);
+        for d in c.report.analysis.diagnostics.iter() {
+            let Some(help) = d.help.as_deref() else { continue };
+            let Some(i) = help.find("as a pattern that forbids the last pick") else { continue };
+            let block: Vec<&str> = help[i..].lines().skip(1).collect();
+            let end = block.iter().position(|l| l.trim() == "}").expect("a closed block");
+            let text: String = block[..=end].iter().map(|l| format!("  {l}\n")).collect();
+            assert!(text.contains("step "), "{name}: no step clause:\n{text}");
+            let patched = paste(&f.src, &text);
+            let again = ctool_compiler::analyse_source(&patched, &Options::default())
+                .unwrap_or_else(|e| panic!("{name}: the pasted pattern does not compile: {e:?}\n{text}"));
+            let forbids = again.analysis.patterns.last().expect("the pasted pattern").forbids;
+            assert!(forbids > 0, "{name}: the pasted pattern forbids nothing:\n{text}");
+            pasted += 1;
+        }
+    }
+    assert!(pasted >= 2, "only {pasted} counterexamples with a pattern");
+}

@@ -3,7 +3,7 @@
 use super::model::{Setup, STEP};
 use super::{action_text, Analysis, Counterexample, Kind, Phase};
 use crate::codes;
-use crate::model::{StartState, Tool};
+use crate::model::{Command, StartState, Tool};
 use crate::program::Program;
 use crate::{Diagnostic, Diagnostics};
 use ctool_grammar::ast::Span;
@@ -272,10 +272,30 @@ fn cex_help(tool: &Tool, s: &Setup, src: &str, cex: &Counterexample, what: &str)
     }
     let _ = writeln!(h, "{what}: {}", state_text(tool, s, &cex.state));
     let pat = pattern_text(tool, s, &cex.state);
+    // The pattern that forbids the last pick, whole (with its `step`), so
+    // that it can be pasted into the tool; a place or a completion cannot be
+    // forbidden by it, so then only the state's clauses are shown.
+    let last_pick = cex
+        .steps
+        .last()
+        .filter(|st| st.phase == Phase::Atomic && tool.actions[st.action as usize].command == Command::Pick);
     if !pat.is_empty() {
-        let _ = writeln!(h, "as a pattern:");
-        for l in pat.lines() {
-            let _ = writeln!(h, "  {l}");
+        match last_pick {
+            Some(st) => {
+                let _ = writeln!(h, "as a pattern that forbids the last pick (it can be pasted into the tool):");
+                let _ = writeln!(h, "  deadlock {{");
+                for l in pat.lines() {
+                    let _ = writeln!(h, "      {l}");
+                }
+                let _ = writeln!(h, "      step {}", st.wafer_step);
+                let _ = writeln!(h, "  }}");
+            }
+            None => {
+                let _ = writeln!(h, "as the clauses of a pattern (the last action cannot be forbidden: a pattern must forbid an earlier pick):");
+                for l in pat.lines() {
+                    let _ = writeln!(h, "  {l}");
+                }
+            }
         }
     }
     if cex.count > 1 {
