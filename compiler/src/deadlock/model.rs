@@ -378,7 +378,7 @@ fn symmetry_classes(p: &Program, lp: usize) -> Vec<Vec<usize>> {
         if m == lp || p.modules[m].steps.is_empty() || p.modules[m].kind == ModuleKind::LoadPort {
             continue;
         }
-        if super::budget::over(0, "the symmetry classes") {
+        if super::budget::over(0, "symmetry classes") {
             break;
         }
         match classes.iter_mut().find(|c| swappable(p, c[0], m, &by_key, &mentioning)) {
