@@ -52,6 +52,35 @@ fn final_weights(run: &Path) -> String {
     side["weights_sha256"].as_str().unwrap().to_string()
 }
 
+/// A `train` of `spec` into `out` that pauses before its 25th update
+/// (`trainer/src/hook.rs`), after the checkpoint of update 20, and waits
+/// there until it is stopped: the child, its stderr and what it printed.
+fn paused_train(
+    spec: &Path,
+    out: &Path,
+    cfg: &Path,
+) -> (std::process::Child, std::io::BufReader<std::process::ChildStderr>, String) {
+    let mut child = ctoolc()
+        .args(["train"])
+        .arg(spec)
+        .arg("--out")
+        .arg(out)
+        .arg("--config")
+        .arg(cfg)
+        .env("CTOOL_TEST_PAUSE", "update:25")
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
+    let mut seen = String::new();
+    while !seen.contains("ctool-test: paused at update 25") {
+        let mut line = String::new();
+        assert!(err.read_line(&mut line).unwrap() > 0, "the run ended before the pause: {seen}");
+        seen.push_str(&line);
+    }
+    (child, err, seen)
+}
+
 #[test]
 fn interrupted_run_resumes_to_the_same_weights() {
     let d = dir("resume");
@@ -67,24 +96,7 @@ fn interrupted_run_resumes_to_the_same_weights() {
     let b = d.join("b");
     // The run pauses before its 25th update (`trainer/src/hook.rs`), after
     // the checkpoint of update 20; SIGTERM ends the pause, and the run stops.
-    let mut child = ctoolc()
-        .args(["train"])
-        .arg(&spec)
-        .arg("--out")
-        .arg(&b)
-        .arg("--config")
-        .arg(&cfg)
-        .env("CTOOL_TEST_PAUSE", "update:25")
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = std::io::BufReader::new(child.stderr.take().unwrap());
-    let mut seen = String::new();
-    while !seen.contains("ctool-test: paused at update 25") {
-        let mut line = String::new();
-        assert!(err.read_line(&mut line).unwrap() > 0, "the run ended before the pause: {seen}");
-        seen.push_str(&line);
-    }
+    let (mut child, mut err, mut seen) = paused_train(&spec, &b, &cfg);
     let kill = Command::new("kill").arg("-TERM").arg(child.id().to_string()).status().unwrap();
     assert!(kill.success());
     err.read_to_string(&mut seen).unwrap();
@@ -246,24 +258,7 @@ fn a_second_train_on_a_held_run_folder_is_refused() {
     std::fs::write(&spec, SPEC).unwrap();
     std::fs::write(&cfg, CONFIG).unwrap();
     let run = d.join("run");
-    let mut holder = ctoolc()
-        .args(["train"])
-        .arg(&spec)
-        .arg("--out")
-        .arg(&run)
-        .arg("--config")
-        .arg(&cfg)
-        .env("CTOOL_TEST_PAUSE", "update:25")
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    let mut err = std::io::BufReader::new(holder.stderr.take().unwrap());
-    let mut seen = String::new();
-    while !seen.contains("ctool-test: paused at update 25") {
-        let mut line = String::new();
-        assert!(err.read_line(&mut line).unwrap() > 0, "the run ended before the pause: {seen}");
-        seen.push_str(&line);
-    }
+    let (mut holder, _err, _seen) = paused_train(&spec, &run, &cfg);
     let metrics = std::fs::read_to_string(run.join("metrics.csv")).unwrap();
     for resume in [false, true] {
         let mut c = ctoolc();
