@@ -4,7 +4,7 @@
 //! than the bound allows for a horizon of t (checked after every sub-step).
 
 use ctool_program::{Program, ThroughputBound};
-use ctool_runtime::policy::{by_name, fits, BASELINES};
+use ctool_runtime::policy::{baselines, by_name, fits};
 use ctool_runtime::{Env, EnvConfig};
 use proptest::prelude::*;
 use std::sync::Arc;
@@ -132,7 +132,7 @@ proptest! {
         horizon in 50.0f64..1500.0,
     ) {
         let p = compile(&spec(&g));
-        for (name, _) in BASELINES {
+        for name in baselines().map(|e| e.name) {
             if fits(name, &p).is_err() {
                 continue;
             }
@@ -149,7 +149,7 @@ fn examples_stay_below_the_bound() {
         let src = std::fs::read_to_string(format!("{}/../examples/{name}.ctool", env!("CARGO_MANIFEST_DIR"))).unwrap();
         let p = compile(&src);
         let b = p.bound.clone().expect("a bound");
-        for (policy, _) in BASELINES {
+        for policy in baselines().map(|e| e.name) {
             if fits(policy, &p).is_err() {
                 continue;
             }
@@ -190,7 +190,7 @@ proptest! {
         let b = p.bound.as_ref().expect("a bound");
         let bound = b.mean_wafers_within(horizon).expect("a mean bound with variation");
         prop_assert!(bound <= b.wafers_within(horizon) + 1e-9);
-        for (name, _) in BASELINES {
+        for name in baselines().map(|e| e.name) {
             if fits(name, &p).is_err() {
                 continue;
             }

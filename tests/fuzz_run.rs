@@ -151,7 +151,7 @@ fn run_all(p: &Arc<ctool_compiler::Program>) {
     let base = EnvConfig::from_program(p);
     for dt in [0.0, 0.1, 1.0] {
         let protocol = Protocol { dt, horizon: 60.0, episodes: 2, first_seed: 0, rng: RngMode::Seeded };
-        for &(name, _) in policy::BASELINES {
+        for name in policy::baselines().map(|e| e.name) {
             if policy::fits(name, p).is_err() {
                 continue;
             }

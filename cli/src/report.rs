@@ -53,7 +53,7 @@ impl Default for ReportOptions {
             dt: 0.1,
             horizon: 3600.0,
             rng: RngMode::Seeded,
-            baselines: policy::BASELINES.iter().map(|s| s.0.to_string()).collect(),
+            baselines: policy::baselines().map(|e| e.name.to_string()).collect(),
             from: 0.0,
             to: None,
         }
@@ -131,16 +131,9 @@ pub fn evaluate_with(
 
 /// Evaluates a baseline by name.
 pub fn evaluate_baseline(program: &Arc<Program>, name: &str, o: &ReportOptions) -> Result<Evaluation, CliError> {
-    if name.starts_with("rollout") {
-        ctool_runtime::planner::RolloutOptions::parse(name, o.seed)
-            .map_err(|e| CliError::Usage(format!("`{name}`: {e}")))?;
-    }
-    if policy::by_name(name, program, o.seed).is_none() {
-        let names: Vec<&str> = policy::BASELINES.iter().chain(policy::PLANNERS).map(|b| b.0).collect();
-        return Err(CliError::Usage(format!("unknown policy `{name}`; baselines: {}", names.join(", "))));
-    }
+    policy::check_name(name, o.seed).map_err(|e| CliError::Usage(e.to_string()))?;
     let (n, p, seed) = (name.to_string(), program.clone(), o.seed);
-    let make = move || policy::by_name(&n, &p, seed).expect("a known baseline");
+    let make = move || policy::by_name(&n, &p, seed).expect("a known policy");
     evaluate_with(program, &make, EnvConfig::from_program(program), o)
 }
 

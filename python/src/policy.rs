@@ -35,21 +35,14 @@ fn guarded<T>(what: &str, f: impl FnOnce() -> T) -> PyResult<T> {
 /// The baselines: `(name, description)`.
 #[pyfunction]
 pub fn baselines() -> Vec<(&'static str, &'static str)> {
-    policy::BASELINES.to_vec()
+    policy::baselines().map(|e| (e.name, e.description)).collect()
 }
 
-/// The policy `name` for program `p`: a baseline or the rollout planner,
-/// as `ctoolc simulate --policy` takes them, or why it cannot act there.
+/// The policy `name` for program `p` from the runtime's one catalogue (a
+/// baseline or the rollout planner, as `ctoolc simulate --policy` takes
+/// them), or why it cannot act there.
 fn make_baseline(name: &str, p: &ctool_program::Program, seed: u64) -> Result<Box<dyn Policy>, String> {
-    policy::fits(name, p).map_err(|why| format!("`{name}` cannot schedule `{}`: {why}", p.tool))?;
-    policy::by_name(name, p, seed).ok_or_else(|| unknown(name))
-}
-
-/// The error for a name that is no policy: every name there is.
-fn unknown(name: &str) -> String {
-    let names: Vec<&str> = policy::BASELINES.iter().chain(policy::PLANNERS).map(|b| b.0).collect();
-    let planners: Vec<&str> = policy::PLANNERS.iter().map(|b| b.1).collect();
-    format!("unknown baseline {name:?}; baselines: {} ({})", names.join(", "), planners.join("; "))
+    policy::resolve(name, p, seed).map_err(|e| e.to_string())
 }
 
 /// The runtime policy of a baseline for the program it last acted on,
@@ -75,15 +68,8 @@ impl BaselineCore {
     #[new]
     #[pyo3(signature = (name, seed=0))]
     fn new(name: &str, seed: u64) -> PyResult<Self> {
-        let known = policy::BASELINES.iter().any(|b| b.0 == name);
-        if !known {
-            if !name.starts_with("rollout") {
-                return Err(PyValueError::new_err(unknown(name)));
-            }
-            // The planner's options are checked here, not at the first act.
-            ctool_runtime::planner::RolloutOptions::parse(name, seed)
-                .map_err(|e| PyValueError::new_err(format!("{name:?}: {e}")))?;
-        }
+        // Known, and its options valid, here rather than at the first act.
+        policy::check_name(name, seed).map_err(|e| PyValueError::new_err(e.to_string()))?;
         Ok(BaselineCore { name: name.to_string(), seed, acting: Mutex::new(None) })
     }
     /// Its name.

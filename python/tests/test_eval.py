@@ -100,16 +100,16 @@ def test_the_planner_and_unknown_names():
     assert e.wafers == [x["wafers"] for x in cli["episodes"]]
     assert ctool.baseline(name).name == name
     # An unknown name is an error that lists the names, never a fallback.
-    with pytest.raises(ValueError, match='unknown baseline "nope"; baselines: random, greedy, lookahead, paper-track, rollout'):
+    with pytest.raises(ValueError, match="unknown policy `nope`; policies: random, greedy, lookahead, paper-track, rollout"):
         ctool.baseline("nope")
-    with pytest.raises(ValueError, match="unknown baseline"):
+    with pytest.raises(ValueError, match="unknown policy"):
         ctool.evaluate(RADIAL, "nope", episodes=1, horizon=60.0)
     with pytest.raises(ValueError, match="rollout:h=-5"):
         ctool.baseline("rollout:h=-5")
     # A policy that cannot schedule the tool says why.
-    with pytest.raises(ValueError, match="`paper-track` cannot schedule `radial`"):
+    with pytest.raises(ValueError, match="`paper-track` does not fit `radial`"):
         ctool.evaluate(RADIAL, "paper-track", episodes=1, horizon=60.0)
     env = ctool.Env(RADIAL)
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="cannot schedule"):
+    with pytest.raises(ValueError, match="does not fit"):
         ctool.baseline("paper-track").act(env)

@@ -5,13 +5,18 @@
 //!   (§VI.C: current state only, no prediction, nearest module on ties).
 //! * [`PaperTrack`]: the reference's Env B rule set (semantics §9.2),
 //!   written against the roles the program gives each robot.
+//!
+//! They and the rollout planner ([`planner`]) are chosen by name through
+//! the one [`catalogue`].
 
+pub mod catalogue;
 pub mod planner;
+
+pub use catalogue::{baselines, check_name, resolve, Entry, Kind, PolicyError, CATALOGUE};
 
 use crate::env::Env;
 use crate::rng::Xoshiro;
 use ctool_program::{ActionId, Command, ModuleId, Program, RobotId};
-use planner::{Rollout, RolloutOptions};
 
 /// A scheduler: picks the current robot's action.
 pub trait Policy: Send {
@@ -35,46 +40,19 @@ impl<P: Policy + ?Sized> Policy for Box<P> {
     }
 }
 
-/// The baselines [`by_name`] knows, each with a one-line description.
-pub const BASELINES: &[(&str, &str)] = &[
-    ("random", "uniform over the valid actions, seeded"),
-    ("greedy", "place first, then the most downstream deliverable pick, nearest on ties; no moves"),
-    ("lookahead", "greedy plus pre-positioning at the module that finishes first"),
-    ("paper-track", "the reference's Env B rule set (three or more robots in track roles)"),
-];
-
-/// Policies [`by_name`] knows besides the [`BASELINES`] (not evaluated by
-/// default: they cost far more), each with a one-line description.
-pub const PLANNERS: &[(&str, &str)] = &[(
-    "rollout",
-    "rollout planner over a base policy: rollout:base=greedy|lookahead,h=SECONDS,n=SAMPLES,w=WEIGHT,seed=SEED,moves=on|off",
-)];
-
-/// A baseline by name (one of [`BASELINES`]), or the rollout planner
-/// (`rollout` or `rollout:KEY=VALUE,...`, [`RolloutOptions::parse`]);
-/// `seed` seeds `random` and the planner.
+/// A policy of the [`CATALOGUE`] by name, without checking that it fits the
+/// program ([`resolve`] does); `None` for an unknown name or bad options.
 pub fn by_name(name: &str, program: &Program, seed: u64) -> Option<Box<dyn Policy>> {
-    if name.starts_with("rollout") {
-        let o = RolloutOptions::parse(name, seed).ok()?;
-        return Some(Box::new(Rollout::new(program, o)));
-    }
-    match name {
-        "random" => Some(Box::new(RandomPolicy::new(seed))),
-        "greedy" => Some(Box::new(Greedy::new(program))),
-        "lookahead" => Some(Box::new(Lookahead::new(program))),
-        "paper-track" => Some(Box::new(PaperTrack::new(program))),
-        _ => None,
-    }
+    let e = check_name(name, seed).ok()?;
+    Some((e.make)(name, program, seed))
 }
 
-/// Whether baseline `name` can schedule `program` (`paper-track` is written
-/// for the reference's track tools); `Err` says why not.
+/// Whether policy `name` of the [`CATALOGUE`] can schedule `program`
+/// (`paper-track` is written for the reference's track tools); `Err` says
+/// why not (an unknown name or bad options included).
 pub fn fits(name: &str, program: &Program) -> Result<(), String> {
-    match name {
-        "paper-track" => PaperTrack::fits(program),
-        n if n.starts_with("rollout") => RolloutOptions::parse(n, 0).map(|_| ()).map_err(|e| e.to_string()),
-        _ => Ok(()),
-    }
+    let e = check_name(name, 0).map_err(|e| e.to_string())?;
+    (e.fits)(program)
 }
 
 /// Uniform over the valid actions of the current robot.

@@ -6,7 +6,7 @@
 //! own, so that mutation testing of the runtime needs to build nothing else
 //! (docs/testing.md).
 
-use ctool_program::{Command, Program};
+use ctool_program::{ActionId, Command, Program};
 use ctool_runtime::eval::{evaluate, run_episode, Hooks, Protocol};
 use ctool_runtime::policy::{self, Greedy, Lookahead, PaperTrack, Policy, RandomPolicy};
 use ctool_runtime::{Env, EnvConfig, RngMode};
@@ -197,9 +197,9 @@ fn random_policy_is_seeded_and_legal() {
 #[test]
 fn baselines_by_name() {
     let p = program("track");
-    for (name, _) in policy::BASELINES {
+    for name in policy::baselines().map(|e| e.name) {
         let pol = policy::by_name(name, &p, 0).unwrap_or_else(|| panic!("{name}"));
-        assert_eq!(pol.name(), *name);
+        assert_eq!(pol.name(), name);
     }
     assert!(policy::by_name("nonsense", &p, 0).is_none());
     assert!(policy::fits("greedy", &p).is_ok());
@@ -209,4 +209,61 @@ fn baselines_by_name() {
     for bad in ["rollout:h=0", "rollout:n=0", "rollout:base=ppo", "rollout:ev=maybe"] {
         assert!(policy::fits(bad, &p).unwrap_err().contains("rollout"), "{bad}");
     }
+}
+
+/// A policy of the test's own: the first valid action.
+struct FirstValid;
+
+impl Policy for FirstValid {
+    fn act(&mut self, env: &ctool_runtime::Env) -> ActionId {
+        let i = env.mask().iter().position(|&m| m).expect("a valid action (the no-op at least)");
+        ActionId::from_index(i)
+    }
+    fn name(&self) -> &str {
+        "first-valid"
+    }
+}
+
+/// Adding a policy is one catalogue entry (and the policy's own code): the
+/// same resolution that every command and the Python package use
+/// (`policy::resolve` is `resolve_in(CATALOGUE, ..)`) finds it, checks its
+/// options and fit, and lists it in the error for an unknown name.
+#[test]
+fn a_new_policy_is_one_catalogue_entry() {
+    use ctool_runtime::policy::catalogue::{check_name_in, resolve_in, Entry, Kind, PolicyError};
+    let mut catalogue: Vec<Entry> = policy::CATALOGUE.to_vec();
+    catalogue.push(Entry {
+        name: "first-valid",
+        description: "the first valid action (a test's toy)",
+        kind: Kind::Baseline,
+        compare: false,
+        options: |name, _| if name.contains(':') { Err("takes no options".into()) } else { Ok(()) },
+        fits: |p| if p.robots.len() == 1 { Ok(()) } else { Err("one robot only".into()) },
+        make: |_, _, _| Box::new(FirstValid),
+    });
+    let radial = program("radial");
+    assert!(matches!(
+        resolve_in(&catalogue, "first-valid", &radial, 0).map(|_| ()),
+        Err(PolicyError::DoesNotFit { ref why, .. }) if why == "one robot only"
+    ));
+    let path = format!("{}/tests/data/minimal.program.json", env!("CARGO_MANIFEST_DIR"));
+    let one = Arc::new(Program::from_json(&std::fs::read_to_string(path).unwrap()).unwrap());
+    let mut pol = resolve_in(&catalogue, "first-valid", &one, 0).expect("the toy resolves");
+    let mut env = ctool_runtime::Env::new(one.clone(), ctool_runtime::EnvConfig::from_program(&one)).unwrap();
+    env.reset(0);
+    let a = pol.act(&env);
+    assert!(env.mask()[a.index()]);
+    assert!(matches!(check_name_in(&catalogue, "first-valid:x", 0), Err(PolicyError::Options { .. })));
+    let unknown = check_name_in(&catalogue, "nope", 0).map(|_| ()).unwrap_err().to_string();
+    assert_eq!(
+        unknown,
+        "unknown policy `nope`; policies: random, greedy, lookahead, paper-track, rollout, first-valid"
+    );
+    // The shipped catalogue: what the commands and Python resolve.
+    assert!(policy::resolve("rollout:h=60,n=1", &radial, 0).is_ok());
+    assert!(matches!(policy::resolve("paper-track", &radial, 0).map(|_| ()), Err(PolicyError::DoesNotFit { .. })));
+    assert_eq!(
+        policy::baselines().map(|e| e.name).collect::<Vec<_>>(),
+        ["random", "greedy", "lookahead", "paper-track"]
+    );
 }

@@ -21,7 +21,7 @@
 //! tables); the test also checks the means against them.
 
 use ctool_runtime::eval::{evaluate, Evaluation, Hooks};
-use ctool_runtime::policy::{self, Policy, BASELINES};
+use ctool_runtime::policy::{self, Policy};
 use ctool_runtime::{EnvConfig, Protocol};
 use ctool_trainer::LoadedPolicy;
 use std::fmt::Write as _;
@@ -90,7 +90,7 @@ fn table() -> Table {
     for spec in listing("examples", "ctool") {
         let label = spec.trim_start_matches("examples/");
         let p = program(&spec);
-        for &(name, _) in BASELINES {
+        for name in policy::baselines().map(|e| e.name) {
             if let Err(why) = policy::fits(name, &p) {
                 let _ = writeln!(out, "{label:<26} {name:<12} does not fit: {why}");
                 continue;

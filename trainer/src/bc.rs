@@ -88,11 +88,9 @@ fn record(
 
 impl Trainer {
     fn teacher(&self, teacher: &str) -> Result<Box<dyn Policy>, TrainError> {
-        ctool_runtime::policy::by_name(teacher, &self.program, self.cfg.seed).ok_or_else(|| {
-            let names: Vec<&str> = ctool_runtime::policy::BASELINES.iter().map(|b| b.0).collect();
+        ctool_runtime::policy::resolve(teacher, &self.program, self.cfg.seed).map_err(|e| {
             TrainError::Config(format!(
-                "unknown teacher `{teacher}` for `pretrain`; baselines: {}, or the rollout planner (`rollout:...`)",
-                names.join(", ")
+                "`pretrain`: the teacher is a baseline or the rollout planner (`rollout:...`): {e}"
             ))
         })
     }

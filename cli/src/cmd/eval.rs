@@ -45,7 +45,7 @@ pub struct Args {
 /// Baselines `eval` shows beside a trained policy, for `program` (those that
 /// fit it: `paper-track` is written for the reference's track tools).
 pub fn comparison_baselines(program: &ctool_compiler::Program) -> Vec<&'static str> {
-    ["greedy", "lookahead", "paper-track"].into_iter().filter(|&n| policy::fits(n, program).is_ok()).collect()
+    policy::CATALOGUE.iter().filter(|e| e.compare && (e.fits)(program).is_ok()).map(|e| e.name).collect()
 }
 
 /// `± 1.2`, aligned; `±  n/a` for one episode.

@@ -118,24 +118,17 @@ pub fn choose_baseline(
     program: &std::sync::Arc<ctool_compiler::Program>,
     seed: u64,
 ) -> Result<Chosen, CliError> {
-    if name.starts_with("rollout") {
-        ctool_runtime::planner::RolloutOptions::parse(name, seed)
-            .map_err(|e| CliError::Usage(format!("`{name}`: {e}")))?;
-    }
-    if policy::by_name(name, program, seed).is_none() {
-        let names: Vec<&str> = policy::BASELINES.iter().chain(policy::PLANNERS).map(|b| b.0).collect();
-        return Err(CliError::Usage(format!(
-            "unknown policy `{name}`; baselines: {}, or a run folder",
-            names.join(", ")
-        )));
-    }
-    policy::fits(name, program).map_err(|why| {
-        CliError::Usage(format!("`{name}` does not fit `{}`: {why}; use greedy or lookahead", program.tool))
+    policy::resolve(name, program, seed).map_err(|e| {
+        CliError::Usage(match e {
+            policy::PolicyError::Unknown { .. } => format!("{e}, or a run folder"),
+            policy::PolicyError::DoesNotFit { .. } => format!("{e}; use greedy or lookahead"),
+            policy::PolicyError::Options { .. } => e.to_string(),
+        })
     })?;
     let n = name.to_string();
     let p = program.clone();
     Ok(Chosen {
-        make: Box::new(move || policy::by_name(&n, &p, seed).expect("a known baseline")),
+        make: Box::new(move || policy::resolve(&n, &p, seed).expect("resolved above")),
         env: EnvConfig::from_program(program),
     })
 }
