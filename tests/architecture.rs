@@ -92,14 +92,14 @@ fn no_import_circle_between_the_modules_of_a_crate() {
         let modules: BTreeMap<Vec<String>, PathBuf> = files.iter().map(|f| (module_of(&src, f), f.clone())).collect();
         let mut edges: BTreeMap<Vec<String>, BTreeSet<Vec<String>>> = BTreeMap::new();
         for (m, f) in &modules {
-            if m.is_empty() {
-                continue; // the crate root only declares and re-exports
-            }
+            // The crate root takes part too (it only declares and re-exports,
+            // `crate_roots_only_declare_and_reexport`, so its own edges all
+            // go to its descendants: a path through it back up is a circle).
             let is_mod = f.file_name().is_some_and(|n| n == "mod.rs");
             let text = std::fs::read_to_string(f).unwrap();
             for path in referenced_paths(m, is_mod, &code(&text)) {
-                // The deepest module the path names.
-                let target = (1..=path.len()).rev().map(|k| path[..k].to_vec()).find(|p| modules.contains_key(p));
+                // The deepest module the path names (the root for an item of its own).
+                let target = (0..=path.len()).rev().map(|k| path[..k].to_vec()).find(|p| modules.contains_key(p));
                 if let Some(t) = target {
                     // A module may use its own descendants (it contains them).
                     if t != *m && !t.starts_with(m) {
@@ -207,4 +207,31 @@ fn every_integration_test_file_is_a_module_of_the_binary() {
         }
     }
     assert!(undeclared.is_empty(), "test files that no test binary runs:\n{}", undeclared.join("\n"));
+}
+
+/// A crate root declares modules and re-exports their items, and holds no
+/// code of its own: code there would be reached as `crate::f` by the modules
+/// it contains, an import circle through the root (the compiler's pipeline
+/// lived in lib.rs that way; it is `compiler/src/pipeline.rs` now).
+#[test]
+fn crate_roots_only_declare_and_reexport() {
+    let mut offending = Vec::new();
+    for krate in CRATES {
+        let lib = Path::new(ROOT).join(krate).join("src/lib.rs");
+        let text = std::fs::read_to_string(&lib).unwrap();
+        for (i, line) in code(&text).lines().enumerate() {
+            let l = line.trim_start().trim_start_matches("pub ").trim_start_matches("pub(crate) ");
+            if ["fn ", "struct ", "enum ", "impl ", "impl<", "trait ", "const ", "static "]
+                .iter()
+                .any(|k| l.starts_with(k))
+            {
+                offending.push(format!("{krate}/src/lib.rs:{}: {}", i + 1, line.trim()));
+            }
+        }
+    }
+    assert!(
+        offending.is_empty(),
+        "code in a crate root (move it into a module and re-export it):\n{}",
+        offending.join("\n")
+    );
 }

@@ -326,7 +326,7 @@ mod tests {
                 recipe {recipe}
             }}"
         );
-        crate::check_source(&src).expect("valid").tool
+        crate::pipeline::check_source(&src).expect("valid").tool
     }
 
     fn names(t: &Tool, ms: &[usize]) -> Vec<String> {

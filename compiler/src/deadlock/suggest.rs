@@ -293,7 +293,7 @@ fn evaluate(
     }
     let text: String = set.iter().map(|c| c.text(tool)).collect();
     let patched = if set.is_empty() { src.to_string() } else { paste(src, &text) };
-    let c = crate::compile_source(&patched).ok()?;
+    let c = crate::pipeline::compile_source(&patched).ok()?;
     let n_declared = tool.deadlocks.len();
     let setup = Setup::new(&c.tool, &c.program);
     let n_pat = c.tool.deadlocks.len();
@@ -650,7 +650,7 @@ fn supervisor(tool: &Tool, p0: &Program, src: &str, opts: &Options) -> Result<Ve
     for _round in 0..12 {
         let text = sup_text(tool, &classes, &found).ok_or_else(|| EXPRESS.to_string())?;
         let patched = if found.is_empty() { src.to_string() } else { paste(src, &text) };
-        let c = crate::compile_source(&patched).map_err(|_| "the patterns do not compile".to_string())?;
+        let c = crate::pipeline::compile_source(&patched).map_err(|_| "the patterns do not compile".to_string())?;
         let p = &c.program;
         let s = Setup::new(&c.tool, p);
         let m = Model::global(p, &s, true);

@@ -139,7 +139,7 @@ fn import_inner(src: &str, tool: &str, file: &str) -> Result<Imported, Diagnosti
     }
     // The rest of `check`: graph checks, limits, the deadlock analysis.
     let mut check_errors = Diagnostics::new();
-    let checked = match crate::analyse_source(&out.text, &crate::deadlock::Options::default()) {
+    let checked = match crate::pipeline::analyse_source(&out.text, &crate::deadlock::Options::default()) {
         Ok(a) => a.compiled.warnings.into_iter().chain(a.analysis.diagnostics).collect::<Vec<_>>(),
         Err(ds) => ds.into_iter().collect(),
     };
