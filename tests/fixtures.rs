@@ -532,6 +532,9 @@ fn pass_fixtures_cover_the_grammar() {
                         });
                     }
                 }
+                Item::DeadlockAuto(_) => {
+                    seen.insert("deadlock auto");
+                }
                 Item::Settings(b) => {
                     seen.insert(match b.kind {
                         SettingsKind::Run => "run",
@@ -589,6 +592,7 @@ fn pass_fixtures_cover_the_grammar() {
         "re-entrant recipe",
         "deadlock with label",
         "deadlock without label",
+        "deadlock auto",
         "holding",
         "full",
         "step",

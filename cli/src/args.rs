@@ -36,6 +36,28 @@ impl From<RngArg> for RngMode {
     }
 }
 
+/// Which masks the spec's program uses (`--masks`).
+#[derive(Clone, Copy, Debug, Default, ValueEnum, PartialEq, Eq)]
+pub enum MasksArg {
+    /// The masks the spec declares: its deadlock patterns, or the
+    /// synthesised ones where it says `deadlock auto`.
+    #[default]
+    Spec,
+    /// Synthesised masks (the maximally permissive proved-safe supervisor,
+    /// docs/analysis.md section 11) in place of the spec's patterns, as if
+    /// the spec said `deadlock auto` and had no patterns.
+    Auto,
+}
+
+impl From<MasksArg> for ctool_compiler::Masks {
+    fn from(m: MasksArg) -> Self {
+        match m {
+            MasksArg::Spec => ctool_compiler::Masks::Spec,
+            MasksArg::Auto => ctool_compiler::Masks::Auto,
+        }
+    }
+}
+
 /// The episodes to run: one protocol for `simulate`, `eval`, `report` and
 /// (time step only) `bench`.
 #[derive(Clone, Debug, Default, clap::Args)]

@@ -136,6 +136,24 @@ fn masks_text(a: &Analysis) -> String {
             format!("{n} reachable (state, pick) pairs")
         }
     };
+    if m.synthesised {
+        let acts = if m.forbidden == 1 {
+            "1 reachable (state, action) pair".to_string()
+        } else {
+            format!("{} reachable (state, action) pairs", m.forbidden)
+        };
+        return if m.forbidden_safe > 0 {
+            format!(
+                "synthesised (deadlock auto): forbids {acts} in {} reachable states; the spec's own patterns add {} of them",
+                m.reachable_states, m.forbidden_safe
+            )
+        } else {
+            format!(
+                "synthesised (deadlock auto), maximally permissive: forbids {acts} in {} reachable states, each unsafe",
+                m.reachable_states
+            )
+        };
+    }
     let mut o = if m.forbidden == 0 {
         let what = if m.maximal { "maximally permissive" } else { "not safe" };
         format!("{what}: the deadlock patterns forbid nothing")
@@ -248,6 +266,7 @@ pub fn add_json(v: &mut Value, r: Option<&Report>) {
             "forbidden_safe": m.forbidden_safe,
             "allowed_unsafe": m.allowed_unsafe,
             "maximal": m.maximal,
+            "synthesised": m.synthesised,
             "unrestricted_states": m.unrestricted_states,
             "supervisor_states": m.supervisor_states,
         }),

@@ -8,7 +8,7 @@
 use crate::args::Defaults;
 use crate::error::{read_text, CliError};
 use crate::render::{render_all, Style};
-use ctool_compiler::{Compiled, Program};
+use ctool_compiler::{Compiled, Masks, Program};
 use std::path::Path;
 use std::sync::Arc;
 
@@ -41,19 +41,27 @@ impl Spec {
     /// Reads, imports (`.json`), checks (as `check` does) and compiles
     /// `path`; prints the diagnostics (warnings too) to stderr.
     pub fn load(path: &Path, style: Style) -> Result<Spec, CliError> {
-        Spec::load_with(path, style, Checks::Full)
+        Spec::load_with(path, style, Checks::Full, Masks::Spec)
     }
 
-    /// As [`Spec::load`], with the given checks.
-    pub fn load_with(path: &Path, style: Style, checks: Checks) -> Result<Spec, CliError> {
+    /// As [`Spec::load`], with the given checks and masks.
+    pub fn load_with(path: &Path, style: Style, checks: Checks, masks: Masks) -> Result<Spec, CliError> {
         let name = path.display().to_string();
         let text = read_text(path)?;
-        Spec::from_text(name, text, path.extension().is_some_and(|e| e == "json"), style, checks)
+        Spec::from_text(name, text, path.extension().is_some_and(|e| e == "json"), style, checks, masks)
     }
 
     /// As [`Spec::load_with`] for a text already read; `json` says whether it
-    /// is a reference config.
-    pub fn from_text(name: String, text: String, json: bool, style: Style, checks: Checks) -> Result<Spec, CliError> {
+    /// is a reference config. With [`Masks::Auto`], `src` is the text with
+    /// `deadlock auto` in place of its patterns ([`ctool_compiler::with_masks`]).
+    pub fn from_text(
+        name: String,
+        text: String,
+        json: bool,
+        style: Style,
+        checks: Checks,
+        masks: Masks,
+    ) -> Result<Spec, CliError> {
         let src = if json {
             match ctool_compiler::import::import_json_file(&text, &name) {
                 Ok(i) => {
@@ -69,6 +77,13 @@ impl Spec {
             }
         } else {
             text
+        };
+        let src = match ctool_compiler::with_masks(&src, masks) {
+            Ok(s) => s,
+            Err(d) => {
+                eprint!("{}", render_all(&d, &name, &src, style));
+                return Err(CliError::Spec { name, count: d.error_count() });
+            }
         };
         match ctool_compiler::compile_source(&src) {
             Ok(compiled) => {

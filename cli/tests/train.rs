@@ -236,7 +236,9 @@ fn each_override_flag_sets_its_config_key() {
         .split_whitespace()
         .filter(|w| w.starts_with("--"))
         .map(|w| w.trim_end_matches([',', '.', ';']))
-        .filter(|w| !["--out", "--config", "--resume", "--threads", "--help", "--init", "--color"].contains(w))
+        .filter(|w| {
+            !["--out", "--config", "--resume", "--threads", "--help", "--init", "--color", "--masks"].contains(w)
+        })
         .collect();
     listed.sort();
     listed.dedup();

@@ -142,6 +142,12 @@ ctool_grammar::diagnostic_codes! {
         NOT_PROVED = "ctool::deadlock::not-proved";
         /// warning: the analysis covers the empty start only; `random_init_states` starts are not analysed
         RANDOM_STARTS = "ctool::deadlock::random-starts-not-covered";
+        /// `deadlock auto` / `--masks auto`: the abstract state space is over the limit or the budget, so no table was synthesised
+        AUTO_TOO_LARGE = "ctool::deadlock::auto-too-large";
+        /// `deadlock auto` / `--masks auto`: from the initial state the tool cannot be emptied, whatever the masks forbid
+        AUTO_NOT_LIVE = "ctool::deadlock::auto-not-live";
+        /// `deadlock auto` / `--masks auto` with `random_init_states`: the synthesis starts from the spec's start state only
+        AUTO_RANDOM_STARTS = "ctool::deadlock::auto-random-starts";
     }
 
     /// `ctoolc import` of the reference JSON ([`crate::import`]); spans point into the JSON.

@@ -232,6 +232,11 @@ fn path_text(tool: &Tool, modules: &[usize]) -> String {
 /// some pattern does.
 pub fn check(tool: &Tool, g: &TransferGraph) -> Diagnostics {
     let mut diags = Diagnostics::new();
+    // Synthesised masks keep every cycle from closing into a deadlock
+    // (proved by the deadlock analysis): no advice to write patterns.
+    if tool.deadlock_auto.is_some() {
+        return diags;
+    }
     for c in components(tool, g) {
         let message = format!("wafers can travel in a cycle: {}", path_text(tool, &c.shortest));
         let mut help = if c.mentioned_by.is_empty() {

@@ -72,4 +72,7 @@ pub use ctool_program::Program;
 /// The program IR and its mask bytecode (the `ctool-program` crate).
 pub use ctool_program::{bytecode, program};
 pub use model::Tool;
-pub use pipeline::{analyse_source, check_source, compile_source, Analysed, Checked, Compiled};
+pub use pipeline::{
+    analyse_source, analyse_source_with, check_source, compile_source, compile_source_with, with_masks, Analysed,
+    Checked, CompileOptions, Compiled, Masks,
+};

@@ -95,7 +95,8 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
         .collect();
 
     let mut p = Program {
-        format_version: FORMAT_VERSION,
+        // Version 1 unless a later pass adds a supervisor table.
+        format_version: 1,
         hash: String::new(),
         tool: tool.name.clone(),
         handling: tool.handling,

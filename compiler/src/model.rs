@@ -152,6 +152,8 @@ pub struct Tool {
     pub recipe: Vec<Step>,
     /// Deadlock patterns in declaration order.
     pub deadlocks: Vec<DeadlockPattern>,
+    /// `deadlock auto`: the masks are synthesised (where it is written).
+    pub deadlock_auto: Option<Span>,
     /// Reward weights.
     pub reward: RewardWeights,
     /// Observation padding.

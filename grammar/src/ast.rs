@@ -165,6 +165,8 @@ pub enum Item {
     Recipe(Recipe),
     /// A deadlock pattern.
     Deadlock(Deadlock),
+    /// `deadlock auto`: the compiler synthesises the masks.
+    DeadlockAuto(Span),
     /// `reward { ... }`, `padding { ... }`, `run { ... }`, `options { ... }`.
     Settings(SettingsBlock),
 }
@@ -180,6 +182,7 @@ impl Item {
             Item::Robot(x) => x.span,
             Item::Recipe(x) => x.span,
             Item::Deadlock(x) => x.span,
+            Item::DeadlockAuto(s) => *s,
             Item::Settings(x) => x.span,
         }
     }

@@ -128,6 +128,10 @@ impl Printer<'_> {
             Item::Robot(r) => self.robot(r),
             Item::Recipe(r) => self.recipe(r),
             Item::Deadlock(d) => self.deadlock(d),
+            Item::DeadlockAuto(span) => {
+                self.out.push_str("deadlock auto");
+                self.end(*span);
+            }
             Item::Settings(s) => self.settings(s),
         }
     }

@@ -41,6 +41,7 @@ pub const KEYWORDS: &[&str] = &[
     "empty",
     "step",
     "none",
+    "auto",
 ];
 
 #[cfg(test)]

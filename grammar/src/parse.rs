@@ -109,6 +109,7 @@ impl Builder {
             Rule::robot_decl => Item::Robot(self.robot(p)),
             Rule::recipe => Item::Recipe(self.recipe(p)),
             Rule::deadlock => Item::Deadlock(self.deadlock(p)),
+            Rule::deadlock_auto => Item::DeadlockAuto(span_of(&p)),
             Rule::settings_block => Item::Settings(self.settings(p)),
             r => unreachable!("unexpected item rule {r:?}"),
         }

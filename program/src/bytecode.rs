@@ -8,6 +8,7 @@
 //! not part of the bytecode: the runtime applies them before running it.
 
 use crate::ids::{ModuleId, RobotId};
+use crate::supervisor::Supervisor;
 use serde::{Deserialize, Serialize};
 use std::fmt::Write as _;
 
@@ -137,6 +138,9 @@ pub enum Op {
         /// Index into [`MaskCode::guards`].
         guard: u32,
     },
+    /// The synthesised supervisor ([`MaskCode::supervisor`]) does not forbid
+    /// the action in the committed state. Fails `Deadlock`.
+    Supervised,
     /// Always fails (a rule that can never pass, found at compile time).
     Reject {
         /// The reason it fails.
@@ -157,7 +161,7 @@ impl Op {
             Op::ReadyToPick { .. } => Reason::EmptyUnit,
             Op::ReadyToPlace { .. } => Reason::OccupiedUnit,
             Op::NextStepIn { .. } => Reason::NonSequentialWaypoint,
-            Op::NotDeadlock { .. } => Reason::Deadlock,
+            Op::NotDeadlock { .. } | Op::Supervised => Reason::Deadlock,
             Op::Reject { reason } => *reason,
         }
     }
@@ -174,6 +178,7 @@ impl Op {
             Op::ReadyToPlace { .. } => "ready_place",
             Op::NextStepIn { .. } => "next_step_in",
             Op::NotDeadlock { .. } => "not_deadlock",
+            Op::Supervised => "supervised",
             Op::Reject { .. } => "reject",
         }
     }
@@ -234,6 +239,9 @@ pub struct MaskCode {
     pub guards: Vec<DeadlockGuard>,
     /// Source locations referenced by instructions.
     pub sources: Vec<SrcRef>,
+    /// The supervisor table that `Supervised` reads (format version 2).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub supervisor: Option<Supervisor>,
 }
 
 impl MaskCode {
@@ -278,6 +286,10 @@ pub fn operands(op: &Op, code: &MaskCode, n: &Names<'_>) -> String {
             let steps = g.steps.map_or(String::new(), |b| format!(" step of {} in {}", m(g.module), steps_text(b)));
             format!("#{} full {{{}}} holding {{{}}}{steps}", g.pattern + 1, full.join(", "), holding.join(", "))
         }
+        Op::Supervised => match &code.supervisor {
+            Some(t) => format!("table of {} states", t.len()),
+            None => "no table".to_string(),
+        },
         Op::Reject { reason } => reason.name().to_string(),
     }
 }

@@ -12,6 +12,7 @@
 //!   reward weights, run parameters, deadlock patterns) and its JSON form
 //!   with a content hash.
 //! * [`bytecode`]: the mask programs, one short guard list per action.
+//! * [`supervisor`]: the table of synthesised masks (`deadlock auto`).
 //! * [`model`]: the span-free vocabulary shared with the compiler.
 //! * [`ids`]: typed indices into the program's tables.
 //!
@@ -39,9 +40,11 @@ pub mod ids;
 pub mod model;
 pub mod numeric;
 pub mod program;
+pub mod supervisor;
 
 pub use bound::{BoundLine, BoundResource, ThroughputBound};
 pub use ids::{ActionId, ModuleId, RobotId};
 pub use model::{Command, ModuleKind, Options, RewardWeights, RunParams, StartState};
 pub use numeric::{distance, py_round};
 pub use program::{ObsLayout, ProgAction, ProgDeadlock, ProgModule, ProgRobot, Program, ProgramError, Progress};
+pub use supervisor::{Supervisor, SupervisorStats, Twins};

@@ -10,12 +10,19 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 /// Version of the program format; bumped on every incompatible change.
-pub const FORMAT_VERSION: u32 = 1;
+/// Version 2 added the supervisor table (`deadlock auto`); a program that
+/// has none is written as version 1, byte for byte as before, so that
+/// older readers and every recorded program hash stay valid.
+pub const FORMAT_VERSION: u32 = 2;
+
+/// The oldest format version this crate reads.
+pub const OLDEST_FORMAT_VERSION: u32 = 1;
 
 /// A compiled tool.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Program {
-    /// Always [`FORMAT_VERSION`] when written by this compiler.
+    /// [`FORMAT_VERSION`] when the program has a supervisor table, else 1
+    /// (see [`Program::required_version`]).
     pub format_version: u32,
     /// SHA-256 (hex) of the program serialised with this field empty.
     pub hash: String,
@@ -250,7 +257,7 @@ impl Program {
     pub fn from_json(text: &str) -> Result<Program, ProgramError> {
         let v: serde_json::Value = serde_json::from_str(text).map_err(|e| ProgramError::Json(e.to_string()))?;
         let version = v.get("format_version").and_then(|x| x.as_u64()).unwrap_or(0);
-        if version != FORMAT_VERSION as u64 {
+        if !(OLDEST_FORMAT_VERSION as u64..=FORMAT_VERSION as u64).contains(&version) {
             return Err(ProgramError::Version(version));
         }
         let p: Program = serde_json::from_value(v).map_err(|e| ProgramError::Json(e.to_string()))?;
@@ -259,6 +266,16 @@ impl Program {
             return Err(ProgramError::Hash { stored: p.hash.clone(), computed: h });
         }
         Ok(p)
+    }
+
+    /// The lowest format version that can hold this program: 2 with a
+    /// supervisor table, else 1.
+    pub fn required_version(&self) -> u32 {
+        if self.masks.supervisor.is_some() {
+            2
+        } else {
+            1
+        }
     }
 
     /// Indices of the actions of robot `r` (contiguous).
@@ -302,7 +319,7 @@ pub enum ProgramError {
     Json(String),
     /// Written by another format version.
     #[error(
-        "program format version {0} is not supported (this ctool reads version {FORMAT_VERSION}); recompile the spec"
+        "program format version {0} is not supported (this ctool reads versions {OLDEST_FORMAT_VERSION} to {FORMAT_VERSION}); recompile the spec"
     )]
     Version(u64),
     /// The content does not match its hash (edited or corrupted).

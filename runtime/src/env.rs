@@ -197,6 +197,24 @@ impl Env {
     /// A new environment (call [`Env::reset`] before stepping).
     pub fn new(program: Arc<Program>, cfg: EnvConfig) -> Result<Env, EnvError> {
         let p = &program;
+        if let Some(t) = &p.masks.supervisor {
+            t.validate(p.modules.len(), p.robots.len(), p.actions.len())
+                .map_err(|e| EnvError::Config(format!("the program's supervisor table is malformed: {e}")))?;
+            // The table reads the state as if every transfer in flight were
+            // done, which holds only while their targets are reserved.
+            if !cfg.reservations {
+                return Err(EnvError::Unsupported(
+                    "synthesised masks (`deadlock auto`) without reservations: they are proved with them".into(),
+                ));
+            }
+            if p.options.random_init_states > 0 {
+                return Err(EnvError::Unsupported(
+                    "synthesised masks (`deadlock auto`) with random initial states: the synthesis starts from the \
+                     spec's start state only"
+                        .into(),
+                ));
+            }
+        }
         if p.options.random_init_states > 0 && p.start == StartState::Empty {
             if cfg.rng == RngMode::Reference {
                 return Err(EnvError::Unsupported(

@@ -16,6 +16,7 @@ pub use catalogue::{baselines, check_name, resolve, Entry, Kind, PolicyError, CA
 
 use crate::env::Env;
 use crate::rng::Xoshiro;
+use crate::state::RobotState;
 use ctool_program::{ActionId, Command, ModuleId, Program, RobotId};
 
 /// A scheduler: picks the current robot's action.
@@ -102,6 +103,14 @@ fn free_for(env: &Env, m: usize, r: RobotId) -> bool {
     ready_to_place(env, m) && by.is_none_or(|b| b == r)
 }
 
+/// The swap: robot `rs` (placing into the modules `places` per step) holds
+/// on one of its `arms` a wafer whose next step module `t` serves, so that
+/// after it picks the wafer of `t` it can put the held one into `t` at
+/// once. A pick with the last free arm is then no dead end.
+fn swaps_into(places: &[Vec<usize>], rs: &RobotState, arms: usize, t: usize) -> bool {
+    rs.arms[..arms].iter().any(|x| x.full() && places.get(x.step as usize + 1).is_some_and(|ms| ms.contains(&t)))
+}
+
 /// True when some wafer in a module or on an arm is at `step`.
 fn wafer_at_step(env: &Env, step: u32) -> bool {
     let s = env.state();
@@ -112,13 +121,21 @@ fn wafer_at_step(env: &Env, step: u32) -> bool {
 
 /// ctool's rule-based scheduler. For the current robot, if it is idle:
 ///
-/// 1. place a held wafer if it can (the most downstream step first);
-/// 2. otherwise pick, the most downstream wafer first, but only a wafer the
+/// 1. place a held wafer if it can (the most downstream step first), but not
+///    an upstream wafer into a re-entrant module while a wafer that needs
+///    its later step is waiting anywhere (the hold-back);
+/// 2. otherwise pick (a new wafer only while the tool holds fewer than the
+///    wafer limit, on tools with re-entrant modules), the most downstream wafer first, but only a wafer the
 ///    robot can get rid of: it either keeps a free arm after the pick, or the
 ///    wafer's next step has a module this robot can place into that is free
-///    now (a robot never fills its last arm with a wafer it cannot deliver);
+///    now (a robot never fills its last arm with a wafer it cannot deliver),
+///    or it swaps: another arm holds a wafer for the module it empties;
 /// 3. ties go to the nearest module; no moves, no prediction;
-/// 4. otherwise no-op.
+/// 4. otherwise no-op; but when nothing at all is running (every robot and
+///    module idle), the best action the masks allow, rules aside.
+///
+/// Under synthesised masks (`deadlock auto`) the hold-back and the wafer
+/// limit are off: they only keep out of deadlocks, which those masks prevent.
 #[derive(Clone, Debug)]
 pub struct Greedy {
     /// Per robot: modules it can place into, per step.
@@ -157,14 +174,58 @@ impl Greedy {
 
 impl Policy for Greedy {
     fn act(&mut self, env: &Env) -> ActionId {
+        let noop = env.noop();
+        if env.state().robot(env.current_robot()).remaining > 0.0 {
+            return noop;
+        }
+        // The wafer limit and the re-entrant hold-back exist to keep out of
+        // deadlocks that deadlock patterns do not prevent; synthesised masks
+        // (`deadlock auto`) prevent every one, so there only the last-arm
+        // rule stays (a pick into a dead end blocks the arm: throughput).
+        let auto = env.program().masks.supervisor.is_some();
+        let rules = Rules { wip_cap: !auto, hold_back: !auto, last_arm: true };
+        // When the rules leave nothing and the tool is frozen (no robot and
+        // no module busy), waiting changes nothing ever: take the best
+        // action the masks allow. Masks that keep every state live always
+        // leave one for some robot.
+        self.choose(env, rules)
+            .or_else(|| if frozen(env) { self.choose(env, Rules::NONE) } else { None })
+            .unwrap_or(noop)
+    }
+    fn name(&self) -> &str {
+        "greedy"
+    }
+}
+
+/// Which of greedy's own rules apply (see [`Greedy`]).
+#[derive(Clone, Copy, Debug)]
+struct Rules {
+    /// No new wafer while the tool holds `wip_cap` wafers.
+    wip_cap: bool,
+    /// No upstream wafer into a re-entrant module a later wafer waits for.
+    hold_back: bool,
+    /// No pick with the last free arm of a wafer that cannot be delivered.
+    last_arm: bool,
+}
+
+impl Rules {
+    /// The masks alone.
+    const NONE: Rules = Rules { wip_cap: false, hold_back: false, last_arm: false };
+}
+
+/// Nothing runs: every robot idle, no module processing or pumping.
+fn frozen(env: &Env) -> bool {
+    let s = env.state();
+    s.robots.iter().all(|r| r.remaining == 0.0) && s.modules.iter().all(|m| m.remaining == 0.0)
+}
+
+impl Greedy {
+    /// The best action of the current robot that the masks and `rules` allow.
+    fn choose(&self, env: &Env, rules: Rules) -> Option<ActionId> {
         let p = env.program();
         let r = env.current_robot();
         let range = p.robot_actions(r);
-        let noop = env.noop();
         let rs = env.state().robot(r);
-        if rs.remaining > 0.0 {
-            return noop;
-        }
         let mask = env.mask();
         let arms = p.robot(r).arms as usize;
         let held = rs.arms[..arms].iter().filter(|s| s.full()).count();
@@ -184,13 +245,13 @@ impl Policy for Greedy {
                     // back to it: no upstream wafer goes in while a wafer
                     // that needs its later step is waiting anywhere.
                     let later = p.modules[t].steps.iter().any(|&j| j > w + 1 && wafer_at_step(env, j - 1));
-                    if later {
+                    if later && rules.hold_back {
                         continue;
                     }
                     1000 + w as i64
                 }
                 Command::Pick => {
-                    if t == p.loadport.index() && env.state().in_tool(p) >= self.wip_cap {
+                    if t == p.loadport.index() && rules.wip_cap && env.state().in_tool(p) >= self.wip_cap {
                         continue;
                     }
                     let w = env.state().pick_step(p, ModuleId::from_index(t));
@@ -198,7 +259,11 @@ impl Policy for Greedy {
                     let deliverable = self.places[r.index()]
                         .get(w as usize + 1)
                         .is_some_and(|ms| ms.iter().any(|&n| n != t && free_for(env, n, r)));
-                    if !keeps_free_arm && !deliverable {
+                    if rules.last_arm
+                        && !keeps_free_arm
+                        && !deliverable
+                        && !swaps_into(&self.places[r.index()], rs, arms, t)
+                    {
                         continue;
                     }
                     w as i64
@@ -225,10 +290,7 @@ impl Policy for Greedy {
                 best = Some((prio, d, a));
             }
         }
-        best.map_or(noop, |b| ActionId::from_index(b.2))
-    }
-    fn name(&self) -> &str {
-        "greedy"
+        best.map(|b| ActionId::from_index(b.2))
     }
 }
 
@@ -476,7 +538,8 @@ impl Policy for Lookahead {
                 let w = ms.slot.step as usize;
                 let deliverable =
                     self.greedy.places[r.index()].get(w + 1).is_some_and(|d| d.iter().any(|&n| free_for(env, n, r)));
-                can_pick && (held + 1 < arms || deliverable) && held < arms
+                let swap = swaps_into(&self.greedy.places[r.index()], rs, arms, t);
+                can_pick && (held + 1 < arms || deliverable || swap) && held < arms
             } else {
                 // An airlock pumping back that a held wafer is waiting for.
                 held > 0

@@ -3,6 +3,7 @@
 
 use crate::state::State;
 use ctool_program::bytecode::{Op, Reason};
+use ctool_program::supervisor::MAX_KEY;
 use ctool_program::{Command, Program};
 
 /// Runs the program of action `a`; `Err` names the first failing guard.
@@ -37,6 +38,14 @@ pub fn eval(p: &Program, s: &State, a: usize) -> Result<(), Reason> {
                 w < 64 && steps >> w & 1 == 1
             }
             Op::NotDeadlock { guard } => !deadlock_matches(p, s, guard as usize),
+            Op::Supervised => match &code.supervisor {
+                Some(sup) => {
+                    let mut buf = [0u8; MAX_KEY];
+                    let key = committed_key(p, s, &mut buf[..sup.key_len as usize]);
+                    !sup.forbids(key, a)
+                }
+                None => true,
+            },
             Op::Reject { .. } => false,
         };
         if !ok {
@@ -61,4 +70,56 @@ fn deadlock_matches(p: &Program, s: &State, g: usize) -> bool {
             w < 64 && bits >> w & 1 == 1
         }
     }
+}
+
+/// Writes the committed abstract state of `s` into `key` (docs/bytecode.md,
+/// "Supervisor table"): the state once every pick and place in flight has
+/// completed. Wafers are read by step; the load port's byte stays 0.
+pub fn committed_key<'k>(p: &Program, s: &State, key: &'k mut [u8]) -> &'k [u8] {
+    let (n_mod, n_rob) = (p.modules.len(), p.robots.len());
+    let lp = p.loadport.index();
+    key.fill(0);
+    let step = |x: u32| x.min(255) as u8;
+    for (m, ms) in s.modules.iter().enumerate() {
+        if m != lp && ms.slot.full() {
+            key[m] = step(ms.slot.step);
+        }
+    }
+    let code = |c: Option<Command>| match c {
+        Some(Command::Pick) => 1,
+        Some(Command::Place) => 2,
+        _ => 0,
+    };
+    for (r, rs) in s.robots.iter().enumerate() {
+        for arm in 0..2 {
+            if rs.arms[arm].full() {
+                key[n_mod + 2 * r + arm] = step(rs.arms[arm].step);
+            }
+        }
+        if p.options.pair_actions {
+            key[n_mod + 2 * n_rob + r] = code(rs.last_pick_place);
+        }
+    }
+    // Picks and places in flight: their targets are reserved and their arms
+    // their own, so they commute with one another (docs/analysis.md §11).
+    for (r, rs) in s.robots.iter().enumerate() {
+        let Some(run) = rs.action else { continue };
+        let (t, arm) = (run.target.index(), n_mod + 2 * r + (run.arm as usize).saturating_sub(1));
+        match run.command {
+            Command::Pick => {
+                key[arm] = if t == lp { 1 } else { std::mem::take(&mut key[t]) };
+            }
+            Command::Place => {
+                let w = std::mem::take(&mut key[arm]);
+                if t != lp {
+                    key[t] = w.saturating_add(1);
+                }
+            }
+            _ => continue,
+        }
+        if p.options.pair_actions {
+            key[n_mod + 2 * n_rob + r] = code(Some(run.command));
+        }
+    }
+    key
 }

@@ -143,11 +143,14 @@ fn dual_arm_swap_and_last_arm_kept_free() {
 /// pick that fills the robot's last free arm is only chosen when the
 /// wafer's next recipe step has a module, other than the one picked from,
 /// that this robot can place into and that is free for it now (ready to
-/// take a wafer, not reserved by another robot). Counts the picks checked.
+/// take a wafer, not reserved by another robot), or when it is a swap
+/// (another arm holds a wafer for the module picked from), or when nothing
+/// runs at all (greedy's fallback). Counts the picks checked and the swaps.
 struct LastArmRule<P> {
     inner: P,
     last_arm_picks: u64,
     picks: u64,
+    swaps: u64,
 }
 
 impl<P: Policy> Policy for LastArmRule<P> {
@@ -168,6 +171,10 @@ impl<P: Policy> Policy for LastArmRule<P> {
             return a;
         }
         self.last_arm_picks += 1;
+        let frozen = s.robots.iter().all(|x| x.remaining == 0.0) && s.modules.iter().all(|m| m.remaining == 0.0);
+        if frozen {
+            return a;
+        }
         let from = act.target.expect("picks have targets");
         let next = s.pick_step(p, from) + 1;
         let deliverable = p.robot_actions(r).any(|x| {
@@ -180,6 +187,18 @@ impl<P: Policy> Policy for LastArmRule<P> {
                         && s.module(t).reserved_by.is_none_or(|b| b == r)
                 })
         });
+        // The swap: another arm holds a wafer for the module being emptied,
+        // which this robot can place there right after the pick.
+        let swap = s.robot(r).arms[..arms].iter().any(|x| {
+            x.full()
+                && p.modules[from.index()].steps.contains(&(x.step + 1))
+                && p.robot_actions(r)
+                    .any(|y| p.actions[y].command == Command::Place && p.actions[y].target == Some(from))
+        });
+        if swap {
+            self.swaps += 1;
+            return a;
+        }
         assert!(
             deliverable,
             "{} at t = {:.1} s: robot {} fills its last arm ({}) with a step-{} wafer nothing can take",
@@ -213,7 +232,7 @@ fn greedy_and_lookahead_never_fill_the_last_arm_with_an_undeliverable_wafer() {
     for stem in ["minimal", "swap", "radial-free"] {
         tools.push((stem.to_string(), data(stem)));
     }
-    let mut last_arm = 0;
+    let (mut last_arm, mut swaps) = (0, 0);
     for (name, p) in &tools {
         for seed in 0..3 {
             for lookahead in [false, true] {
@@ -223,16 +242,20 @@ fn greedy_and_lookahead_never_fill_the_last_arm_with_an_undeliverable_wafer() {
                 cfg.dt = 1.0;
                 cfg.horizon = 1500.0;
                 let mut e = Env::new(p.clone(), cfg).unwrap();
-                let mut pol = LastArmRule { inner, last_arm_picks: 0, picks: 0 };
+                let mut pol = LastArmRule { inner, last_arm_picks: 0, picks: 0, swaps: 0 };
                 let st = run_episode(&mut e, &mut pol, seed, |_| {});
                 assert_eq!(st.invalid_actions, 0, "{name}");
                 assert_eq!(st.deadlocked_at, None, "{name} {} seed {seed}", pol.name());
                 assert!(st.wafers > 0 && pol.picks > 0, "{name} {} seed {seed}: nothing moved", pol.name());
                 last_arm += pol.last_arm_picks;
+                if name == "radial" {
+                    swaps += pol.swaps;
+                }
             }
         }
     }
     assert!(last_arm > 1000, "the rule was exercised ({last_arm} last-arm picks)");
+    assert!(swaps > 10, "radial's dual-arm swap was taken ({swaps} times)");
 }
 
 /// Greedy keeps a re-entrant module for the wafer coming back to it

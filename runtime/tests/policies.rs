@@ -25,14 +25,15 @@ fn paper(p: &Arc<Program>, name: &str, protocol: Protocol) -> (f64, Vec<u32>) {
     (e.upeh_mean, e.episodes.iter().map(|s| s.wafers).collect())
 }
 
-/// docs/results.md, baselines table, radial row (dt 0.1 s, 3600 s, seeds 0-4).
+/// docs/results.md, "Baselines with the swap, per mask set", radial row
+/// (dt 0.1 s, 3600 s, seeds 0-4, the spec's patterns).
 #[test]
 fn radial_baselines_score_what_the_results_report() {
     let p = program("radial");
     let (g, gw) = paper(&p, "greedy", Protocol::PAPER);
-    assert_eq!(format!("{g:.1}"), "97.8", "{gw:?}");
+    assert_eq!(format!("{g:.1}"), "98.6", "{gw:?}");
     let (l, lw) = paper(&p, "lookahead", Protocol::PAPER);
-    assert_eq!(format!("{l:.1}"), "100.4", "{lw:?}");
+    assert_eq!(format!("{l:.1}"), "101.2", "{lw:?}");
     let (r, rw) = paper(&p, "random", Protocol::PAPER);
     assert_eq!(format!("{r:.1}"), "63.2", "{rw:?}");
     assert_eq!(rw, vec![64, 64, 64, 62, 62]);
@@ -56,7 +57,7 @@ fn track_baselines_keep_their_order() {
 
 /// Wafers per seed (0-2) over 1800 s at dt 1 s on track: greedy, lookahead,
 /// paper-track.
-const PINNED_TRACK: [[u32; 3]; 3] = [[149, 147, 149], [148, 149, 148], [140, 138, 140]];
+const PINNED_TRACK: [[u32; 3]; 3] = [[149, 147, 149], [149, 150, 151], [140, 138, 140]];
 
 fn test_program(stem: &str) -> Arc<Program> {
     let path = format!("{}/tests/data/{stem}.program.json", env!("CARGO_MANIFEST_DIR"));

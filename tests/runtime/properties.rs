@@ -206,6 +206,9 @@ fn oracle(env: &Env, a: usize) -> bool {
     if m != lp && ms.reserved_by.is_some_and(|by| by.index() != r) {
         return false;
     }
+    if supervisor_forbids(env, a) {
+        return false;
+    }
     let arm = &rs.arms[(act.arm - 1) as usize];
     if act.command == Command::Pick {
         if arm.full() {
@@ -223,7 +226,9 @@ fn oracle(env: &Env, a: usize) -> bool {
             return false;
         }
         let w = if m == lp { 1 } else { ms.slot.step };
-        for d in &p.deadlocks {
+        // With a supervisor table the spec's patterns are folded into it.
+        let patterns = if p.masks.supervisor.is_some() { &[][..] } else { &p.deadlocks[..] };
+        for d in patterns {
             if !d.robots.iter().any(|ro| ro.index() == r) {
                 continue;
             }
@@ -246,6 +251,73 @@ fn oracle(env: &Env, a: usize) -> bool {
         let ready = if m == lp { s.before + s.after < p.wafers } else { !ms.slot.full() };
         ready && p.modules[m].steps.contains(&(arm.step + 1))
     }
+}
+
+/// docs/bytecode.md, "Supervisor table", read directly: the state once every
+/// pick and place in flight is done, by step; the table's row of the state
+/// with each class's contents sorted; the action is forbidden when the row
+/// forbids an action of the same robot, command and arm on the same module,
+/// or on a module of the same class holding what the action's target holds.
+fn supervisor_forbids(env: &Env, a: usize) -> bool {
+    let p = env.program();
+    let Some(t) = &p.masks.supervisor else { return false };
+    let s = env.state();
+    let (n_mod, n_rob, lp) = (p.modules.len(), p.robots.len(), p.loadport.index());
+    let mut raw = vec![0u8; n_mod + 3 * n_rob];
+    for (m, ms) in s.modules.iter().enumerate() {
+        if m != lp && ms.slot.full() {
+            raw[m] = ms.slot.step as u8;
+        }
+    }
+    let code = |c: Command| if c == Command::Pick { 1 } else { 2 };
+    for (r, rs) in s.robots.iter().enumerate() {
+        for k in 0..2 {
+            if rs.arms[k].full() {
+                raw[n_mod + 2 * r + k] = rs.arms[k].step as u8;
+            }
+        }
+        if p.options.pair_actions {
+            raw[n_mod + 2 * n_rob + r] = rs.last_pick_place.map_or(0, code);
+        }
+    }
+    for (r, rs) in s.robots.iter().enumerate() {
+        let Some(run) = rs.action.filter(|x| x.command != Command::Move) else { continue };
+        let (m, slot) = (run.target.index(), n_mod + 2 * r + run.arm as usize - 1);
+        if run.command == Command::Pick {
+            raw[slot] = if m == lp { 1 } else { raw[m] };
+            if m != lp {
+                raw[m] = 0;
+            }
+        } else {
+            if m != lp {
+                raw[m] = raw[slot] + 1;
+            }
+            raw[slot] = 0;
+        }
+        if p.options.pair_actions {
+            raw[n_mod + 2 * n_rob + r] = code(run.command);
+        }
+    }
+    let mut key = raw.clone();
+    for c in &t.classes {
+        let mut v: Vec<u8> = c.iter().map(|m| key[m.index()]).collect();
+        v.sort_unstable_by(|x, y| y.cmp(x));
+        for (m, x) in c.iter().zip(v) {
+            key[m.index()] = x;
+        }
+    }
+    let Some(row) = (0..t.len()).find(|&i| t.key(i) == &key[..]) else { return false };
+    let act = &p.actions[a];
+    let target = act.target.map(|x| x.index());
+    let class = target.and_then(|m| t.classes.iter().find(|c| c.iter().any(|x| x.index() == m)));
+    t.forbidden_in(row).iter().any(|&f| {
+        let g = &p.actions[f as usize];
+        let (Some(tf), Some(ta)) = (g.target.map(|x| x.index()), target) else { return false };
+        g.robot == act.robot
+            && g.command == act.command
+            && g.arm == act.arm
+            && (tf == ta || class.is_some_and(|c| c.iter().any(|x| x.index() == tf)) && key[tf] == raw[ta])
+    })
 }
 
 fn check_state(env: &Env, name: &str) -> Result<(), TestCaseError> {

@@ -2,9 +2,9 @@
 //! per mask.
 
 use super::Ctx;
-use crate::args::{Defaults, Format};
+use crate::args::{Defaults, Format, MasksArg};
 use crate::error::CliError;
-use crate::spec::Spec;
+use crate::spec::{Checks, Spec};
 use ctool_runtime::policy::{self, Policy};
 use ctool_runtime::{Env, EnvConfig};
 use serde::Serialize;
@@ -27,6 +27,10 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
+    /// Masks: spec (the spec's patterns, or `deadlock auto` where it says
+    /// so) or auto (synthesised, in place of the spec's patterns).
+    #[arg(long, value_enum, default_value_t = MasksArg::Spec)]
+    pub masks: MasksArg,
 }
 
 /// The report of `bench`.
@@ -50,7 +54,7 @@ pub struct BenchReport {
 
 /// Runs `bench`: the random policy on one thread.
 pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
-    let spec = Spec::load(&a.spec, ctx.style)?;
+    let spec = Spec::load_with(&a.spec, ctx.style, Checks::Full, a.masks.into())?;
     let dt = match (a.dt, spec.run) {
         (Some(d), _) => d,
         (None, Defaults::Spec { dt: Some(d), .. }) => d,

@@ -2,7 +2,7 @@
 //! a summary and the throughput ceiling per file.
 
 use super::Ctx;
-use crate::args::Format;
+use crate::args::{Format, MasksArg};
 use crate::check;
 use crate::error::{count_line, exit, read_text, CliError};
 use std::path::PathBuf;
@@ -38,6 +38,10 @@ pub struct Args {
     /// Memory of the deadlock analysis, MiB.
     #[arg(long, value_name = "MIB", default_value_t = 1024)]
     pub memory: u64,
+    /// Masks: spec (the spec's patterns, or `deadlock auto` where it says
+    /// so) or auto (synthesised, in place of the spec's patterns).
+    #[arg(long, value_enum, default_value_t = MasksArg::Spec)]
+    pub masks: MasksArg,
 }
 
 /// Runs `check`.
@@ -61,8 +65,10 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     for path in &a.files {
         // The budget is the file's: reading and compiling it count too.
         let started = std::time::Instant::now();
-        let src = read_text(path)?;
         let name = path.display().to_string();
+        let text = read_text(path)?;
+        // A text that does not parse is checked as it is (its syntax errors).
+        let src = ctool_compiler::with_masks(&text, a.masks.into()).unwrap_or(text);
         let mut out = check::check_source(&src);
         let mut file_args = dl_args.clone();
         file_args.budget = Some(ctool_compiler::deadlock::budget::Budget {

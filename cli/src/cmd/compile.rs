@@ -1,8 +1,9 @@
 //! `ctoolc compile`: the program JSON, or a readable dump of it.
 
 use super::Ctx;
+use crate::args::MasksArg;
 use crate::error::{write_output, CliError};
-use crate::spec::Spec;
+use crate::spec::{Checks, Spec};
 use clap::ValueEnum;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -33,11 +34,15 @@ pub struct Args {
     /// Write the output to this file instead of stdout.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
+    /// Masks: spec (the spec's patterns, or `deadlock auto` where it says
+    /// so) or auto (synthesised, in place of the spec's patterns).
+    #[arg(long, value_enum, default_value_t = MasksArg::Spec)]
+    pub masks: MasksArg,
 }
 
 /// Runs `compile`.
 pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
-    let spec = Spec::load(&a.file, ctx.style)?;
+    let spec = Spec::load_with(&a.file, ctx.style, Checks::Full, a.masks.into())?;
     let p = &spec.compiled.program;
     let text = match a.emit {
         Some(Emit::Actions) => crate::dump::actions(p, &spec.name),

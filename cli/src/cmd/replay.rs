@@ -32,7 +32,7 @@ pub struct Args {
 pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     // The reference's own configurations may deadlock, and a deadlock trace
     // is of a tool that does: both are replayed as they are.
-    let spec = Spec::load_with(&a.spec, ctx.style, Checks::NoDeadlock)?;
+    let spec = Spec::load_with(&a.spec, ctx.style, Checks::NoDeadlock, ctool_compiler::Masks::Spec)?;
     let text = read_text(&a.trace)?;
     let name = a.trace.display().to_string();
     if text.contains(deadlock::trace::FORMAT) && text.trim_start().starts_with('{') {

@@ -2,9 +2,9 @@
 //! with its confidence interval, utilisation, the ceiling.
 
 use super::{with_progress, Ctx};
-use crate::args::{EpisodeArgs, Format};
+use crate::args::{EpisodeArgs, Format, MasksArg};
 use crate::error::CliError;
-use crate::spec::Spec;
+use crate::spec::{Checks, Spec};
 use ctool_runtime::eval::{evaluate, EpisodeStats, Evaluation, Hooks};
 use ctool_runtime::policy::{self, Policy};
 use ctool_runtime::{EnvConfig, RngMode};
@@ -41,6 +41,10 @@ pub struct Args {
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Text)]
     pub format: Format,
+    /// Masks: spec (the spec's patterns, or `deadlock auto` where it says
+    /// so) or auto (synthesised, in place of the spec's patterns).
+    #[arg(long, value_enum, default_value_t = MasksArg::Spec)]
+    pub masks: MasksArg,
 }
 
 /// The report of `simulate`.
@@ -161,7 +165,7 @@ pub fn run_protocol(
 
 /// Runs `simulate`.
 pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
-    let spec = Spec::load(&a.spec, ctx.style)?;
+    let spec = Spec::load_with(&a.spec, ctx.style, Checks::Full, a.masks.into())?;
     let resolved = a.episodes.resolve(spec.run)?;
     let protocol = resolved.protocol;
     a.episodes.check_cost(&protocol, &spec.program)?;

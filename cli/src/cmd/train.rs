@@ -2,8 +2,9 @@
 //! resumable and Ctrl-C safe.
 
 use super::Ctx;
+use crate::args::MasksArg;
 use crate::error::{exit, read_text, CliError};
-use crate::spec::Spec;
+use crate::spec::{Checks, Spec};
 use ctool_trainer::config::TrainConfig;
 use ctool_trainer::run::{self, Progress};
 use std::io::IsTerminal;
@@ -38,6 +39,10 @@ pub struct Args {
     /// thread lets two runs share a 2-core machine.
     #[arg(long, default_value_t = 1)]
     pub threads: usize,
+    /// Masks: spec (the spec's patterns, or `deadlock auto` where it says
+    /// so) or auto (synthesised, in place of the spec's patterns).
+    #[arg(long, value_enum, default_value_t = MasksArg::Spec)]
+    pub masks: MasksArg,
 }
 
 /// Flags of `train` that override the configuration (file or defaults).
@@ -149,7 +154,7 @@ fn config_error(e: &ctool_trainer::config::ConfigError, file: Option<(&std::path
 
 /// Runs `train`.
 pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
-    let spec = Spec::load(&a.spec, ctx.style)?;
+    let spec = Spec::load_with(&a.spec, ctx.style, Checks::Full, a.masks.into())?;
     let config_text = match &a.config {
         Some(p) => Some((p, read_text(p)?)),
         None => None,

@@ -109,6 +109,10 @@ pub fn document_symbols(doc: &Document, enc: Encoding) -> Vec<DocumentSymbol> {
                 let detail = Some("deadlock pattern".to_string());
                 o.entry(name, detail, SymbolKind::STRUCT, (d.span, sel), Vec::new())
             }
+            Item::DeadlockAuto(span) => {
+                let detail = Some("synthesised masks".to_string());
+                o.entry("deadlock auto".to_string(), detail, SymbolKind::STRUCT, (*span, *span), Vec::new())
+            }
             Item::Settings(b) => {
                 let detail = Some("settings".to_string());
                 o.entry(b.kind.keyword().to_string(), detail, SymbolKind::PROPERTY, (b.span, b.kind_span), Vec::new())

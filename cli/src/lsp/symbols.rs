@@ -234,7 +234,7 @@ impl Builder<'_> {
                     self.quantity(q);
                 }
             }
-            Item::Start(_) => {}
+            Item::Start(_) | Item::DeadlockAuto(_) => {}
             Item::Module(m) => self.module(m),
             Item::Robot(r) => self.robot(r),
             Item::Recipe(r) => {

@@ -15,6 +15,7 @@
 //!   tool can always be drained (hence deadlock-free), with a directed
 //!   global search to confirm what it finds.
 
+pub mod auto;
 pub mod budget;
 pub mod decompose;
 pub mod explicit;
@@ -481,7 +482,10 @@ fn analyse_explicit(tool: &Tool, p: &Program, setup: &Setup, opts: &Options, a: 
     let atomic_states =
         (0..run.graph.len()).filter(|&i| (0..setup.n_rob).all(|r| !two.busy(run.graph.state(i), r))).count();
     a.method = Method::Explicit { states: run.graph.len(), atomic_states };
-    a.masks = supervisor::measure(p, setup, tool.deadlocks.len(), opts.explicit_limit, &run.graph);
+    a.masks = match &p.masks.supervisor {
+        Some(t) => Ok(supervisor::Permissiveness::of_table(&t.stats)),
+        None => supervisor::measure(p, setup, tool.deadlocks.len(), opts.explicit_limit, &run.graph),
+    };
     a.no_progress = !run.live[0];
     // Counterexamples prefer paths without overlapping actions: the atomic
     // model (no pick in flight) is a part of the two-phase one.
@@ -512,7 +516,15 @@ fn analyse_explicit(tool: &Tool, p: &Program, setup: &Setup, opts: &Options, a: 
     // Stuck wafers in live states.
     let mut livelock_checked = true;
     if run.dead.is_empty() && !a.no_progress {
-        match explicit::stuck_wafers(&two, &run.graph, &run.live, opts.livelock_limit) {
+        // Drainable everywhere (docs/analysis.md §3): no wafer can be stuck,
+        // no product with a marked wafer needed (a synthesised table keeps
+        // every reachable state drainable by construction).
+        let stuck = if auto::drainable(&two, &run.graph).iter().all(|&d| d) {
+            Some(Vec::new())
+        } else {
+            explicit::stuck_wafers(&two, &run.graph, &run.live, opts.livelock_limit)
+        };
+        match stuck {
             None => livelock_checked = false,
             Some(stuck) if !stuck.is_empty() => {
                 let node = stuck[0].state;
@@ -546,7 +558,7 @@ fn analyse_explicit(tool: &Tool, p: &Program, setup: &Setup, opts: &Options, a: 
         && !a.no_progress
         && livelock_checked
         && budget::reason().is_none();
-    if opts.pattern_checks && !tool.deadlocks.is_empty() {
+    if opts.pattern_checks && !tool.deadlocks.is_empty() && p.masks.supervisor.is_none() {
         for (pi, (count, _)) in explicit::pattern_use(&two, &run.graph, tool.deadlocks.len()).into_iter().enumerate() {
             a.patterns[pi].forbids = count;
         }

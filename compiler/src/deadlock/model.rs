@@ -366,6 +366,10 @@ fn swappable(
 /// their first module. Metered by the analysis budget: when it runs out,
 /// the remaining modules stay alone (less reduction, the same answers).
 fn symmetry_classes(p: &Program, lp: usize) -> Vec<Vec<usize>> {
+    // A supervisor table is keyed by the classes it was synthesised with.
+    if let Some(sup) = &p.masks.supervisor {
+        return sup.classes.iter().map(|c| c.iter().map(|m| m.index()).collect()).collect();
+    }
     let mut by_key: BTreeMap<(RobotId, Command, u32, ModuleId), Vec<u32>> = BTreeMap::new();
     for a in &p.actions {
         if let Some(t) = a.target {
@@ -530,6 +534,12 @@ impl<'a> Model<'a> {
                 }
                 !guard_matches(g, s, st)
             }
+            // The table is keyed by the committed state, which is the
+            // abstract state itself (docs/analysis.md §11).
+            Op::Supervised => match &self.p.masks.supervisor {
+                Some(sup) => !sup.forbids(&s[..sup.key_len as usize], a),
+                None => true,
+            },
             Op::Reject { reason } => {
                 reason == Reason::Deadlock
                     && self.s.src_pattern[ins.src as usize].is_some_and(|pi| self.disabled.contains(&pi))

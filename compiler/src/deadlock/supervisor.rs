@@ -123,6 +123,28 @@ pub struct Permissiveness {
     /// reachable state: nothing safe is forbidden, nothing unsafe allowed,
     /// and the initial state is in W.
     pub maximal: bool,
+    /// The masks are a synthesised table (`deadlock auto`): the numbers are
+    /// of the atomic model it was synthesised on, where any pick or place
+    /// may be forbidden (docs/analysis.md §11).
+    pub synthesised: bool,
+}
+
+impl Permissiveness {
+    /// The numbers of a synthesised table (`deadlock auto`): on the atomic
+    /// model it was synthesised on, it forbids only unsafe actions and
+    /// allows every safe one (docs/analysis.md §11).
+    pub fn of_table(t: &ctool_program::SupervisorStats) -> Self {
+        Permissiveness {
+            reachable_states: t.reachable_states as usize,
+            unrestricted_states: t.explored_states as usize,
+            supervisor_states: t.live_states as usize,
+            forbidden: t.forbidden_pairs as usize,
+            forbidden_safe: t.pattern_pairs as usize,
+            allowed_unsafe: 0,
+            maximal: t.pattern_pairs == 0,
+            synthesised: true,
+        }
+    }
 }
 
 /// Measures the masks of program `p` (see the module docs), given `gt`, the
@@ -177,5 +199,6 @@ pub fn measure(
         forbidden_safe,
         allowed_unsafe,
         maximal: in_w[0] && forbidden_safe == 0 && allowed_unsafe == 0,
+        synthesised: false,
     })
 }

@@ -65,6 +65,8 @@ struct Statements {
     settings: Settings,
     /// Where each statement or block that may appear once was first given.
     seen: IndexMap<&'static str, Span>,
+    /// `deadlock auto`, where first given.
+    deadlock_auto: Option<Span>,
 }
 
 impl Resolver {
@@ -107,6 +109,7 @@ impl Resolver {
             actions,
             recipe: steps,
             deadlocks,
+            deadlock_auto: s.deadlock_auto,
             reward,
             padding,
             run,
@@ -125,6 +128,13 @@ impl Resolver {
                 Item::Recipe(rc) => self.recipe_statement(rc, names, &mut s),
                 Item::Settings(b) => self.settings(b, &mut s),
                 // Declarations were read before, deadlock patterns come after the reach.
+                Item::DeadlockAuto(span) => {
+                    if let Some(first) = s.deadlock_auto {
+                        self.err(given_twice(codes::resolve::DUPLICATE_SETTING, "deadlock auto", None, *span, first));
+                    } else {
+                        s.deadlock_auto = Some(*span);
+                    }
+                }
                 Item::Module(_) | Item::Robot(_) | Item::Deadlock(_) => {}
             }
         }
