@@ -529,6 +529,8 @@ fn pass_fixtures_cover_the_grammar() {
                             ast::DeadlockClause::Holding(..) => "holding",
                             ast::DeadlockClause::Full(..) => "full",
                             ast::DeadlockClause::Step(..) => "step",
+                            ast::DeadlockClause::Empty(..) => "empty clause",
+                            ast::DeadlockClause::Carrying(..) => "carrying",
                         });
                     }
                 }
@@ -596,6 +598,8 @@ fn pass_fixtures_cover_the_grammar() {
         "holding",
         "full",
         "step",
+        "empty clause",
+        "carrying",
         "run",
         "reward",
         "padding",

@@ -12,6 +12,7 @@ pub(crate) fn proptest_cases(default: u32) -> u32 {
 }
 
 mod architecture;
+mod auto_masks;
 mod bound;
 mod codes;
 mod deadlock;

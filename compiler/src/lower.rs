@@ -91,6 +91,8 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
             steps: d.steps.clone(),
             robots: d.robots.iter().map(|&r| RobotId::from_index(r)).collect(),
             line: lines.line_col(d.span.start).0,
+            empty: d.empty.iter().map(|e| ModuleId::from_index(e.module)).collect(),
+            carrying: d.carrying.clone(),
         })
         .collect();
 
@@ -117,6 +119,7 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
         masks: masks(tool, &lines, k_max),
         bound: None,
     };
+    p.format_version = p.required_version();
     p.hash = p.content_hash();
     p
 }
@@ -314,7 +317,21 @@ fn masks(tool: &Tool, lines: &Lines, k_max: u32) -> MaskCode {
                         .map(|h| (RobotId::from_index(h.robot), h.arm))
                         .collect();
                     holding.dedup();
-                    if full.is_empty() && holding.is_empty() && steps.is_none() {
+                    // `empty` cannot hold for the module picked from (it is
+                    // full), for a module that must also be full, or for the
+                    // load port (never empty): then the pattern never matches.
+                    let mut empty: Vec<ModuleId> = pat.empty.iter().map(|e| ModuleId::from_index(e.module)).collect();
+                    empty.sort_unstable();
+                    empty.dedup();
+                    if empty
+                        .iter()
+                        .any(|&e| e == m || e.index() == lp || pat.full.iter().any(|f| f.module == e.index()))
+                    {
+                        continue;
+                    }
+                    // `carrying` tests the arms left in `holding`.
+                    let carrying = (!pat.carrying.is_empty() && !holding.is_empty()).then(|| bits(&pat.carrying));
+                    if full.is_empty() && holding.is_empty() && steps.is_none() && empty.is_empty() {
                         push(Op::Reject { reason: Reason::Deadlock }, dsrc);
                         continue;
                     }
@@ -323,7 +340,16 @@ fn masks(tool: &Tool, lines: &Lines, k_max: u32) -> MaskCode {
                         full_bits[f.index() / 64] |= 1 << (f.0 % 64);
                     }
                     let g = code.guards.len() as u32;
-                    code.guards.push(DeadlockGuard { pattern: pi as u32, full, full_bits, holding, steps, module: m });
+                    code.guards.push(DeadlockGuard {
+                        pattern: pi as u32,
+                        full,
+                        full_bits,
+                        holding,
+                        steps,
+                        module: m,
+                        empty,
+                        carrying,
+                    });
                     push(Op::NotDeadlock { guard: g }, dsrc);
                 }
             }

@@ -105,6 +105,11 @@ pub struct DeadlockPattern {
     pub full: Vec<ModuleRef>,
     /// Recipe steps (1-based) of the wafer to be picked.
     pub steps: Vec<u32>,
+    /// Modules that must be empty (`empty`).
+    pub empty: Vec<ModuleRef>,
+    /// Steps the wafers on the `holding` arms must be at (`carrying`; empty:
+    /// any step).
+    pub carrying: Vec<u32>,
     /// Robots it applies to (those named in `holding`), in first-mention order.
     pub robots: Vec<usize>,
     /// The whole pattern.

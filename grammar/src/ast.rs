@@ -406,13 +406,21 @@ pub enum DeadlockClause {
     Full(Vec<Ident>, Span),
     /// `step 2, 3`: recipe steps of the wafer to be picked.
     Step(Vec<Number>, Span),
+    /// `empty Buffer`: modules that hold no wafer.
+    Empty(Vec<Ident>, Span),
+    /// `carrying 3, 5`: recipe steps the wafers on the `holding` arms are at.
+    Carrying(Vec<Number>, Span),
 }
 
 impl DeadlockClause {
     /// The clause's span.
     pub fn span(&self) -> Span {
         match self {
-            DeadlockClause::Holding(_, s) | DeadlockClause::Full(_, s) | DeadlockClause::Step(_, s) => *s,
+            DeadlockClause::Holding(_, s)
+            | DeadlockClause::Full(_, s)
+            | DeadlockClause::Step(_, s)
+            | DeadlockClause::Empty(_, s)
+            | DeadlockClause::Carrying(_, s) => *s,
         }
     }
 }

@@ -205,6 +205,11 @@ impl Printer<'_> {
             match c {
                 DeadlockClause::Holding(n, _) => self.out.push_str(&format!("holding {}", names(n))),
                 DeadlockClause::Full(n, _) => self.out.push_str(&format!("full {}", names(n))),
+                DeadlockClause::Empty(n, _) => self.out.push_str(&format!("empty {}", names(n))),
+                DeadlockClause::Carrying(n, _) => self.out.push_str(&format!(
+                    "carrying {}",
+                    n.iter().map(|x| x.text.as_str()).collect::<Vec<_>>().join(", ")
+                )),
                 DeadlockClause::Step(n, _) => self
                     .out
                     .push_str(&format!("step {}", n.iter().map(|x| x.text.as_str()).collect::<Vec<_>>().join(", "))),

@@ -40,6 +40,7 @@ pub const KEYWORDS: &[&str] = &[
     "full",
     "empty",
     "step",
+    "carrying",
     "none",
     "auto",
 ];

@@ -241,6 +241,14 @@ impl Builder {
                     let l = c.into_inner().nth(1).expect("numbers");
                     clauses.push(DeadlockClause::Step(self.number_list(l), cspan));
                 }
+                Rule::clause_empty => {
+                    let l = c.into_inner().nth(1).expect("names");
+                    clauses.push(DeadlockClause::Empty(name_list(l), cspan));
+                }
+                Rule::clause_carrying => {
+                    let l = c.into_inner().nth(1).expect("numbers");
+                    clauses.push(DeadlockClause::Carrying(self.number_list(l), cspan));
+                }
                 _ => {}
             }
         }

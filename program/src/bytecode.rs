@@ -203,6 +203,13 @@ pub struct DeadlockGuard {
     pub steps: Option<u64>,
     /// The module picked from (whose wafer's step is tested).
     pub module: ModuleId,
+    /// Modules that must be empty, ascending (`empty`; the load port never is).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub empty: Vec<ModuleId>,
+    /// Bitset of the steps the wafers on the `holding` arms must be at
+    /// (`carrying`); `None`: any step.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub carrying: Option<u64>,
 }
 
 /// Where an instruction came from in the `.ctool` source.

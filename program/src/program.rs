@@ -133,6 +133,12 @@ pub struct ProgDeadlock {
     pub robots: Vec<RobotId>,
     /// 1-based source line.
     pub line: u32,
+    /// Modules that must be empty (`empty`, format version 2).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub empty: Vec<ModuleId>,
+    /// Steps of the wafers on the `holding` arms (`carrying`, format version 2).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub carrying: Vec<u32>,
 }
 
 /// Names of the 8 values of a module row (semantics §6.1).
@@ -269,9 +275,10 @@ impl Program {
     }
 
     /// The lowest format version that can hold this program: 2 with a
-    /// supervisor table, else 1.
+    /// supervisor table or a pattern with `empty` or `carrying`, else 1.
     pub fn required_version(&self) -> u32 {
-        if self.masks.supervisor.is_some() {
+        let v2_pattern = self.deadlocks.iter().any(|d| !d.empty.is_empty() || !d.carrying.is_empty());
+        if self.masks.supervisor.is_some() || v2_pattern {
             2
         } else {
             1

@@ -234,13 +234,19 @@ class Program:
         return f"<ctool.Program {self.tool!r} from {self.name!r}: {self.n_actions} actions, obs {self.obs_len}>"
 
 
-def compile(spec: SpecLike) -> Program:
+def compile(spec: SpecLike, masks: str = "spec") -> Program:
     """Checks and compiles a spec as the ``ctoolc`` commands do.
 
     ``spec`` is a path (``str`` or ``os.PathLike``) to a ``.ctool`` file, a
     reference simulator ``.json`` config (imported first) or a run folder
     (its ``spec.ctool``), or ``.ctool`` text (a ``str`` holding a newline or
     a ``{``), or an already compiled :class:`Program` (returned as is).
+
+    ``masks="auto"`` compiles synthesised masks (the maximally permissive
+    proved-safe supervisor, docs/analysis.md section 11) in place of the
+    spec's deadlock patterns, as ``--masks auto`` does; ``"spec"`` (the
+    default) the masks the spec declares. A compiled :class:`Program` is
+    returned as it is whatever ``masks`` says.
 
     Raises :class:`ctool.SpecError` when the spec has errors: its message and
     ``diagnostics`` attribute hold the rendered miette diagnostics (as
@@ -252,4 +258,4 @@ def compile(spec: SpecLike) -> Program:
         return spec
     if not isinstance(spec, (str, os.PathLike)):
         raise TypeError(f"a spec is a path, .ctool text or a ctool.Program, not {type(spec).__name__}")
-    return Program(_core.compile(spec))
+    return Program(_core.compile(spec, masks))

@@ -138,7 +138,9 @@ impl TrainedCore {
         }
         let text = std::fs::read_to_string(&spec)
             .map_err(|e| PyFileNotFoundError::new_err(format!("{}: {e}", spec.display())))?;
-        let program = compile_text(py, spec.display().to_string(), text, false)?;
+        // A run folder's spec is the text it was trained on (with
+        // `deadlock auto` written in when trained with `--masks auto`).
+        let program = compile_text(py, spec.display().to_string(), text, false, ctool_compiler::Masks::Spec)?;
         let p = program.program.clone();
         let l = py
             .detach(|| guarded("loading the policy", || LoadedPolicy::load(&path, &p)))?

@@ -228,8 +228,14 @@ fn spec_error(py: Python<'_>, name: &str, d: &Diagnostics, src: &str) -> PyErr {
     err
 }
 
-/// Compiles `.ctool` text (or imports a reference JSON first).
-pub fn compile_text(py: Python<'_>, name: String, text: String, json: bool) -> PyResult<ProgramCore> {
+/// Compiles `.ctool` text (or imports a reference JSON first) with `masks`.
+pub fn compile_text(
+    py: Python<'_>,
+    name: String,
+    text: String,
+    json: bool,
+    masks: ctool_compiler::Masks,
+) -> PyResult<ProgramCore> {
     let mut warnings = Vec::new();
     let mut codes = Vec::new();
     let src = if json {
@@ -246,6 +252,11 @@ pub fn compile_text(py: Python<'_>, name: String, text: String, json: bool) -> P
     } else {
         text
     };
+    let src = match ctool_compiler::with_masks(&src, masks) {
+        Ok(s) => s,
+        // A text that does not parse reports its syntax errors below.
+        Err(_) => src,
+    };
     match py.detach(|| ctool_compiler::compile_source(&src)) {
         Ok(c) => {
             if !c.warnings.is_empty() {
@@ -260,13 +271,21 @@ pub fn compile_text(py: Python<'_>, name: String, text: String, json: bool) -> P
 
 /// Compiles a spec: a path (`str` or `os.PathLike`) to a `.ctool` file, a
 /// reference `.json` config or a run folder, or `.ctool` text (a `str`
-/// with a newline or a `{`). Raises `SpecError` with the diagnostics.
+/// with a newline or a `{`). `masks` is `"spec"` (the masks it declares)
+/// or `"auto"` (synthesised, in place of its patterns). Raises `SpecError`
+/// with the diagnostics.
 #[pyfunction]
-pub fn compile(py: Python<'_>, spec: &Bound<'_, PyAny>) -> PyResult<ProgramCore> {
+#[pyo3(signature = (spec, masks="spec"))]
+pub fn compile(py: Python<'_>, spec: &Bound<'_, PyAny>, masks: &str) -> PyResult<ProgramCore> {
+    let Some(masks) = ctool_compiler::Masks::parse(masks) else {
+        return Err(pyo3::exceptions::PyValueError::new_err(format!(
+            "masks must be \"spec\" or \"auto\", not {masks:?}"
+        )));
+    };
     let (name, text, json) = match spec.extract::<String>() {
         Ok(s) if s.contains('\n') || s.contains('{') => ("<string>".to_string(), s, false),
         Ok(s) => read(Path::new(&s))?,
         Err(_) => read(&spec.extract::<PathBuf>()?)?,
     };
-    compile_text(py, name, text, json)
+    compile_text(py, name, text, json, masks)
 }

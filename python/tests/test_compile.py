@@ -138,3 +138,20 @@ def test_programs_pickle_as_their_source():
     p = ctool.compile(REFERENCE / "track.json")
     q = pickle.loads(pickle.dumps(p))
     assert q.hash == p.hash and q.actions == p.actions
+
+
+def test_synthesised_masks():
+    import json
+    import pickle
+
+    spec = ctool.compile(RADIAL)
+    auto = ctool.compile(RADIAL, masks="auto")
+    assert auto.hash != spec.hash and auto.actions == spec.actions
+    assert json.loads(auto.to_json())["format_version"] == 2
+    assert json.loads(spec.to_json())["format_version"] == 1
+    # Pickled as its source: the text with `deadlock auto` in place of the patterns.
+    assert pickle.loads(pickle.dumps(auto)).hash == auto.hash
+    r = ctool.evaluate(auto, "lookahead", episodes=1, dt=1.0, horizon=600.0)
+    assert r.episodes[0]["wafers"] > 0
+    with pytest.raises(ValueError, match="masks"):
+        ctool.compile(RADIAL, masks="none")

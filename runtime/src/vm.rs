@@ -63,6 +63,18 @@ fn deadlock_matches(p: &Program, s: &State, g: usize) -> bool {
     if !guard.holding.iter().all(|&(r, a)| s.robot(r).arms[(a - 1) as usize].full()) {
         return false;
     }
+    if !guard.empty.iter().all(|&m| !s.module(m).slot.full()) {
+        return false;
+    }
+    if let Some(bits) = guard.carrying {
+        let at = |r: ctool_program::RobotId, a: u32| {
+            let w = s.robot(r).arms[(a - 1) as usize].step;
+            w < 64 && bits >> w & 1 == 1
+        };
+        if !guard.holding.iter().all(|&(r, a)| at(r, a)) {
+            return false;
+        }
+    }
     match guard.steps {
         None => true,
         Some(bits) => {

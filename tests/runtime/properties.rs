@@ -239,7 +239,15 @@ fn oracle(env: &Env, a: usize) -> bool {
                 .iter()
                 .filter(|&&(_, arm_no)| arm_no != act.arm)
                 .all(|&(ro, arm_no)| s.robots[ro.index()].arms[(arm_no - 1) as usize].full());
-            if u && h && d.steps.contains(&w) {
+            // `empty`: no wafer in the module (the load port never counts);
+            // `carrying`: the wafers on the tested arms are at those steps.
+            let e = d.empty.iter().all(|&f| f.index() != lp && !s.modules[f.index()].slot.full());
+            let c = d.carrying.is_empty()
+                || d.holding
+                    .iter()
+                    .filter(|&&(_, arm_no)| arm_no != act.arm)
+                    .all(|&(ro, arm_no)| d.carrying.contains(&s.robots[ro.index()].arms[(arm_no - 1) as usize].step));
+            if u && h && e && c && d.steps.contains(&w) {
                 return false;
             }
         }

@@ -17,12 +17,14 @@ pub enum Emit {
     Bytecode,
     /// The program as JSON (the default output).
     Program,
+    /// The synthesised masks (`deadlock auto`), one state per line.
+    Supervisor,
 }
 
 /// Compile a spec into a program (the runtime's and trainer's input).
 ///
 /// Without --emit, writes the program as JSON to -o FILE (or stdout).
-/// --emit actions|bytecode|program prints a readable dump instead.
+/// --emit actions|bytecode|program|supervisor prints a readable dump instead.
 #[derive(Clone, Debug, clap::Args)]
 pub struct Args {
     /// The `.ctool` file.
@@ -48,6 +50,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         Some(Emit::Actions) => crate::dump::actions(p, &spec.name),
         Some(Emit::Bytecode) => crate::dump::bytecode(p, &spec.name),
         Some(Emit::Program) | None => p.to_json() + "\n",
+        Some(Emit::Supervisor) => crate::dump::supervisor(p, &spec.name),
     };
     write_output(a.output.as_deref(), &text)?;
     Ok(ExitCode::SUCCESS)

@@ -249,8 +249,10 @@ impl Builder<'_> {
                 for c in &d.clauses {
                     match c {
                         DeadlockClause::Holding(ids, _) => ids.iter().for_each(|id| self.arm_ref(id)),
-                        DeadlockClause::Full(ids, _) => ids.iter().for_each(|id| self.module_ref(id)),
-                        DeadlockClause::Step(..) => {}
+                        DeadlockClause::Full(ids, _) | DeadlockClause::Empty(ids, _) => {
+                            ids.iter().for_each(|id| self.module_ref(id))
+                        }
+                        DeadlockClause::Step(..) | DeadlockClause::Carrying(..) => {}
                     }
                 }
             }

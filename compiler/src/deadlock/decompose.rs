@@ -107,7 +107,7 @@ pub fn view(p: &Program, s: &Setup, r: usize) -> (Vec<usize>, Vec<usize>) {
         for ins in p.masks.program(a) {
             if let crate::bytecode::Op::NotDeadlock { guard } = ins.op {
                 let g = &p.masks.guards[guard as usize];
-                for &f in &g.full {
+                for &f in g.full.iter().chain(&g.empty) {
                     if f.index() != s.lp {
                         mods.insert(f.index());
                     }

@@ -237,7 +237,7 @@ fn unstable_picks(p: &Program, s: &Setup) -> BTreeSet<u32> {
         for ins in p.masks.program(a.id.index()) {
             if let Op::NotDeadlock { guard } = ins.op {
                 let g = &p.masks.guards[guard as usize];
-                let others_place = g.full.iter().any(|&m| {
+                let others_place = g.full.iter().chain(&g.empty).any(|&m| {
                     m.index() != s.lp && placers.get(&m.index()).is_some_and(|rs| rs.iter().any(|&r| r != a.robot))
                 });
                 let others_arm = g.holding.iter().any(|&(r, _)| r != a.robot);
@@ -262,11 +262,23 @@ fn map_op(op: &Op, sigma: &dyn Fn(ModuleId) -> ModuleId) -> Op {
 }
 
 fn guards_match(a: &DeadlockGuard, b: &DeadlockGuard, sigma: &dyn Fn(ModuleId) -> ModuleId) -> bool {
-    let mut fa: Vec<ModuleId> = a.full.iter().map(|&m| sigma(m)).collect();
-    fa.sort_unstable();
-    let mut fb = b.full.clone();
-    fb.sort_unstable();
-    a.pattern == b.pattern && fa == fb && a.holding == b.holding && a.steps == b.steps && sigma(a.module) == b.module
+    let image = |v: &[ModuleId]| {
+        let mut x: Vec<ModuleId> = v.iter().map(|&m| sigma(m)).collect();
+        x.sort_unstable();
+        x
+    };
+    let sorted = |v: &[ModuleId]| {
+        let mut x = v.to_vec();
+        x.sort_unstable();
+        x
+    };
+    a.pattern == b.pattern
+        && image(&a.full) == sorted(&b.full)
+        && image(&a.empty) == sorted(&b.empty)
+        && a.holding == b.holding
+        && a.steps == b.steps
+        && a.carrying == b.carrying
+        && sigma(a.module) == b.module
 }
 
 fn programs_match(p: &Program, x: &[Instr], y: &[Instr], sigma: &dyn Fn(ModuleId) -> ModuleId) -> bool {
@@ -293,7 +305,7 @@ fn mentioned(p: &Program, a: usize) -> Vec<usize> {
             Op::NotDeadlock { guard } => {
                 let g = &p.masks.guards[guard as usize];
                 out.push(g.module.index());
-                out.extend(g.full.iter().map(|m| m.index()));
+                out.extend(g.full.iter().chain(&g.empty).map(|m| m.index()));
             }
             _ => {}
         }
@@ -727,6 +739,18 @@ pub fn guard_matches(g: &DeadlockGuard, s: &[u8], st: &Setup) -> bool {
     }
     if !g.holding.iter().all(|&(r, a)| s[st.arm_slot(r.index(), a)] != 0) {
         return false;
+    }
+    if !g.empty.iter().all(|&m| s[m.index()] == 0) {
+        return false;
+    }
+    if let Some(bits) = g.carrying {
+        let at = |r: RobotId, a: u32| {
+            let w = (s[st.arm_slot(r.index(), a)] & STEP) as u32;
+            w < 64 && bits >> w & 1 == 1
+        };
+        if !g.holding.iter().all(|&(r, a)| at(r, a)) {
+            return false;
+        }
     }
     match g.steps {
         None => true,

@@ -90,11 +90,15 @@ impl Resolver {
         let mut holding: Option<(Vec<ArmRef>, Span)> = None;
         let mut full: Option<(Vec<ModuleRef>, Span)> = None;
         let mut steps: Option<(Vec<u32>, Span)> = None;
+        let mut empty: Option<(Vec<ModuleRef>, Span)> = None;
+        let mut carrying: Option<(Vec<u32>, Span)> = None;
         for c in &d.clauses {
             let (key, first) = match c {
                 ast::DeadlockClause::Holding(..) => ("holding", holding.as_ref().map(|h| h.1)),
                 ast::DeadlockClause::Full(..) => ("full", full.as_ref().map(|h| h.1)),
                 ast::DeadlockClause::Step(..) => ("step", steps.as_ref().map(|h| h.1)),
+                ast::DeadlockClause::Empty(..) => ("empty", empty.as_ref().map(|h| h.1)),
+                ast::DeadlockClause::Carrying(..) => ("carrying", carrying.as_ref().map(|h| h.1)),
             };
             if let Some(first) = first {
                 let within = Some("in this deadlock pattern");
@@ -116,7 +120,7 @@ impl Resolver {
                     }
                     holding = Some((v, *s));
                 }
-                ast::DeadlockClause::Full(items, s) => {
+                ast::DeadlockClause::Full(items, s) | ast::DeadlockClause::Empty(items, s) => {
                     let mut v = Vec::new();
                     for it in items {
                         match self.expand(it, names, "a deadlock pattern") {
@@ -124,9 +128,13 @@ impl Resolver {
                             None => ok = false,
                         }
                     }
-                    full = Some((v, *s));
+                    if matches!(c, ast::DeadlockClause::Full(..)) {
+                        full = Some((v, *s));
+                    } else {
+                        empty = Some((v, *s));
+                    }
                 }
-                ast::DeadlockClause::Step(items, s) => {
+                ast::DeadlockClause::Step(items, s) | ast::DeadlockClause::Carrying(items, s) => {
                     let mut v = Vec::new();
                     for n in items {
                         match self.integer(n, "a recipe step number", 1) {
@@ -146,7 +154,11 @@ impl Resolver {
                             None => ok = false,
                         }
                     }
-                    steps = Some((v, *s));
+                    if matches!(c, ast::DeadlockClause::Step(..)) {
+                        steps = Some((v, *s));
+                    } else {
+                        carrying = Some((v, *s));
+                    }
                 }
             }
         }
@@ -185,6 +197,8 @@ impl Resolver {
             holding,
             full: full.map(|f| f.0).unwrap_or_default(),
             steps: steps?.0,
+            empty: empty.map(|e| e.0).unwrap_or_default(),
+            carrying: carrying.map(|c| c.0).unwrap_or_default(),
             robots,
             span: d.span,
         })
