@@ -160,6 +160,21 @@ fn runtime_and_trainer_do_not_depend_on_the_compiler() {
     }
 }
 
+/// The Python package is a front end beside the command line, not above
+/// it: it renders diagnostics with the grammar crate's renderer, and no
+/// library crate depends on the CLI either.
+#[test]
+fn nothing_depends_on_the_command_line() {
+    for krate in ["grammar", "program", "compiler", "runtime", "trainer", "python"] {
+        let manifest = std::fs::read_to_string(Path::new(ROOT).join(krate).join("Cargo.toml")).unwrap();
+        let deps = manifest.split("[dev-dependencies]").next().unwrap_or_default();
+        assert!(
+            !deps.lines().any(|l| l.trim_start().starts_with("ctoolc")),
+            "{krate}/Cargo.toml depends on the command line (ctoolc)"
+        );
+    }
+}
+
 /// Each crate's integration tests are one binary (`tests/main.rs`, every
 /// file a module; docs/testing.md): with `autotests = false` a file that
 /// main.rs does not declare would never run, so every `.rs` file under the

@@ -38,7 +38,9 @@ pub mod error;
 pub mod lsp;
 pub mod page;
 pub mod plot;
-pub mod render;
+/// Diagnostics rendering: the grammar crate's renderer (shared with the
+/// Python package, which does not depend on this crate).
+pub use ctool_grammar::render;
 pub mod report;
 pub mod spec;
 pub mod svg;

@@ -37,6 +37,8 @@ pub mod fmt;
 mod keywords;
 pub mod lex;
 mod parse;
+#[cfg(feature = "render")]
+pub mod render;
 
 pub use diag::{Diagnostic, Diagnostics, Label, Severity};
 pub use fmt::format;

@@ -4,8 +4,8 @@
 
 use crate::SpecError;
 use ctool_compiler::{Compiled, Diagnostics, Program};
+use ctool_grammar::render::{render_all, Style};
 use ctool_program::Command;
-use ctoolc::render::{render_all, Style};
 use pyo3::exceptions::{PyFileNotFoundError, PyIsADirectoryError, PyOSError, PyPermissionError};
 use pyo3::prelude::*;
 use std::path::{Path, PathBuf};

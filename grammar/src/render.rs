@@ -6,8 +6,8 @@
 //! the rest), long messages and labels are shortened, and a diagnostic
 //! whose source lines are very long is shown without its source excerpt.
 
-use ctool_grammar::ast::{LineIndex, Span};
-use ctool_grammar::{Diagnostic, Diagnostics, Severity};
+use crate::ast::{LineIndex, Span};
+use crate::{Diagnostic, Diagnostics, Severity};
 use miette::{
     GraphicalReportHandler, GraphicalTheme, MietteError, MietteSpanContents, SourceCode, SourceSpan, SpanContents,
 };
@@ -184,7 +184,7 @@ pub fn render_all(diags: &Diagnostics, file_name: &str, src: &str, style: Style)
     parts.join("\n")
 }
 
-pub use ctool_grammar::ast::line_col;
+pub use crate::ast::line_col;
 
 /// A diagnostic as JSON for `--format json`.
 #[derive(Serialize)]
