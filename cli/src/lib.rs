@@ -42,5 +42,6 @@ pub mod plot;
 /// Python package, which does not depend on this crate).
 pub use ctool_grammar::render;
 pub mod report;
+pub mod run_folder;
 pub mod spec;
 pub mod svg;

@@ -97,11 +97,10 @@ pub struct Trained {
 /// seeds and settings as the baselines, adds it to the evaluation table and
 /// draws its Gantt chart next to `greedy`'s.
 pub fn trained_policy(run_dir: &Path, program: &Arc<Program>) -> Result<Option<Trained>, CliError> {
-    let has_policy = run_dir.join("best.json").exists() || run_dir.join("checkpoints").exists();
-    if !has_policy {
+    if !crate::run_folder::has_policy(run_dir) {
         return Ok(None);
     }
-    let loaded = ctool_trainer::LoadedPolicy::load(run_dir, program).map_err(|e| CliError::Input(e.to_string()))?;
+    let loaded = crate::run_folder::policy(run_dir, program)?;
     let (dt, horizon) = loaded.eval_protocol();
     let env = loaded.env_config(program, dt, horizon);
     let base = loaded.policy();

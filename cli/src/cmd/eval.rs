@@ -6,10 +6,9 @@ use super::simulate::{episode_notes, pct_of, run_protocol, Chosen};
 use super::Ctx;
 use crate::args::{Defaults, EpisodeArgs, Format};
 use crate::error::CliError;
-use crate::spec::Spec;
+use crate::run_folder;
 use ctool_runtime::eval::{mean_ci95, Evaluation};
 use ctool_runtime::policy::{self, Policy};
-use ctool_trainer::LoadedPolicy;
 use std::path::PathBuf;
 use std::process::ExitCode;
 use std::time::Instant;
@@ -56,12 +55,12 @@ fn pm(ci: Option<f64>) -> String {
 /// Runs `eval`.
 pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     let first = &a.runs[0];
-    let spec = Spec::load(&first.join("spec.ctool"), ctx.style)?;
+    let spec = run_folder::spec(first, ctx.style)?;
     let program = spec.program.clone();
     let mut loaded = Vec::new();
     for dir in &a.runs {
         if dir != first {
-            let other = Spec::load(&dir.join("spec.ctool"), ctx.style)?;
+            let other = run_folder::spec(dir, ctx.style)?;
             if other.program.hash != program.hash {
                 return Err(CliError::Input(format!(
                     "`{}` was trained on another program than `{}`; evaluate them separately",
@@ -70,7 +69,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
                 )));
             }
         }
-        let l = LoadedPolicy::load(dir, &program).map_err(|e| CliError::Input(e.to_string()))?;
+        let l = run_folder::policy(dir, &program)?;
         loaded.push((dir.clone(), l));
     }
     let (dt, horizon) = loaded[0].1.eval_protocol();

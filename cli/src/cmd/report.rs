@@ -34,8 +34,8 @@ pub struct Args {
 /// Runs `report`.
 pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     // A run folder is evaluated under its own evaluation protocol by default.
-    let spec = crate::spec::Spec::load(&a.run.join("spec.ctool"), ctx.style)?;
-    let defaults = match ctool_trainer::LoadedPolicy::load(&a.run, &spec.program) {
+    let spec = crate::run_folder::spec(&a.run, ctx.style)?;
+    let defaults = match crate::run_folder::policy(&a.run, &spec.program) {
         Ok(l) => {
             let (dt, horizon) = l.eval_protocol();
             Defaults::Run { dt, horizon }

@@ -8,7 +8,6 @@ use crate::spec::{Checks, Spec};
 use ctool_runtime::eval::{evaluate, EpisodeStats, Evaluation, Hooks};
 use ctool_runtime::policy::{self, Policy};
 use ctool_runtime::{EnvConfig, RngMode};
-use ctool_trainer::LoadedPolicy;
 use serde::Serialize;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
@@ -106,8 +105,8 @@ pub struct Chosen {
 pub fn choose(name: &str, spec: &Spec, seed: u64) -> Result<Chosen, CliError> {
     let program = spec.program.clone();
     let dir = Path::new(name);
-    if dir.join("spec.ctool").exists() {
-        let l = LoadedPolicy::load(dir, &program).map_err(|e| CliError::Input(e.to_string()))?;
+    if crate::run_folder::is_run(dir) {
+        let l = crate::run_folder::policy(dir, &program)?;
         let env = l.env_config(&program, program.run.dt, program.run.horizon);
         let base = l.policy();
         return Ok(Chosen { make: Box::new(move || Box::new(base.clone()) as Box<dyn Policy>), env });
