@@ -139,10 +139,22 @@ fn render_with(diag: &Diagnostic, source: &Arc<Indexed>, style: Style) -> String
     let excerpt = source.short_lines(diag);
     let mut d = bounded(diag, excerpt);
     if !excerpt {
-        // Say where it is, since the excerpt is left out.
-        if let Some(l) = diag.labels.iter().find(|l| l.primary).or(diag.labels.first()) {
+        // Say where it is and what its labels say, since the excerpt
+        // (and with it every label) is left out.
+        let primary = diag.labels.iter().position(|l| l.primary).unwrap_or(0);
+        let mut lines: Vec<String> = Vec::new();
+        for (i, l) in diag.labels.iter().enumerate() {
             let (line, col) = source.index.line_col(&source.src, l.span.start);
-            let at = format!("at {}:{line}:{col} (the source line is too long to show)", source.name);
+            let what = if l.message.is_empty() { String::new() } else { format!(": {}", clip(&l.message)) };
+            let note = if i == primary { " (the source line is too long to show)" } else { "" };
+            lines.push(format!("at {}:{line}:{col}{what}{note}", source.name));
+        }
+        if primary > 0 && primary < lines.len() {
+            let first = lines.remove(primary);
+            lines.insert(0, first);
+        }
+        if !lines.is_empty() {
+            let at = lines.join("\n");
             d.help = Some(match d.help {
                 Some(h) => format!("{h}\n{at}"),
                 None => at,

@@ -234,6 +234,13 @@ pub(super) fn pest_error(src: &str, e: &pest::error::Error<Rule>) -> Diagnostic 
         .with_primary(Span::new(pos, pos + len), "not a finite number")
         .with_help("write a finite number, such as `1000` or `1e6`");
     }
+    if let Some(d) = unit_on_next_line(src, Span::new(pos, pos + len), word) {
+        return d;
+    }
+    if word == "[" && lex::open_brackets(src, pos).iter().any(|b| b.0 == '[') {
+        return d
+            .with_help("brackets do not nest: a bracketed recipe step lists module names and patterns, `[A.*, B]`");
+    }
     if let Some(help) = unit_after_bare_number(src, pos, word, &rules) {
         return Diagnostic::error(codes::syntax::UNEXPECTED, format!("unexpected unit {found}"))
             .with_primary(Span::new(pos, pos + len), "this number takes no unit")
@@ -370,6 +377,32 @@ fn unit_after_bare_number(src: &str, pos: usize, word: &str, rules: &[Rule]) -> 
     } else {
         format!("counts, arm numbers and step numbers are plain numbers; remove `{word}`")
     })
+}
+
+/// A unit alone at the start of a line, after a line that ends with a
+/// number: the line break ended the quantity (docs/language.md §2.8).
+fn unit_on_next_line(src: &str, at: Span, word: &str) -> Option<Diagnostic> {
+    const UNITS: &[&str] = &["s", "ms", "min", "%", "mm/s", "m/s"];
+    if !UNITS.contains(&word) {
+        return None;
+    }
+    let before = &src[..at.start];
+    let gap = &before[before.trim_end_matches([' ', '\t', '\r', '\n']).len()..];
+    if !gap.contains('\n') {
+        return None;
+    }
+    let prev = before.trim_end_matches([' ', '\t', '\r', '\n']);
+    let number = &prev[prev.trim_end_matches(|c: char| c.is_ascii_alphanumeric() || "._+-".contains(c)).len()..];
+    if !number.starts_with(|c: char| c.is_ascii_digit() || "+-.".contains(c)) {
+        return None;
+    }
+    Some(
+        Diagnostic::error(codes::syntax::UNEXPECTED, format!("unexpected unit `{word}` at the start of a line"))
+            .with_primary(at, "a unit must be on the same line as its number")
+            .with_help(format!(
+                "a line break ends the quantity: write `{number} {word}` on one line (docs/language.md, section 2.8)"
+            )),
+    )
 }
 
 /// The innermost of the brackets `open` at the error that is really never
