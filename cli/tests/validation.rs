@@ -331,3 +331,27 @@ fn the_deadlock_analysis_keeps_to_its_budget() {
     let o = ctoolc(&["check", "--budget", "0", spec.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
 }
+
+/// `--suggest` on a tool whose supervisor has hundreds of thousands of
+/// forbidden pairs (two clusters and a bridge used both ways, without
+/// `deadlock auto`): the pattern synthesis from the supervisor is metered,
+/// so the command ends within its budget plus two seconds (it took 35 s
+/// for a 20-s budget before).
+#[test]
+fn suggest_keeps_to_its_budget_on_a_large_supervisor() {
+    let dir = scratch("budget-suggest");
+    let src =
+        std::fs::read_to_string(format!("{}/../tests/fixtures/pass/twin-cluster.ctool", env!("CARGO_MANIFEST_DIR")))
+            .unwrap()
+            .replace("    deadlock auto\n", "")
+            .replace("    buffer BUF at (1500, 0, 0)", "    module BUF at (1500, 0, 0) process 1 s");
+    let spec = dir.join("twin.ctool");
+    std::fs::write(&spec, src).unwrap();
+    let budget = 2.0;
+    let t0 = std::time::Instant::now();
+    let o = ctoolc(&["check", "--suggest", "--budget", "2", spec.to_str().unwrap()]);
+    let secs = t0.elapsed().as_secs_f64();
+    let all = format!("{}{}", String::from_utf8_lossy(&o.stdout), stderr(&o));
+    assert!(secs <= budget + 2.0, "took {secs:.1} s for a budget of {budget} s: {all}");
+    assert!(all.contains("within budget") || all.contains("suggest:"), "{all}");
+}

@@ -132,6 +132,7 @@ fn check_advertised(means: &[(String, String, f64)]) {
         ("track-paper.ctool", "paper-track", 276.6),
         ("policies/radial", "ppo", 101.0),
         ("policies/radial-auto", "ppo", 101.0),
+        ("policies/track-swap", "ppo", 318.6),
         ("policies/track", "ppo", 307.4),
         ("policies/track-paper", "ppo", 304.8),
     ];

@@ -647,7 +647,14 @@ fn supervisor(tool: &Tool, p0: &Program, src: &str, opts: &Options) -> Result<Ve
     // all its images under them.
     let classes = Setup::new(tool, p0).classes;
     let mut found: Vec<SupPattern> = Vec::new();
+    // Metered: a large tool has hundreds of thousands of forbidden pairs, and
+    // each generalisation step scans the allowed ones (`suggest` words the
+    // reason when the budget runs out).
+    let spent = || super::budget::over(0, "pattern synthesis from the supervisor");
     for _round in 0..12 {
+        if spent() {
+            return Err("the budget ran out".to_string());
+        }
         let text = sup_text(tool, &classes, &found).ok_or_else(|| EXPRESS.to_string())?;
         let patched = if found.is_empty() { src.to_string() } else { paste(src, &text) };
         let c = crate::pipeline::compile_source(&patched).map_err(|_| "the patterns do not compile".to_string())?;
@@ -676,6 +683,9 @@ fn supervisor(tool: &Tool, p0: &Program, src: &str, opts: &Options) -> Result<Ve
         };
         let before = found.len();
         for &(st, a) in &forbidden {
+            if spent() {
+                return Err("the budget ran out".to_string());
+            }
             let state = g.state(st);
             let act = &p.actions[a];
             let r = act.robot.index();
