@@ -306,7 +306,7 @@ fn cex_help(tool: &Tool, s: &Setup, src: &str, cex: &Counterexample, what: &str)
 }
 
 /// Every diagnostic of an analysis.
-pub fn diagnostics(tool: &Tool, _p: &Program, s: &Setup, src: &str, a: &Analysis) -> Diagnostics {
+pub fn diagnostics(tool: &Tool, p: &Program, s: &Setup, src: &str, a: &Analysis) -> Diagnostics {
     let mut diags = Diagnostics::new();
     let lp = &tool.modules[s.lp].name;
     for cex in &a.deadlocks {
@@ -391,6 +391,12 @@ pub fn diagnostics(tool: &Tool, _p: &Program, s: &Setup, src: &str, a: &Analysis
     }
     for (pi, u) in a.patterns.iter().enumerate() {
         let pat = &tool.deadlocks[pi];
+        if let Some(d) = stale_steps(tool, p, pi) {
+            // The cause, not the symptom: its steps are none that its
+            // robots pick (a recipe edit shifted the step numbers?).
+            diags.push(d);
+            continue;
+        }
         if u.forbids == 0 && (a.proved || !a.deadlocks.is_empty() || !a.livelocks.is_empty()) {
             diags.push(
                 Diagnostic::warning(
@@ -454,4 +460,50 @@ pub fn diagnostics(tool: &Tool, _p: &Program, s: &Setup, src: &str, a: &Analysis
         );
     }
     diags
+}
+
+/// Deadlock pattern `pi` when none of its `step`s is a step its robots ever
+/// pick a wafer at: it can never forbid anything, and the likely cause is a
+/// recipe edit that shifted the step numbers. Names what each step is now.
+fn stale_steps(tool: &Tool, p: &Program, pi: usize) -> Option<Diagnostic> {
+    let pat = &tool.deadlocks[pi];
+    let k_max = p.recipe.len() as u32;
+    let mut picked: Vec<u32> = Vec::new();
+    for a in p.actions.iter().filter(|a| a.command == Command::Pick && pat.robots.contains(&a.robot.index())) {
+        if let Some(t) = a.target {
+            for k in super::model::source_steps(p, t.index(), k_max) {
+                if !picked.contains(&k) {
+                    picked.push(k);
+                }
+            }
+        }
+    }
+    if pat.steps.iter().any(|k| picked.contains(k)) {
+        return None;
+    }
+    picked.sort_unstable();
+    let robots: Vec<String> = pat.robots.iter().map(|&r| format!("`{}`", tool.robots[r].name)).collect();
+    let names = |k: u32| -> String {
+        let ms = p.recipe.get(k as usize - 1).map_or(&[][..], |ms| &ms[..]);
+        ms.iter().map(|m| format!("`{}`", p.modules[m.index()].name)).collect::<Vec<_>>().join(", ")
+    };
+    let now: Vec<String> = pat.steps.iter().map(|&k| format!("step {k} is {}", names(k))).collect();
+    let picks: Vec<String> = picked.iter().map(|&k| format!("step {k} ({})", names(k))).collect();
+    let (who, verb) = if robots.len() == 1 { (robots[0].clone(), "picks") } else { (robots.join(", "), "pick") };
+    Some(
+        Diagnostic::warning(
+            codes::deadlock::UNUSED_PATTERN,
+            format!(
+                "deadlock pattern {} can never forbid a pick: {who} never {verb} a wafer at its step",
+                pattern_name(tool, pi)
+            ),
+        )
+        .with_primary(pat.span, "its `step` names no step that its robots pick at")
+        .with_help(format!(
+            "{} now; {who} {verb} wafers at {}. If the recipe changed, its step numbers may have shifted: renumber \
+             the pattern's `step`",
+            now.join(", "),
+            if picks.is_empty() { "no step".to_string() } else { picks.join(", ") }
+        )),
+    )
 }
