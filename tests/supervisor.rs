@@ -164,8 +164,15 @@ fn the_measure_agrees_with_the_analysis() {
         if a.analysis.proved {
             assert_eq!(m.allowed_unsafe, 0, "{name}: proved, but allows unsafe transitions");
         }
+        // A tool deadlocks because its masks allow an unsafe transition, or
+        // because a pattern forbids the only safe way out of a state
+        // (`pair-rule-cause`: the pair rule demands a second pick that the
+        // pattern forbids); either way the masks are not the supervisor.
         if !a.analysis.deadlocks.is_empty() {
-            assert!(m.allowed_unsafe > 0 && !m.maximal, "{name}: can deadlock, but allows nothing unsafe");
+            assert!(
+                (m.allowed_unsafe > 0 || m.forbidden_safe > 0) && !m.maximal,
+                "{name}: can deadlock, but allows nothing unsafe and forbids nothing safe"
+            );
         }
         assert_eq!(m.maximal, !deadlocks && m.forbidden_safe == 0 && m.allowed_unsafe == 0, "{name}");
     }

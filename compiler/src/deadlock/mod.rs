@@ -191,6 +191,9 @@ pub struct Analysis {
     /// How permissive the masks are ([`supervisor::measure`]), or why
     /// that was not measured.
     pub masks: Result<supervisor::Permissiveness, String>,
+    /// `pair_actions on` is the cause: the tool deadlocks (or makes no
+    /// progress) with it and is proved without it.
+    pub pair_rule_cause: bool,
 }
 
 impl Analysis {
@@ -454,6 +457,7 @@ pub fn analyse(tool: &Tool, p: &Program, src: &str, opts: &Options) -> Analysis 
         undecided: None,
         diagnostics: Diagnostics::new(),
         masks: Err("the global state space is too large for the explicit search (decomposition)".to_string()),
+        pair_rule_cause: false,
     };
     let explicit_ok = !opts.force_decomposition && estimate(p, &setup) <= opts.explicit_limit as u128;
     let done = explicit_ok && analyse_explicit(tool, p, &setup, opts, &mut a);
@@ -471,8 +475,50 @@ pub fn analyse(tool: &Tool, p: &Program, src: &str, opts: &Options) -> Analysis 
              `--no-deadlock`; a smaller tool or more deadlock patterns also shrink the search)"
         ));
     }
+    let failed = !a.deadlocks.is_empty() || !a.livelocks.is_empty() || a.no_progress;
+    if failed && p.options.pair_actions && budget::reason().is_none() {
+        a.pair_rule_cause = without_pair_rule_proved(tool, p, opts);
+    }
     a.diagnostics = report::diagnostics(tool, p, &setup, src, &a);
     a
+}
+
+/// The same program without the pair rule (its guards dropped, its setting
+/// off) is proved by the explicit search: then the rule is what deadlocks
+/// the tool, not a missing pattern.
+pub(crate) fn without_pair_rule_proved(tool: &Tool, p: &Program, opts: &Options) -> bool {
+    let mut q = p.clone();
+    q.options.pair_actions = false;
+    let mut code = Vec::with_capacity(q.masks.code.len());
+    let mut entry = vec![0u32];
+    for a in 0..q.actions.len() {
+        code.extend(
+            p.masks.program(a).iter().filter(|i| !matches!(i.op, crate::bytecode::Op::PairRule { .. })).cloned(),
+        );
+        entry.push(code.len() as u32);
+    }
+    q.masks.code = code;
+    q.masks.entry = entry;
+    let setup = Setup::new(tool, &q);
+    if estimate(&q, &setup) > opts.explicit_limit as u128 {
+        return false;
+    }
+    let mut b = Analysis {
+        method: Method::Explicit { states: 0, atomic_states: 0 },
+        classes: Vec::new(),
+        unstable: Vec::new(),
+        proved: false,
+        no_progress: false,
+        deadlocks: Vec::new(),
+        livelocks: Vec::new(),
+        patterns: vec![PatternUse { forbids: 0, blocks: None, kills: false }; tool.deadlocks.len()],
+        undecided: None,
+        diagnostics: Diagnostics::new(),
+        masks: Err(String::new()),
+        pair_rule_cause: false,
+    };
+    let quick = Options { pattern_checks: false, ..opts.clone() };
+    analyse_explicit(tool, &q, &setup, &quick, &mut b) && b.proved
 }
 
 /// The explicit engine; false when the state space is too large.

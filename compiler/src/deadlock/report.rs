@@ -320,7 +320,7 @@ pub fn diagnostics(tool: &Tool, p: &Program, s: &Setup, src: &str, a: &Analysis)
         );
         let d = path_labels(tool, cex, d, "after it the tool is dead");
         let d = forbidding_labels(tool, cex, d);
-        diags.push(d.with_help(cex_help(tool, s, src, cex, "dead state")));
+        diags.push(d.with_help(pair_rule_note(a) + &cex_help(tool, s, src, cex, "dead state")));
     }
     for cex in &a.livelocks {
         let n = cex.steps.len();
@@ -376,7 +376,9 @@ pub fn diagnostics(tool: &Tool, p: &Program, s: &Setup, src: &str, a: &Analysis)
         for &i in &killers {
             d = d.with_label(tool.deadlocks[i].span, "without this pattern wafers would finish");
         }
-        let help = if killers.is_empty() {
+        let help = if a.pair_rule_cause {
+            pair_rule_note(a).trim_end().to_string()
+        } else if killers.is_empty() {
             "no sequence of picks and places allowed by the masks takes a wafer through the recipe".to_string()
         } else {
             format!(
@@ -506,4 +508,15 @@ fn stale_steps(tool: &Tool, p: &Program, pi: usize) -> Option<Diagnostic> {
             if picks.is_empty() { "no step".to_string() } else { picks.join(", ") }
         )),
     )
+}
+
+/// The first line of the help when the pair rule is the cause.
+fn pair_rule_note(a: &Analysis) -> String {
+    if !a.pair_rule_cause {
+        return String::new();
+    }
+    "the cause is `options { pair_actions on }`: without it this tool is proved free of deadlocks. The \
+     pair rule makes a robot that holds one wafer do the other command of its last pick or place next, \
+     which here leaves it no valid action; turn it off (a deadlock pattern cannot help)\n"
+        .to_string()
 }

@@ -383,6 +383,15 @@ fn suggest_within_budget(tool: &Tool, _p: &Program, src: &str, opts: &Options) -
         example_removed: None,
         why_none: None,
     };
+    // Patterns cannot undo the pair rule: name it instead of searching.
+    if !base.proved && p.options.pair_actions && super::without_pair_rule_proved(tool, p, opts) {
+        out.why_none = Some(
+            "the cause is `options { pair_actions on }`: without it the tool is proved, and no deadlock pattern can \
+             undo the pair rule; turn it off"
+                .to_string(),
+        );
+        return out;
+    }
     if base.proved {
         out.tried = tried;
         return out;
