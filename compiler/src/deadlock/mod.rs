@@ -197,6 +197,24 @@ pub struct Analysis {
 }
 
 impl Analysis {
+    /// Nothing decided yet, for `setup` of `tool`.
+    fn start(tool: &Tool, setup: &Setup) -> Analysis {
+        Analysis {
+            method: Method::Explicit { states: 0, atomic_states: 0 },
+            classes: setup.classes.clone(),
+            unstable: setup.unstable.iter().copied().collect(),
+            proved: false,
+            no_progress: false,
+            deadlocks: Vec::new(),
+            livelocks: Vec::new(),
+            patterns: vec![PatternUse { forbids: 0, blocks: None, kills: false }; tool.deadlocks.len()],
+            undecided: None,
+            diagnostics: Diagnostics::new(),
+            masks: Err("the global state space is too large for the explicit search (decomposition)".to_string()),
+            pair_rule_cause: false,
+        }
+    }
+
     /// Every counterexample, deadlocks first.
     pub fn counterexamples(&self) -> impl Iterator<Item = &Counterexample> {
         self.deadlocks.iter().chain(&self.livelocks)
@@ -445,20 +463,7 @@ fn run_explicit(m: &Model<'_>, limit: usize) -> Option<ExplicitRun> {
 pub fn analyse(tool: &Tool, p: &Program, src: &str, opts: &Options) -> Analysis {
     let _budget = budget::start(opts.budget);
     let setup = Setup::new(tool, p);
-    let mut a = Analysis {
-        method: Method::Explicit { states: 0, atomic_states: 0 },
-        classes: setup.classes.clone(),
-        unstable: setup.unstable.iter().copied().collect(),
-        proved: false,
-        no_progress: false,
-        deadlocks: Vec::new(),
-        livelocks: Vec::new(),
-        patterns: vec![PatternUse { forbids: 0, blocks: None, kills: false }; tool.deadlocks.len()],
-        undecided: None,
-        diagnostics: Diagnostics::new(),
-        masks: Err("the global state space is too large for the explicit search (decomposition)".to_string()),
-        pair_rule_cause: false,
-    };
+    let mut a = Analysis::start(tool, &setup);
     let explicit_ok = !opts.force_decomposition && estimate(p, &setup) <= opts.explicit_limit as u128;
     let done = explicit_ok && analyse_explicit(tool, p, &setup, opts, &mut a);
     if !done && budget::reason().is_none() {
@@ -503,20 +508,7 @@ pub(crate) fn without_pair_rule_proved(tool: &Tool, p: &Program, opts: &Options)
     if estimate(&q, &setup) > opts.explicit_limit as u128 {
         return false;
     }
-    let mut b = Analysis {
-        method: Method::Explicit { states: 0, atomic_states: 0 },
-        classes: Vec::new(),
-        unstable: Vec::new(),
-        proved: false,
-        no_progress: false,
-        deadlocks: Vec::new(),
-        livelocks: Vec::new(),
-        patterns: vec![PatternUse { forbids: 0, blocks: None, kills: false }; tool.deadlocks.len()],
-        undecided: None,
-        diagnostics: Diagnostics::new(),
-        masks: Err(String::new()),
-        pair_rule_cause: false,
-    };
+    let mut b = Analysis::start(tool, &setup);
     let quick = Options { pattern_checks: false, ..opts.clone() };
     analyse_explicit(tool, &q, &setup, &quick, &mut b) && b.proved
 }
