@@ -448,17 +448,12 @@ fn deadlock_analysis_on_save_and_its_quick_fix() {
     assert!(steps[0].starts_with("counterexample action 1: R pick"), "{steps:?}");
     assert!(dead["message"].as_str().unwrap().contains("--suggest"), "{dead}");
 
-    // The quick fix comes once the suggestion is computed.
+    // Asked at once, while the suggestion is still being computed: the
+    // answer waits for it and holds the quick fix.
     let params = json!({"textDocument": {"uri": URI}, "range": dead["range"], "context": {"diagnostics": [dead]}});
-    let deadline = Instant::now() + PATIENCE;
-    let action = loop {
-        let r = c.request("textDocument/codeAction", params.clone());
-        if let Some(a) = r["result"].as_array().and_then(|a| a.first()) {
-            break a.clone();
-        }
-        assert!(Instant::now() < deadline, "no code action");
-        std::thread::sleep(Duration::from_millis(50));
-    };
+    let r = c.request("textDocument/codeAction", params.clone());
+    let action =
+        r["result"].as_array().and_then(|a| a.first()).cloned().unwrap_or_else(|| panic!("no code action: {r}"));
     assert_eq!(action["kind"], "quickfix");
     assert_eq!(action["diagnostics"][0]["code"], "ctool::deadlock::reachable");
     let edits = action["edit"]["changes"][URI].as_array().expect("edits");

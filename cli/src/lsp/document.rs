@@ -58,6 +58,8 @@ pub struct DeadlockResult {
     pub proved: bool,
     /// What `check --suggest` proposes (filled in after the analysis).
     pub suggestion: Option<Arc<Suggestion>>,
+    /// The suggestion failed (no quick fix will come).
+    pub suggestion_failed: bool,
 }
 
 /// Where the deadlock analysis of the current version stands.

@@ -79,6 +79,11 @@ pub struct Server {
     unparsed: Vec<Uri>,
     /// When to parse them at the latest.
     parse_at: Option<Instant>,
+    /// Code-action requests that arrived after the analysis found a
+    /// deadlock and before its suggestion: answered when it comes (or
+    /// when the document changes), so that a client asking at once gets
+    /// the quick fix instead of nothing.
+    deferred: Vec<Request>,
 }
 
 /// The document a `didChange` notification is about.
@@ -113,6 +118,7 @@ impl Server {
             more_changes: false,
             unparsed: Vec::new(),
             parse_at: None,
+            deferred: Vec::new(),
         })
     }
 
@@ -187,6 +193,10 @@ impl Server {
             self.parse_pending();
         }
         match m {
+            Message::Request(r) if self.waits_for_suggestion(&r) => {
+                self.deferred.push(r);
+                None
+            }
             Message::Request(r) => {
                 let id = r.id.clone();
                 let answer = match catch_unwind(AssertUnwindSafe(|| self.request(r))) {
@@ -207,10 +217,45 @@ impl Server {
                     if catch_unwind(AssertUnwindSafe(|| self.notification(n))).is_err() {
                         self.log(MessageType::ERROR, format!("the server failed on `{method}` (a bug)"));
                     }
+                    // A change ends the wait of a deferred quick fix.
+                    self.flush_deferred();
                 }
                 None
             }
             Message::Response(_) => None,
+        }
+    }
+
+    /// A code-action request for a document whose analysis found the tool
+    /// not proved and whose suggestion is still being computed.
+    fn waits_for_suggestion(&self, r: &Request) -> bool {
+        if self.phase != Phase::Running || r.method != req::CodeActionRequest::METHOD {
+            return false;
+        }
+        let Some(uri) = r.params.get("textDocument").and_then(|t| t.get("uri")).and_then(|u| u.as_str()) else {
+            return false;
+        };
+        self.docs.values().any(|d| {
+            d.uri.as_str() == uri
+                && matches!(&d.deadlock, DeadlockState::Done(x)
+                    if !x.proved && x.suggestion.is_none() && !x.suggestion_failed && !x.diagnostics.is_empty())
+        })
+    }
+
+    /// Answers the deferred requests that no longer wait.
+    fn flush_deferred(&mut self) {
+        let waiting = std::mem::take(&mut self.deferred);
+        for r in waiting {
+            if self.waits_for_suggestion(&r) {
+                self.deferred.push(r);
+                continue;
+            }
+            let id = r.id.clone();
+            let answer = match catch_unwind(AssertUnwindSafe(|| self.request(r))) {
+                Ok(a) => a,
+                Err(_) => Err(Failure(ErrorCode::InternalError, "the server failed on this request (a bug)".into())),
+            };
+            self.answer(id, answer);
         }
     }
 
@@ -519,7 +564,12 @@ impl Server {
         let Some(doc) = self.current(&r.key) else { return }; // stale
         match r.outcome {
             Outcome::Analysis { diagnostics, proved } => {
-                doc.deadlock = DeadlockState::Done(DeadlockResult { diagnostics, proved, suggestion: None });
+                doc.deadlock = DeadlockState::Done(DeadlockResult {
+                    diagnostics,
+                    proved,
+                    suggestion: None,
+                    suggestion_failed: false,
+                });
                 self.publish(&r.key.uri);
             }
             Outcome::Suggestion(s) => {
@@ -528,9 +578,15 @@ impl Server {
                 }
             }
             Outcome::Failed(why) => {
-                doc.deadlock = DeadlockState::Done(DeadlockResult::default());
+                if let DeadlockState::Done(d) = &mut doc.deadlock {
+                    // The suggestion failed: the analysis stands, no fix.
+                    d.suggestion_failed = true;
+                } else {
+                    doc.deadlock = DeadlockState::Done(DeadlockResult::default());
+                }
                 self.log(MessageType::ERROR, format!("{}: {why}", r.key.uri.as_str()));
             }
         }
+        self.flush_deferred();
     }
 }

@@ -192,6 +192,6 @@ pub fn analyse(job: DeadlockJob, versions: &Versions, out: &Sender<DeadlockDone>
     }
     match catch_unwind(AssertUnwindSafe(|| deadlock::suggest(&c.tool, &c.program, text, &opts))) {
         Ok(s) => send(Outcome::Suggestion(Arc::new(s))),
-        Err(_) => true,
+        Err(_) => send(Outcome::Failed("the suggestion failed on this tool (a bug in ctool)".into())),
     }
 }
