@@ -71,7 +71,10 @@ def main():
     print("\n".join(lines))
     if "--check" in sys.argv:
         doc = open(os.path.join(ROOT, "docs", "results.md")).read()
-        missing = [l for l in lines if l not in doc and not (fast and "planner" not in l)]
+        # With --fast the rows with a planner column are not comparable.
+        planned = {label for label, _, _, extra in ROWS if extra}
+        comparable = [l for l in lines[2:] if not (fast and any(l.startswith(f"| {p} |") for p in planned))]
+        missing = [l for l in comparable if l not in doc]
         if missing:
             print("not in docs/results.md:", *missing, sep="\n  ")
             sys.exit(1)
