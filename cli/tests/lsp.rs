@@ -839,3 +839,19 @@ fn a_closed_output_ends_the_session_cleanly() {
     let status = child.wait().unwrap();
     assert_eq!(status.code(), Some(0), "{status:?}");
 }
+
+/// Hover on `deadlock auto` tells what the synthesised masks forbid, and
+/// the outline lists the statement.
+#[test]
+fn hover_on_deadlock_auto_shows_the_table() {
+    let (mut c, _) = Client::initialized(json!({}), json!({"deadlockIdleMs": 0}));
+    let spec = std::fs::read_to_string(format!("{ROOT}/tests/fixtures/pass/deadlock-auto.ctool")).unwrap();
+    c.open(&spec);
+    assert!(c.diagnostics(1).iter().all(|d| d["severity"] != 1), "the spec compiles");
+    let h = c.at("textDocument/hover", pos16(&spec, "deadlock auto", 1), json!({}));
+    let text = h["result"]["contents"]["value"].as_str().unwrap_or_default().to_string();
+    assert!(text.contains("maximally permissive") && text.contains("137 are reachable"), "{text}");
+    let outline = c.request("textDocument/documentSymbol", json!({"textDocument": {"uri": URI}}));
+    assert!(outline.to_string().contains("deadlock auto"), "{outline}");
+    assert_eq!(c.shutdown(), 0);
+}

@@ -386,7 +386,34 @@ pub fn symbol(doc: &Document, sym: &Sym) -> Option<String> {
             }
             let arms = arms.iter().map(|a| format!("`{a}`")).collect::<Vec<_>>().join(", ");
             let _ = write!(o, "every arm of {arms} but the picking one holds a wafer");
+            if !p.empty.is_empty() {
+                let empty: Vec<String> = p.empty.iter().map(|m| c.tool.modules[m.module].name.clone()).collect();
+                let _ = write!(o, ", and {} {} empty", list(&empty), if empty.len() == 1 { "is" } else { "are all" });
+            }
+            if !p.carrying.is_empty() {
+                let steps = p.carrying.iter().map(u32::to_string).collect::<Vec<_>>().join(" or ");
+                let _ = write!(o, " (each a wafer at step {steps})");
+            }
             Some(o)
+        }
+        Sym::DeadlockAuto => {
+            let c = compiled?;
+            let Some(t) = &c.program.masks.supervisor else {
+                return Some("**deadlock auto**: synthesised masks (not compiled for this version)".to_string());
+            };
+            let st = &t.stats;
+            Some(format!(
+                "**deadlock auto**: the masks are the maximally permissive supervisor of the abstract model \
+                 (docs/analysis.md §11): they forbid exactly the picks and places after which the tool can no \
+                 longer be emptied\n\n{} abstract states explored, {} of them live; under the masks {} are \
+                 reachable and {} (state, action) pairs forbidden, in a table of {} states (`ctoolc compile \
+                 --emit supervisor` lists it)",
+                st.explored_states,
+                st.live_states,
+                st.reachable_states,
+                st.forbidden_pairs,
+                t.len()
+            ))
         }
     }
     .map(|s| s.trim_end().to_string())

@@ -23,6 +23,8 @@ pub enum Sym {
     Arm(String, u32),
     /// A deadlock pattern, by its label.
     Label(String),
+    /// `deadlock auto`: the synthesised masks.
+    DeadlockAuto,
 }
 
 /// One place where a symbol is written.
@@ -234,7 +236,8 @@ impl Builder<'_> {
                     self.quantity(q);
                 }
             }
-            Item::Start(_) | Item::DeadlockAuto(_) => {}
+            Item::Start(_) => {}
+            Item::DeadlockAuto(span) => self.occ(*span, Sym::DeadlockAuto, true),
             Item::Module(m) => self.module(m),
             Item::Robot(r) => self.robot(r),
             Item::Recipe(r) => {
@@ -336,7 +339,9 @@ impl Symbols {
                     _ => r.name_span,
                 })
                 .collect(),
-            Sym::Label(_) => self.occurrences.iter().filter(|o| o.decl && o.sym == *sym).map(|o| o.span).collect(),
+            Sym::Label(_) | Sym::DeadlockAuto => {
+                self.occurrences.iter().filter(|o| o.decl && o.sym == *sym).map(|o| o.span).collect()
+            }
         }
     }
 
