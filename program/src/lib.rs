@@ -13,6 +13,8 @@
 //!   with a content hash.
 //! * [`bytecode`]: the mask programs, one short guard list per action.
 //! * [`supervisor`]: the table of synthesised masks (`deadlock auto`).
+//! * [`interp`]: the one interpreter of the bytecode, over any state that
+//!   says what the guards read ([`interp::GuardState`]).
 //! * [`model`]: the span-free vocabulary shared with the compiler.
 //! * [`ids`]: typed indices into the program's tables.
 //!
@@ -37,6 +39,7 @@
 pub mod bound;
 pub mod bytecode;
 pub mod ids;
+pub mod interp;
 pub mod model;
 pub mod numeric;
 pub mod program;

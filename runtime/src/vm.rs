@@ -1,85 +1,89 @@
 //! The mask VM: runs an action's compiled guard program (docs/bytecode.md)
-//! against a state. It reads only the program and the state.
+//! against a state, with the program crate's one interpreter
+//! (`ctool_program::interp`, which the compiler's deadlock model runs on
+//! the abstract state). It reads only the program and the state.
 
 use crate::state::State;
-use ctool_program::bytecode::{Op, Reason};
+use ctool_program::bytecode::Reason;
+use ctool_program::interp::{self, GuardState};
 use ctool_program::supervisor::MAX_KEY;
-use ctool_program::{Command, Program};
+use ctool_program::{Command, ModuleId, Program, RobotId};
 
 /// Runs the program of action `a`; `Err` names the first failing guard.
 /// The turn rules (current robot, already selected) are the caller's business.
 #[inline]
 pub fn eval(p: &Program, s: &State, a: usize) -> Result<(), Reason> {
-    let code = &p.masks;
-    let lo = code.entry[a] as usize;
-    let hi = code.entry[a + 1] as usize;
-    let acting = p.actions[a].robot;
-    for ins in &code.code[lo..hi] {
-        let ok = match ins.op {
-            Op::RobotIdle { robot } => s.robot(robot).remaining == 0.0,
-            Op::PairRule { robot, command } => {
-                let r = s.robot(robot);
-                let held = r.arms[0].full() as u32 + r.arms[1].full() as u32;
-                let want = match command {
-                    1 => Some(Command::Pick),
-                    2 => Some(Command::Place),
-                    _ => None,
-                };
-                held != 1 || (want.is_some() && want == r.last_pick_place)
-            }
-            Op::ModuleIdle { module } => s.module(module).remaining == 0.0,
-            Op::Unreserved { module } => s.module(module).reserved_by.is_none_or(|by| by == acting),
-            Op::ArmEmpty { robot, arm } => !s.robot(robot).arms[(arm - 1) as usize].full(),
-            Op::ArmHolding { robot, arm } => s.robot(robot).arms[(arm - 1) as usize].full(),
-            Op::ReadyToPick { module } => s.ready_to_pick(p, module),
-            Op::ReadyToPlace { module } => s.ready_to_place(p, module),
-            Op::NextStepIn { robot, arm, steps } => {
-                let w = s.robot(robot).arms[(arm - 1) as usize].step + 1;
-                w < 64 && steps >> w & 1 == 1
-            }
-            Op::NotDeadlock { guard } => !deadlock_matches(p, s, guard as usize),
-            Op::Supervised => match &code.supervisor {
-                Some(sup) => {
-                    let mut buf = [0u8; MAX_KEY];
-                    let key = committed_key(p, s, &mut buf[..sup.key_len as usize]);
-                    !sup.forbids(key, a)
-                }
-                None => true,
-            },
-            Op::Reject { .. } => false,
-        };
-        if !ok {
-            return Err(ins.op.reason());
-        }
-    }
-    Ok(())
+    interp::eval(p, &Sim { p, s }, a)
 }
 
-fn deadlock_matches(p: &Program, s: &State, g: usize) -> bool {
-    let guard = &p.masks.guards[g];
-    if !guard.full.iter().all(|&m| s.holds(p, m)) {
-        return false;
+/// The simulator state as the bytecode interpreter reads it.
+struct Sim<'a> {
+    p: &'a Program,
+    s: &'a State,
+}
+
+impl GuardState for Sim<'_> {
+    #[inline]
+    fn robot_idle(&self, r: RobotId) -> bool {
+        self.s.robot(r).remaining == 0.0
     }
-    if !guard.holding.iter().all(|&(r, a)| s.robot(r).arms[(a - 1) as usize].full()) {
-        return false;
+    #[inline]
+    fn held(&self, r: RobotId) -> u32 {
+        let rs = self.s.robot(r);
+        rs.arms[0].full() as u32 + rs.arms[1].full() as u32
     }
-    if !guard.empty.iter().all(|&m| !s.module(m).slot.full()) {
-        return false;
-    }
-    if let Some(bits) = guard.carrying {
-        let at = |r: ctool_program::RobotId, a: u32| {
-            let w = s.robot(r).arms[(a - 1) as usize].step;
-            w < 64 && bits >> w & 1 == 1
-        };
-        if !guard.holding.iter().all(|&(r, a)| at(r, a)) {
-            return false;
+    #[inline]
+    fn last_pick_place(&self, r: RobotId) -> u8 {
+        match self.s.robot(r).last_pick_place {
+            Some(Command::Pick) => 1,
+            Some(Command::Place) => 2,
+            _ => 0,
         }
     }
-    match guard.steps {
-        None => true,
-        Some(bits) => {
-            let w = s.pick_step(p, guard.module);
-            w < 64 && bits >> w & 1 == 1
+    #[inline]
+    fn module_idle(&self, m: ModuleId) -> bool {
+        self.s.module(m).remaining == 0.0
+    }
+    #[inline]
+    fn unreserved(&self, m: ModuleId, acting: RobotId) -> bool {
+        self.s.module(m).reserved_by.is_none_or(|by| by == acting)
+    }
+    #[inline]
+    fn arm_full(&self, r: RobotId, arm: u32) -> bool {
+        self.s.robot(r).arms[(arm - 1) as usize].full()
+    }
+    #[inline]
+    fn arm_step(&self, r: RobotId, arm: u32) -> u32 {
+        self.s.robot(r).arms[(arm - 1) as usize].step
+    }
+    #[inline]
+    fn ready_to_pick(&self, m: ModuleId) -> bool {
+        self.s.ready_to_pick(self.p, m)
+    }
+    #[inline]
+    fn ready_to_place(&self, m: ModuleId) -> bool {
+        self.s.ready_to_place(self.p, m)
+    }
+    #[inline]
+    fn holds(&self, m: ModuleId) -> bool {
+        self.s.holds(self.p, m)
+    }
+    #[inline]
+    fn is_empty(&self, m: ModuleId) -> bool {
+        !self.s.module(m).slot.full()
+    }
+    #[inline]
+    fn pick_step(&self, m: ModuleId) -> u32 {
+        self.s.pick_step(self.p, m)
+    }
+    fn supervisor_forbids(&self, p: &Program, a: usize) -> bool {
+        match &p.masks.supervisor {
+            Some(sup) => {
+                let mut buf = [0u8; MAX_KEY];
+                let key = committed_key(p, self.s, &mut buf[..sup.key_len as usize]);
+                sup.forbids(key, a)
+            }
+            None => false,
         }
     }
 }

@@ -22,6 +22,7 @@
 use crate::bytecode::{DeadlockGuard, Instr, Op, Reason};
 use crate::model::{Command, ModuleKind, StartState, Tool};
 use crate::program::Program;
+use ctool_program::interp::{self, GuardState};
 use ctool_program::{ModuleId, RobotId};
 use std::collections::{BTreeMap, BTreeSet};
 
@@ -506,63 +507,16 @@ impl<'a> Model<'a> {
         }
     }
 
-    /// Evaluates one guard; `true` = passes.
+    /// Evaluates one guard; `true` = passes (the program crate's one
+    /// interpreter, on the abstract state: see [`Abstract`]).
     fn guard(&self, s: &[u8], a: usize, ins: &Instr) -> bool {
-        let st = self.s;
-        let lp = st.lp;
-        let acting = self.p.actions[a].robot.index();
-        match ins.op {
-            Op::RobotIdle { robot } => !self.two_phase || s[st.pend_slot(robot.index())] == 0,
-            Op::PairRule { robot, command } => {
-                let r = robot.index();
-                let held = (s[st.arm_slot(r, 1)] != 0) as u32 + (s[st.arm_slot(r, 2)] != 0) as u32;
-                let last = s[st.pair_slot(r)];
-                held != 1 || (command != 0 && last == command)
-            }
-            Op::ModuleIdle { .. } => true,
-            Op::Unreserved { module } => {
-                if !self.two_phase {
-                    return true;
-                }
-                (0..st.n_rob).all(|r| {
-                    let v = s[st.pend_slot(r)];
-                    r == acting
-                        || v == 0
-                        || self.p.actions[self.pending[r][v as usize - 1] as usize].target != Some(module)
-                })
-            }
-            Op::ArmEmpty { robot, arm } => s[st.arm_slot(robot.index(), arm)] == 0,
-            Op::ArmHolding { robot, arm } => s[st.arm_slot(robot.index(), arm)] != 0,
-            Op::ReadyToPick { module } => module.index() == lp || s[module.index()] != 0,
-            Op::ReadyToPlace { module } => module.index() == lp || s[module.index()] == 0,
-            Op::NextStepIn { robot, arm, steps } => {
-                let w = (s[st.arm_slot(robot.index(), arm)] & STEP) as u32 + 1;
-                w < 64 && steps >> w & 1 == 1
-            }
-            Op::NotDeadlock { guard } => {
-                let g = &self.p.masks.guards[guard as usize];
-                if self.disabled.contains(&g.pattern) {
-                    return true;
-                }
-                !guard_matches(g, s, st)
-            }
-            // The table is keyed by the committed state, which is the
-            // abstract state itself (docs/analysis.md §11).
-            Op::Supervised => match &self.p.masks.supervisor {
-                Some(sup) => !sup.forbids(&s[..sup.key_len as usize], a),
-                None => true,
-            },
-            Op::Reject { reason } => {
-                reason == Reason::Deadlock
-                    && self.s.src_pattern[ins.src as usize].is_some_and(|pi| self.disabled.contains(&pi))
-            }
-        }
+        interp::guard(self.p, &Abstract { m: self, s }, a, ins)
     }
 
     /// Runs action `a`'s program on `s`: `None` when it passes, else the
     /// index (in the action's program) of the first failing guard.
     pub fn eval(&self, s: &[u8], a: usize) -> Option<usize> {
-        self.p.masks.program(a).iter().position(|ins| !self.guard(s, a, ins))
+        interp::first_failing(self.p, &Abstract { m: self, s }, a)
     }
 
     /// The deadlock patterns whose guards forbid action `a` in `s` although
@@ -731,33 +685,73 @@ impl<'a> Model<'a> {
     }
 }
 
-/// True when guard `g` matches (forbids) in state `s`.
-pub fn guard_matches(g: &DeadlockGuard, s: &[u8], st: &Setup) -> bool {
-    let full = g.full.iter().all(|&m| m.index() == st.lp || s[m.index()] != 0);
-    if !full {
-        return false;
+/// An abstract state as the bytecode interpreter reads it (the readings of
+/// docs/analysis.md §2: processes and pump-backs always end, the load port
+/// always hands out and takes back wafers, nothing is reserved but by a pick
+/// in flight).
+struct Abstract<'m, 'a, 's> {
+    m: &'m Model<'a>,
+    s: &'s [u8],
+}
+
+impl GuardState for Abstract<'_, '_, '_> {
+    fn robot_idle(&self, r: RobotId) -> bool {
+        !self.m.two_phase || self.s[self.m.s.pend_slot(r.index())] == 0
     }
-    if !g.holding.iter().all(|&(r, a)| s[st.arm_slot(r.index(), a)] != 0) {
-        return false;
+    fn held(&self, r: RobotId) -> u32 {
+        let st = self.m.s;
+        (self.s[st.arm_slot(r.index(), 1)] != 0) as u32 + (self.s[st.arm_slot(r.index(), 2)] != 0) as u32
     }
-    if !g.empty.iter().all(|&m| s[m.index()] == 0) {
-        return false;
+    fn last_pick_place(&self, r: RobotId) -> u8 {
+        self.s[self.m.s.pair_slot(r.index())]
     }
-    if let Some(bits) = g.carrying {
-        let at = |r: RobotId, a: u32| {
-            let w = (s[st.arm_slot(r.index(), a)] & STEP) as u32;
-            w < 64 && bits >> w & 1 == 1
-        };
-        if !g.holding.iter().all(|&(r, a)| at(r, a)) {
-            return false;
+    fn module_idle(&self, _m: ModuleId) -> bool {
+        true
+    }
+    fn unreserved(&self, module: ModuleId, acting: RobotId) -> bool {
+        let (m, st) = (self.m, self.m.s);
+        !m.two_phase
+            || (0..st.n_rob).all(|r| {
+                let v = self.s[st.pend_slot(r)];
+                r == acting.index()
+                    || v == 0
+                    || m.p.actions[m.pending[r][v as usize - 1] as usize].target != Some(module)
+            })
+    }
+    fn arm_full(&self, r: RobotId, arm: u32) -> bool {
+        self.s[self.m.s.arm_slot(r.index(), arm)] != 0
+    }
+    fn arm_step(&self, r: RobotId, arm: u32) -> u32 {
+        (self.s[self.m.s.arm_slot(r.index(), arm)] & STEP) as u32
+    }
+    fn ready_to_pick(&self, m: ModuleId) -> bool {
+        m.index() == self.m.s.lp || self.s[m.index()] != 0
+    }
+    fn ready_to_place(&self, m: ModuleId) -> bool {
+        m.index() == self.m.s.lp || self.s[m.index()] == 0
+    }
+    fn holds(&self, m: ModuleId) -> bool {
+        m.index() == self.m.s.lp || self.s[m.index()] != 0
+    }
+    fn is_empty(&self, m: ModuleId) -> bool {
+        m.index() != self.m.s.lp && self.s[m.index()] == 0
+    }
+    fn pick_step(&self, m: ModuleId) -> u32 {
+        if m.index() == self.m.s.lp {
+            1
+        } else {
+            (self.s[m.index()] & STEP) as u32
         }
     }
-    match g.steps {
-        None => true,
-        Some(bits) => {
-            let m = g.module.index();
-            let w = if m == st.lp { 1 } else { (s[m] & STEP) as u32 };
-            w < 64 && bits >> w & 1 == 1
-        }
+    // The table is keyed by the committed state, which is the abstract
+    // state itself (docs/analysis.md §11).
+    fn supervisor_forbids(&self, p: &Program, a: usize) -> bool {
+        p.masks.supervisor.as_ref().is_some_and(|sup| sup.forbids(&self.s[..sup.key_len as usize], a))
+    }
+    fn pattern_off(&self, pattern: u32) -> bool {
+        self.m.disabled.contains(&pattern)
+    }
+    fn reject_waived(&self, src: u32) -> bool {
+        self.m.s.src_pattern[src as usize].is_some_and(|pi| self.m.disabled.contains(&pi))
     }
 }
