@@ -237,3 +237,44 @@ fn the_mean_bound_is_tight_on_one_chamber() {
     assert!(mean >= 0.97 * bm, "greedy {mean} far below the mean bound {bm}");
     assert!(bw > 1.2 * bm, "the bound {bw} of the shortest draws should be well above the mean bound {bm}");
 }
+
+/// On a single-arm tool with one chamber per step the chamber stands empty
+/// while the robot unloads it, puts the wafer down, fetches the next and
+/// loads it (docs/analysis.md §9, "The exchange"): the bound counts it and
+/// comes within 5 % of what the schedulers make, where it was 13 % above.
+#[test]
+fn the_exchange_tightens_the_single_arm_bound() {
+    let src = "tool single {
+    handling 3 s
+    variation 0 %
+    start empty
+    loadport LoadPort at (0, 0, 0) wafers 1000
+    module PM1 at (1000, 300, 0) process 60 s
+    module PM2 at (1000, 900, 0) process 80 s
+    module PM3 at (300, 1200, 0) process 70 s
+    module PM4 at (-300, 1200, 0) process 50 s
+    robot TM arms 1 speed 1000 mm/s at (300, 600, 0) {
+        pick arm 1 from LoadPort, PM*
+        place arm 1 into LoadPort, PM*
+        move to LoadPort, PM*
+    }
+    recipe LoadPort -> PM1 -> PM2 -> PM3 -> PM4 -> LoadPort
+    deadlock auto
+}
+";
+    let p = compile(src);
+    let b = p.bound.clone().expect("a bound");
+    // PM2: 80 + 2 x 3 s held, then 2 x 3 s handling and the crossings
+    // PM2 -> PM3 -> PM1 -> PM2 (761.6 + 1140.2 + 600 mm at 1000 mm/s).
+    let cycle = 80.0 + 12.0 + (761.577 + 1140.175 + 600.0) / 1000.0;
+    assert!((b.steady_wafers_per_hour - 3600.0 / cycle).abs() < 0.01, "{}", b.steady_wafers_per_hour);
+    let best = ["greedy", "lookahead"].iter().map(|&name| episode(&p, name, 0, 0.1, 3600.0).unwrap()).max().unwrap();
+    let bound = b.wafers_within(3600.0);
+    eprintln!("single-arm: best {best} wafers in 3600 s, bound {bound:.2}");
+    assert!(f64::from(best) <= bound && bound <= 1.05 * f64::from(best), "best {best}, bound {bound}");
+
+    // A second arm makes the swap possible: no exchange term.
+    let dual = src.replace("arms 1", "arms 2").replace("arm 1 ", "arm 1, 2 ");
+    let b2 = compile(&dual).bound.clone().expect("a bound");
+    assert!((b2.steady_wafers_per_hour - 3600.0 / 86.0).abs() < 0.01, "{}", b2.steady_wafers_per_hour);
+}

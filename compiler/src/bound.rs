@@ -5,7 +5,9 @@
 //! * Module m (not the load port) holds a wafer from the start of its place
 //!   handling to the end of its pick: at least `c_m = (1 - v) P_m + 2 h`
 //!   per wafer, plus the pump-back `(1 - v) P_m` of an airlock before the
-//!   next place may start. Variables `y[m, k]` (wafers of step k through m)
+//!   next place may start, and the exchange of a module one single-arm
+//!   robot serves alone (it must put the wafer down and fetch the next
+//!   one while the module stands empty). Variables `y[m, k]` (wafers of step k through m)
 //!   with `sum_m y[m, k] = lambda` and `sum_k c_m y[m, k] <= 1`.
 //! * Robot r moving wafers from step k to k + 1 spends one pick and one
 //!   place handling and its shortest loaded crossing (divided by its arms: a
@@ -73,6 +75,31 @@ fn significant(x: f64, digits: i32) -> f64 {
     (x * scale).round() / scale
 }
 
+/// The exchange at module `m` (docs/analysis.md §9, "The exchange"): when one single-arm
+/// robot does every pick from and place into `m`, after it takes a wafer
+/// out it must put that wafer down elsewhere (a place), fetch the next one
+/// (a pick) and bring it, so `m` stands empty for at least two handlings
+/// and three crossings `m -> n -> s -> m`. Over every transfer edge, not
+/// only those of finishing wafers: the next wafer need not finish. Zero
+/// where another robot or a second arm could bring the next wafer, or
+/// where a wafer may go from `m` straight back into `m`.
+fn exchange(tool: &Tool, edges: &[Edge], m: usize) -> f64 {
+    let out: Vec<&Edge> = edges.iter().filter(|e| e.m == m).collect();
+    let into: Vec<&Edge> = edges.iter().filter(|e| e.n == m).collect();
+    let Some(r) = out.first().map(|e| e.r) else { return 0.0 };
+    if tool.robots[r].arms != 1 || out.iter().chain(&into).any(|e| e.r != r || e.n == e.m) {
+        return 0.0;
+    }
+    let d = |a: usize, b: usize| ctool_program::distance(tool.modules[a].position, tool.modules[b].position);
+    let crossing =
+        out.iter().flat_map(|o| into.iter().map(move |i| d(m, o.n) + d(o.n, i.m) + d(i.m, m))).fold(INF, f64::min);
+    if crossing.is_finite() {
+        2.0 * tool.handling + crossing / tool.robots[r].speed
+    } else {
+        0.0
+    }
+}
+
 /// Computes the bound of a checked tool, with its mean bound when the
 /// process times vary.
 pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBound, BoundError> {
@@ -103,17 +130,25 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
     let pmin = |m: usize| tool.modules[m].process_time * (1.0 - v);
     let gap = |m: usize| if tool.modules[m].kind == ModuleKind::Airlock { pmin(m) } else { 0.0 };
     let airlock = |m: usize| tool.modules[m].kind == ModuleKind::Airlock;
-    let cycle = |m: usize| match mean {
+    // `x`: the exchange, the least time the module stands empty between
+    // one wafer's pick and the next wafer's place (zero unless one
+    // single-arm robot serves it alone; docs/analysis.md §9, "The exchange"). An
+    // airlock pumps back meanwhile, so its gap is the larger of both; the
+    // mean bound keeps the airlock's pump-back draw alone (a valid, looser
+    // term).
+    let cycle = |m: usize, x: f64| match (mean, airlock(m)) {
         // The airlock's pump-back is a second draw per wafer.
-        true => tool.modules[m].process_time * if airlock(m) { 2.0 } else { 1.0 } + 2.0 * h,
-        false => pmin(m) + 2.0 * h + gap(m),
+        (true, true) => tool.modules[m].process_time * 2.0 + 2.0 * h,
+        (true, false) => tool.modules[m].process_time + 2.0 * h + x,
+        (false, _) => pmin(m) + 2.0 * h + gap(m).max(x),
     };
     // A unit's window gains the last draw's excess over the mean, v P; an
     // airlock's its last pump-back and both draws' excess, (1 + 3 v) P.
-    let bonus = |m: usize| match (mean, airlock(m)) {
-        (true, false) => v * tool.modules[m].process_time,
+    // N wafers need N - 1 exchanges: the window gains one.
+    let bonus = |m: usize, x: f64| match (mean, airlock(m)) {
+        (true, false) => v * tool.modules[m].process_time + x,
         (true, true) => (1.0 + 3.0 * v) * tool.modules[m].process_time,
-        (false, _) => gap(m),
+        (false, _) => gap(m).max(x),
     };
     // Steps at which module m may hold a finished wafer at reset: its first
     // step with `start full`; any of its steps with random initial states.
@@ -185,6 +220,7 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
     }
     // A finished wafer only uses edges between nodes it can reach and finish from.
     let usable = |e: &Edge| pick.contains_key(&(e.m, e.k)) && after_place.contains_key(&(e.n, e.k + 1));
+    let exchanges: Vec<f64> = (0..tool.modules.len()).map(|m| exchange(tool, &edges, m)).collect();
     let edges: Vec<Edge> = edges.into_iter().filter(usable).collect();
 
     let mut vars = ProblemVariables::new();
@@ -206,13 +242,14 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
         }
         let start = steps.iter().map(|&k| place[&(m, k)] - h).fold(if initial(m) { 0.0 } else { INF }, f64::min);
         let end = steps.iter().map(|&k| after_pick[&(m, k)]).fold(INF, f64::min);
-        let work = steps.iter().map(|&k| (k, cycle(m), vars.add(variable().min(0.0)))).collect();
+        let x = exchanges[m];
+        let work = steps.iter().map(|&k| (k, cycle(m, x), vars.add(variable().min(0.0)))).collect();
         res.push(Resource {
             name: module.name.clone(),
             module: true,
             work,
             offset: start.max(0.0) + end,
-            bonus: bonus(m),
+            bonus: bonus(m, x),
         });
     }
     // Robots.
