@@ -22,6 +22,7 @@ mod fixtures;
 mod fuzz;
 mod fuzz_run;
 mod loadport;
+mod suite;
 mod supervisor;
 
 mod runtime {

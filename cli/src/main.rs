@@ -34,6 +34,7 @@ enum Cmd {
     Bench(cmd::bench::Args),
     Train(cmd::train::Args),
     Eval(cmd::eval::Args),
+    Suite(cmd::suite::Args),
     Gantt(cmd::gantt::Args),
     Plot(cmd::plot::Args),
     Report(cmd::report::Args),
@@ -80,6 +81,7 @@ fn main() -> ExitCode {
             cmd::train::run(a, &ctx)
         }
         Cmd::Eval(a) => cmd::eval::run(a, &ctx),
+        Cmd::Suite(a) => cmd::suite::run(a, &ctx),
         Cmd::Gantt(a) => cmd::gantt::run(a, &ctx),
         Cmd::Plot(a) => cmd::plot::run(a, &ctx),
         Cmd::Report(a) => cmd::report::run(a, &ctx),

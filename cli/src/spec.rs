@@ -24,6 +24,8 @@ pub struct Spec {
     pub program: Arc<Program>,
     /// The values its `run` block writes (each `None` when not written).
     pub run: Defaults,
+    /// The deadlock analysis ([`Checks::Full`] only).
+    pub analysis: Option<ctool_compiler::deadlock::Analysis>,
 }
 
 /// What [`Spec::load_with`] checks.
@@ -88,10 +90,12 @@ impl Spec {
         match ctool_compiler::compile_source(&src) {
             Ok(compiled) => {
                 let mut diags = compiled.warnings.clone();
+                let mut analysis = None;
                 if checks == Checks::Full {
                     let opts = ctool_compiler::deadlock::Options::default();
-                    let a = ctool_compiler::deadlock::analyse(&compiled.tool, &compiled.program, &src, &opts);
-                    diags.extend(a.diagnostics);
+                    let mut a = ctool_compiler::deadlock::analyse(&compiled.tool, &compiled.program, &src, &opts);
+                    diags.extend(std::mem::take(&mut a.diagnostics));
+                    analysis = Some(a);
                 }
                 if !diags.is_empty() {
                     eprint!("{}", render_all(&diags, &name, &src, style));
@@ -101,7 +105,7 @@ impl Spec {
                 }
                 let program = Arc::new(compiled.program.clone());
                 let run = run_block(&src, compiled.program.run);
-                Ok(Spec { name, src, compiled, program, run })
+                Ok(Spec { name, src, compiled, program, run, analysis })
             }
             Err(d) => {
                 eprint!("{}", render_all(&d, &name, &src, style));

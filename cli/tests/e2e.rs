@@ -447,3 +447,54 @@ fn simulate_and_eval_print_the_goldens() {
         assert_eq!(upeh, golden(row.0, row.1), "eval: {name}");
     }
 }
+
+/// `suite` writes its table, `--check` accepts it as written and reports
+/// every number changed (exit 1), and refuses a file that is not a table.
+#[test]
+fn suite_writes_and_checks_its_table() {
+    let dir = scratch("suite");
+    let (md, js) = (dir.join("suite.md"), dir.join("suite.json"));
+    let tools = ["suite/single-2.ctool", "suite/dual-2.ctool"];
+    let mut args = tools.to_vec();
+    args.extend(["--policies", "greedy", "--markdown", s(&md), "--json", s(&js)]);
+    let mut cmd = vec!["suite"];
+    cmd.extend(args);
+    run(&cmd, 0);
+    let text = std::fs::read_to_string(&md).unwrap();
+    assert!(text.contains("| `single-2` |") && text.contains("| `dual-2` |"), "{text}");
+    let table: Value = serde_json::from_str(&std::fs::read_to_string(&js).unwrap()).unwrap();
+    let row = &table["rows"][0];
+    schema(
+        "suite row",
+        row,
+        &[
+            ("tool", T::Str),
+            ("modules", T::Count),
+            ("masks", T::Str),
+            ("proof", T::Str),
+            ("ceiling", T::Num),
+            ("bound", T::Num),
+            ("mean_bound", T::OptNum),
+            ("results", T::Arr),
+            ("wall", T::Obj),
+        ],
+    );
+    assert_eq!(row["results"][0]["policy"], "greedy");
+    let check = ["suite", tools[0], tools[1], "--policies", "greedy", "--check", s(&js)];
+    assert!(run(&check, 0).contains("every number as committed"));
+    // A changed wafer count and a changed bound are both found.
+    let mut t = table.clone();
+    t["rows"][0]["results"][0]["wafers"][0] = Value::from(1);
+    t["rows"][1]["bound"] = Value::from(1.5);
+    std::fs::write(&js, serde_json::to_string(&t).unwrap()).unwrap();
+    let out = run(&check, 1);
+    assert!(
+        out.contains("single-2: greedy wafers committed [1,") && out.contains("dual-2: bound committed 1.5"),
+        "{out}"
+    );
+    assert!(out.contains("2 differences"), "{out}");
+    std::fs::write(&js, "[]").unwrap();
+    let o = ctoolc(&check);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("is not a suite table"));
+}

@@ -258,9 +258,7 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
         if mine.is_empty() {
             continue;
         }
-        let mut from: Vec<[f64; 3]> =
-            targets(tool, r, Command::Place).iter().map(|&m| tool.modules[m].position).collect();
-        from.push(robot.position);
+        let places = targets(tool, r, Command::Place);
         let single = robot.arms == 1;
         let mut work = Vec::new();
         let mut start = INF;
@@ -272,9 +270,19 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
             }
             let loaded = ek.iter().map(|e| travel(e)).fold(INF, f64::min);
             let empty = if single {
-                let p = ek.iter().map(|e| tool.modules[e.m].position);
-                p.flat_map(|b| from.iter().map(move |&a| ctool_program::distance(a, b))).fold(INF, f64::min)
-                    / robot.speed
+                // From its last place at n (or its start) to the pick at m:
+                // the crossing, or, where n = m (not the load port), the
+                // process of the wafer it just placed there.
+                let gap = |n: Option<usize>, m: usize| match n {
+                    Some(n) if n == m && m != lp => pmin(m),
+                    Some(n) => {
+                        ctool_program::distance(tool.modules[n].position, tool.modules[m].position) / robot.speed
+                    }
+                    None => ctool_program::distance(robot.position, tool.modules[m].position) / robot.speed,
+                };
+                ek.iter()
+                    .flat_map(|e| places.iter().map(|&n| Some(n)).chain([None]).map(move |n| gap(n, e.m)))
+                    .fold(INF, f64::min)
             } else {
                 0.0
             };

@@ -224,15 +224,18 @@ fn auto_error(e: deadlock::auto::AutoError, span: ctool_grammar::ast::Span) -> c
     use crate::codes::deadlock::{AUTO_NOT_LIVE, AUTO_TOO_LARGE};
     use ctool_grammar::Diagnostic;
     match e {
-        deadlock::auto::AutoError::TooLarge(why) => Diagnostic::error(
-            AUTO_TOO_LARGE,
-            format!("the masks cannot be synthesised for this tool: {why}"),
-        )
-        .with_primary(span, "synthesis asked for here")
-        .with_help(
-            "the synthesis needs the tool's whole abstract state space; write deadlock patterns instead \
-             (`ctoolc check --suggest` proposes some), or raise the budget with `--budget SECONDS`",
-        ),
+        deadlock::auto::AutoError::TooLarge(why) => {
+            // Only a run-out budget can be raised; the state limit is fixed.
+            let budget = deadlock::budget::reason().is_some();
+            let help = format!(
+                "the synthesis needs the tool's whole abstract state space; write deadlock patterns instead \
+                 (`ctoolc check --suggest` proposes some){}",
+                if budget { ", or raise the budget with `--budget SECONDS`" } else { "" }
+            );
+            Diagnostic::error(AUTO_TOO_LARGE, format!("the masks cannot be synthesised for this tool: {why}"))
+                .with_primary(span, "synthesis asked for here")
+                .with_help(help)
+        }
         deadlock::auto::AutoError::KeyTooLong(n) => Diagnostic::error(
             AUTO_TOO_LARGE,
             format!("the masks cannot be synthesised for this tool: its abstract state has {n} slots, over the table's {}", ctool_program::supervisor::MAX_KEY),

@@ -13,7 +13,7 @@ from conftest import ROOT, ctoolc_command
 EXAMPLES = ROOT / "examples" / "python"
 
 
-@pytest.mark.parametrize("name", ["maskable_ppo.py", "cleanrl_ppo.py", "ray_sweep.py"])
+@pytest.mark.parametrize("name", ["maskable_ppo.py", "cleanrl_ppo.py", "ray_sweep.py", "ray_suite.py"])
 def test_example_compiles(name):
     path = EXAMPLES / name
     compile(path.read_text(), str(path), "exec")
@@ -52,3 +52,18 @@ def test_ray_sweep_smoke():
     out = _run("ray_sweep.py", "eval", "--policies", "greedy", "examples/policies/radial", "--seeds", "0", "1",
                "--dt", "1", "--horizon", "200", env={**env, "RAY_ENABLE_UV_RUN_RUNTIME_ENV": "0"})
     assert out.count("| greedy |") == 2
+
+
+def test_suite_rows_match_the_committed_table():
+    """The suite's row function (what each Ray task runs) gives the committed
+    numbers of docs/suite.json on the one-robot tools, greedy and lookahead
+    (the planner's columns take minutes)."""
+    out = _run("ray_suite.py", "--local", "--tools", "single-2", "dual-2", "single-4", "--skip", "rollout")
+    assert "3 rows, 0 differences" in out, out
+
+
+def test_suite_generator_is_current():
+    """suite/generate.py writes exactly the committed generated tools."""
+    out = subprocess.run([sys.executable, str(ROOT / "suite" / "generate.py"), "--check"], capture_output=True,
+                         text=True)
+    assert out.returncode == 0, out.stderr

@@ -14,6 +14,7 @@ pub mod plot;
 pub mod replay;
 pub mod report;
 pub mod simulate;
+pub mod suite;
 pub mod train;
 
 use crate::render::Style;

@@ -53,17 +53,17 @@ pub fn synthesise(tool: &Tool, p: &Program, src: &str, span: Span, limit: usize)
         return Err(AutoError::KeyTooLong(key_len));
     }
     let model = Model::global(p, &setup, false);
-    let estimate = super::estimate(p, &setup);
-    if estimate > limit as u128 {
-        return Err(AutoError::TooLarge(format!(
-            "its abstract state space has an estimated {estimate} states, over the limit of {limit}"
-        )));
-    }
+    // The estimate counts every combination; the reachable states are
+    // often far fewer (3 clusters in a chain: 17.9 M estimated, 40 k
+    // reachable), so the search itself decides, stopped at the limit.
     let g = Graph::explore(&model, model.initial(), limit);
     if g.truncated {
+        let estimate = super::estimate(p, &setup);
         return Err(AutoError::TooLarge(match super::budget::reason() {
             Some(why) => why,
-            None => format!("its abstract state space is over the limit of {limit} states"),
+            None => format!(
+                "its abstract state space has more than {limit} reachable states (the limit; {estimate} estimated)"
+            ),
         }));
     }
     let live = drainable(&model, &g);
