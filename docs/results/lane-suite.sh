@@ -7,7 +7,7 @@
 # to suite/policies/NAME (without checkpoints/) for `ctoolc suite`.
 set -u
 . "$(dirname "$0")/lib.sh"
-for t in ${TOOLS:-loadlock-dual single-8 dual-var30 clusters-2 reentrant-single}; do
+for t in ${TOOLS:-loadlock-dual single-8 clusters-2 dual-loadlocks reentrant-single}; do
   run runs/suite/$t-p1 suite/$t.ctool --config examples/train/ppo.toml --seed 1
   run runs/suite/$t suite/$t.ctool --config examples/train/finetune-hour.toml --init runs/suite/$t-p1 --seed 1
 done

@@ -10,7 +10,8 @@ release `ctoolc` on each member:
   * simulator sub-steps/s (`ctoolc bench`, random policy, mask and
     observation every sub-step);
   * planner decisions/s (`simulate --policy rollout`, 10 simulated s);
-  * training transitions/s (`ctoolc train`, 8,192 transitions, 1 thread);
+  * training transitions/s (`ctoolc train`, 8,192 transitions, 1 thread, the
+    trainer's own clock in metrics.csv);
 
 then fits the exponent b of cost ~ size^b (least squares in log-log over the
 members with size >= 4) and writes docs/results/scale.json and
@@ -20,6 +21,7 @@ docs/img/scale.svg.
     python3 docs/results/scale.py --plot     # redraw the SVG from scale.json
 """
 import argparse
+import csv
 import json
 import math
 import os
@@ -50,7 +52,7 @@ def measure(path, tmp):
     row = {}
     t_front, p = timed([C, "check", path, "--no-deadlock", "--format", "json"], 3)
     info = json.loads(p.stdout)["summary"]
-    row["modules"], row["robots"], row["actions"] = info["modules"], info["robots"], info["actions"]
+    row["modules"], row["robots"], row["actions"] = info["modules"], len(info["robots"]), info["actions"]
     t_all, p = timed([C, "check", path, "--format", "json"], 3)
     d = json.loads(p.stdout).get("deadlock") or {}
     row["proof"] = f'{d.get("method")}: ' + ("proved" if d.get("proved") else "not proved")
@@ -64,12 +66,16 @@ def measure(path, tmp):
                                    "--format", "json"], capture_output=True, text=True, cwd=ROOT).stdout)
     row["planner_decisions_per_s"] = s["substeps_per_s"]
     run = os.path.join(tmp, "run-" + os.path.basename(path))
-    t, p = timed([C, "train", path, "--steps", "8192", "--eval-every", "1000", "--threads", "1", "--out", run])
+    _, p = timed([C, "train", path, "--steps", "8192", "--eval-every", "1000", "--threads", "1", "--out", run])
     if p.returncode != 0:
         row["train_transitions_per_s"] = None
         row["train_error"] = (p.stderr or p.stdout).strip().splitlines()[-1:]
     else:
-        row["train_transitions_per_s"] = 8192 / t
+        # The trainer's own clock (metrics.csv: transitions and wall time of
+        # the updates), without the spec's check before the run.
+        with open(os.path.join(run, "metrics.csv")) as f:
+            last = list(csv.DictReader(f))[-1]
+        row["train_transitions_per_s"] = float(last["step"]) / float(last["wall_s"])
     return row
 
 
