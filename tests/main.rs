@@ -32,6 +32,7 @@ mod runtime {
     mod log_replay;
     mod planner;
     mod properties;
+    mod residency;
     mod traces;
 }
 

@@ -183,6 +183,9 @@ pub struct Summary {
     pub robots: Vec<RobotSummary>,
     /// Total number of actions.
     pub actions: usize,
+    /// Residency limits: module, limit (s), scrap (absent without limits).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub residency: Vec<(String, f64, bool)>,
 }
 
 /// One recipe step in the summary.
@@ -252,6 +255,11 @@ pub fn summary(tool: &Tool, src: &str) -> Summary {
             })
             .collect(),
         actions: tool.actions.len(),
+        residency: tool
+            .modules
+            .iter()
+            .filter_map(|m| m.residency.map(|r| (m.name.clone(), r.limit, r.scrap)))
+            .collect(),
     }
 }
 
@@ -305,6 +313,14 @@ pub fn summary_text_as(s: &Summary, file_name: &str, verdict: &str) -> String {
         );
     }
     let _ = writeln!(o, "  actions: {} in total", s.actions);
+    if !s.residency.is_empty() {
+        let limits: Vec<String> = s
+            .residency
+            .iter()
+            .map(|(m, l, scrap)| format!("{m} {l} s{}", if *scrap { " (scrap)" } else { "" }))
+            .collect();
+        let _ = writeln!(o, "  residency limits: {}", limits.join(", "));
+    }
     o
 }
 

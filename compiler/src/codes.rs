@@ -32,6 +32,10 @@ ctool_grammar::diagnostic_codes! {
         LOADPORT_PROCESS = "ctool::resolve::loadport-process";
         /// `wafers` on something other than the load port
         WAFERS_NOT_LOADPORT = "ctool::resolve::wafers-not-loadport";
+        /// `residency` on a load port
+        LOADPORT_RESIDENCY = "ctool::resolve::loadport-residency";
+        /// a `residency` limit that is not positive
+        RESIDENCY_ZERO = "ctool::resolve::residency-zero";
         /// a module without `at`
         MISSING_POSITION = "ctool::resolve::missing-position";
         /// a `module` or `airlock` without `process`
@@ -114,6 +118,8 @@ ctool_grammar::diagnostic_codes! {
         UNUSED_ACTION = "ctool::check::unused-action";
         /// warning (advice when a deadlock pattern mentions its modules): wafers can travel in a cycle
         CYCLE = "ctool::check::cycle";
+        /// warning: a residency limit shorter than a pick, which every wafer of the module passes
+        RESIDENCY_INFEASIBLE = "ctool::check::residency-infeasible";
     }
 
     /// What ctool supports ([`crate::limits`]): sizes and magnitudes.

@@ -64,6 +64,7 @@ pub mod limits;
 pub mod lower;
 pub mod model;
 pub mod pipeline;
+pub mod residency;
 pub mod resolve;
 pub mod transfer;
 

@@ -126,6 +126,19 @@ pub fn check(tool: &Tool) -> Diagnostics {
                 "write the process time in s, at most 1e7 s".into(),
             ));
         }
+        if let Some(r) = m.residency.filter(|r| r.limit > MAX_TIME_S) {
+            d.push(too_large(
+                m.span,
+                format!(
+                    "`{}` has a residency limit of {} s; ctool supports at most {} s",
+                    m.name,
+                    num(r.limit),
+                    num(MAX_TIME_S)
+                ),
+                "residency limit out of range",
+                "write the limit in s, at most 1e7 s".into(),
+            ));
+        }
         if let Some(w) = m.wafers.filter(|&w| w > MAX_WAFERS) {
             d.push(too_large(
                 m.span,

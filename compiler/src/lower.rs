@@ -50,6 +50,7 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
             process_time: m.process_time,
             steps: m.steps.clone(),
             step_bits: bits(&m.steps),
+            residency: m.residency,
         })
         .collect();
     let robots: Vec<ProgRobot> = tool

@@ -6,7 +6,7 @@ use ctool_grammar::ast::Span;
 use serde::Serialize;
 use std::ops::Range;
 
-pub use ctool_program::model::{Command, ModuleKind, Options, RewardWeights, RunParams, StartState};
+pub use ctool_program::model::{Command, ModuleKind, Options, Residency, RewardWeights, RunParams, StartState};
 
 /// A module (load port, airlock, process module, buffer).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -21,6 +21,8 @@ pub struct Module {
     pub process_time: f64,
     /// Wafer supply (load port only, when given).
     pub wafers: Option<u32>,
+    /// `residency`: how long a finished wafer may wait to be picked.
+    pub residency: Option<Residency>,
     /// Recipe steps (1-based) that list this module, ascending.
     pub steps: Vec<u32>,
     /// Span of the name in its declaration.

@@ -4,7 +4,7 @@
 //! tool of their own (`--suggest`, `import`) call it here.
 
 use crate::model::Tool;
-use crate::{bound, ceiling, cycles, deadlock, flow, limits, lower, resolve, transfer};
+use crate::{bound, ceiling, cycles, deadlock, flow, limits, lower, residency, resolve, transfer};
 use ctool_grammar::Diagnostics;
 use ctool_program::Program;
 
@@ -153,6 +153,7 @@ pub fn compile_source_with(src: &str, opts: &CompileOptions) -> Result<Compiled,
     diags.extend(shape);
     diags.extend(flow::reach(&tool, &g, src));
     diags.extend(flow::supply(&tool));
+    diags.extend(residency::check(&tool));
     if diags.has_errors() {
         return Err(diags);
     }

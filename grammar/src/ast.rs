@@ -273,6 +273,16 @@ pub enum ModuleAttr {
     Process(Quantity, Span),
     /// `wafers N` (load port only)
     Wafers(Number, Span),
+    /// `residency Q [scrap]`: the longest a finished wafer may wait to be
+    /// picked; with `scrap` a wafer that waits longer is scrapped.
+    Residency {
+        /// The limit.
+        limit: Quantity,
+        /// `scrap` written (its span).
+        scrap: Option<Span>,
+        /// The whole attribute.
+        span: Span,
+    },
 }
 
 impl ModuleAttr {
@@ -280,6 +290,7 @@ impl ModuleAttr {
     pub fn span(&self) -> Span {
         match self {
             ModuleAttr::At(_, s) | ModuleAttr::Process(_, s) | ModuleAttr::Wafers(_, s) => *s,
+            ModuleAttr::Residency { span, .. } => *span,
         }
     }
 }

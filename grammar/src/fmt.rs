@@ -121,6 +121,12 @@ impl Printer<'_> {
                         ModuleAttr::At(p, _) => self.out.push_str(&format!(" at {}", position(p))),
                         ModuleAttr::Process(q, _) => self.out.push_str(&format!(" process {}", quantity(q))),
                         ModuleAttr::Wafers(n, _) => self.out.push_str(&format!(" wafers {}", n.text)),
+                        ModuleAttr::Residency { limit, scrap, .. } => {
+                            self.out.push_str(&format!(" residency {}", quantity(limit)));
+                            if scrap.is_some() {
+                                self.out.push_str(" scrap");
+                            }
+                        }
                     }
                 }
                 self.end(span);

@@ -43,6 +43,8 @@ pub const KEYWORDS: &[&str] = &[
     "carrying",
     "none",
     "auto",
+    "residency",
+    "scrap",
 ];
 
 #[cfg(test)]

@@ -130,6 +130,13 @@ impl Builder {
         for a in inner {
             let aspan = span_of(&a);
             let rule = a.as_rule();
+            if rule == Rule::attr_residency {
+                let mut parts = a.into_inner().skip(1);
+                let limit = self.quantity(parts.next().expect("the limit"));
+                let scrap = parts.next().map(|s| span_of(&s));
+                attrs.push(ModuleAttr::Residency { limit, scrap, span: aspan });
+                continue;
+            }
             let v = a.into_inner().nth(1).expect("attribute value");
             attrs.push(match rule {
                 Rule::attr_at => ModuleAttr::At(self.position(v), aspan),

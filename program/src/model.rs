@@ -37,6 +37,18 @@ impl ModuleKind {
     }
 }
 
+/// A residency (queue-time) limit: how long a finished wafer may wait in
+/// its module before a robot's pick of it completes (docs/semantics.md,
+/// "Residency limits").
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Residency {
+    /// The limit, s (> 0).
+    pub limit: f64,
+    /// A wafer that waits longer is scrapped (it still leaves the tool
+    /// through the recipe but does not count); else it is only counted.
+    pub scrap: bool,
+}
+
 /// What an action does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum Command {

@@ -5,7 +5,7 @@
 use crate::bound::ThroughputBound;
 use crate::bytecode::MaskCode;
 use crate::ids::{ActionId, ModuleId, RobotId};
-use crate::model::{Command, ModuleKind, Options, RewardWeights, RunParams, StartState};
+use crate::model::{Command, ModuleKind, Options, Residency, RewardWeights, RunParams, StartState};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -13,7 +13,7 @@ use sha2::{Digest, Sha256};
 /// Version 2 added the supervisor table (`deadlock auto`); a program that
 /// has none is written as version 1, byte for byte as before, so that
 /// older readers and every recorded program hash stay valid.
-pub const FORMAT_VERSION: u32 = 2;
+pub const FORMAT_VERSION: u32 = 3;
 
 /// The oldest format version this crate reads.
 pub const OLDEST_FORMAT_VERSION: u32 = 1;
@@ -80,6 +80,10 @@ pub struct ProgModule {
     pub steps: Vec<u32>,
     /// The same as a bitset (bit k = step k).
     pub step_bits: u64,
+    /// `residency`: how long a finished wafer may wait to be picked
+    /// (format version 3; absent, and the program unchanged, without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub residency: Option<Residency>,
 }
 
 /// A robot.
@@ -274,11 +278,14 @@ impl Program {
         Ok(p)
     }
 
-    /// The lowest format version that can hold this program: 2 with a
+    /// The lowest format version that can hold this program: 3 with a
+    /// residency limit (a reader of version 2 would ignore it), 2 with a
     /// supervisor table or a pattern with `empty` or `carrying`, else 1.
     pub fn required_version(&self) -> u32 {
         let v2_pattern = self.deadlocks.iter().any(|d| !d.empty.is_empty() || !d.carrying.is_empty());
-        if self.masks.supervisor.is_some() || v2_pattern {
+        if self.modules.iter().any(|m| m.residency.is_some()) {
+            3
+        } else if self.masks.supervisor.is_some() || v2_pattern {
             2
         } else {
             1

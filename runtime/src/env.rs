@@ -6,10 +6,12 @@
 //! declaration order and time advances by `dt` after the last robot's
 //! decision. Nothing in `step` allocates.
 
+pub use crate::event::Event;
 use crate::obs::{self, ObsKind};
 use crate::rng::{Noise, PyRandom, RngMode, Xoshiro};
 pub use crate::state::{ModuleState, RobotState, Running, Slot, State};
 use crate::vm;
+use ctool_program::model::Residency;
 use ctool_program::{ActionId, Command, ModuleId, ModuleKind, Program, RewardWeights, RobotId, StartState};
 use std::sync::Arc;
 
@@ -100,47 +102,7 @@ struct ModInfo {
     kind: ModuleKind,
     pos: [f64; 3],
     process: f64,
-}
-
-/// Events a sub-step produced, for logs; filled only when recording.
-#[derive(Clone, Debug, PartialEq)]
-pub enum Event {
-    /// A robot started an action.
-    Issued {
-        /// Robot.
-        robot: RobotId,
-        /// Action.
-        action: ActionId,
-        /// Busy time the action starts with, s (travel + handling).
-        duration: f64,
-    },
-    /// A pick or place (or move) completed.
-    Completed {
-        /// Robot.
-        robot: RobotId,
-        /// Command.
-        command: Command,
-        /// Arm (0 for move).
-        arm: u32,
-        /// Target module.
-        target: ModuleId,
-        /// Wafer handed over (0 for move).
-        wafer: u32,
-    },
-    /// A module started processing (or pumping back, for an airlock after a pick).
-    ProcessStart {
-        /// Module.
-        module: ModuleId,
-        /// Wafer (0 when an airlock pumps back empty).
-        wafer: u32,
-        /// Duration, s.
-        duration: f64,
-    },
-    /// A wafer returned to the load port.
-    WaferDone {
-        /// Wafer.
-        wafer: u32,
-    },
+    residency: Option<Residency>,
 }
 
 /// Everything that changes while an environment runs: restoring it
@@ -242,8 +204,11 @@ impl Env {
         if !(0.0..1.0).contains(&cfg.variation) {
             return Err(EnvError::Config(format!("the variation must be in [0, 1), not {}", cfg.variation)));
         }
-        let info =
-            p.modules.iter().map(|m| ModInfo { kind: m.kind, pos: m.position, process: m.process_time }).collect();
+        let info = p
+            .modules
+            .iter()
+            .map(|m| ModInfo { kind: m.kind, pos: m.position, process: m.process_time, residency: m.residency })
+            .collect();
         let k_max = p.recipe.len();
         let pr = &p.progress;
         let mut place_base = vec![0.0; k_max + 2];
@@ -439,6 +404,8 @@ impl Env {
         s.current = RobotId(0);
         s.before = self.p.wafers;
         s.after = 0;
+        s.residency_violations = 0;
+        s.scrapped = 0;
         s.moving_dist = 0;
         s.substeps = 0;
         s.last_handover = 0.0;
@@ -488,7 +455,7 @@ impl Env {
                 }
                 let wafer = self.p.wafers - self.s.before + 1;
                 self.s.before -= 1;
-                self.s.modules[m].slot = Slot { wafer, step: k };
+                self.s.modules[m].slot = Slot { wafer, step: k, scrapped: false };
                 let _ = self.draw_factor(m); // drawn, then the fill forces the time to 0
                 self.s.modules[m].remaining = 0.0;
             }
@@ -518,7 +485,7 @@ impl Env {
                 }
                 let wafer = self.p.wafers - self.s.before + 1;
                 self.s.before -= 1;
-                self.s.modules[m].slot = Slot { wafer, step: k as u32 };
+                self.s.modules[m].slot = Slot { wafer, step: k as u32, scrapped: false };
             }
             k -= 2;
         }
@@ -731,6 +698,23 @@ impl Env {
             } else {
                 ms.pending = 0.0;
             }
+            // Residency (docs/semantics.md): the wait is the module's
+            // pending time, counted once per wafer and visit.
+            if let Some(r) = self.info[m].residency {
+                if ready && !ms.violated && ms.pending > r.limit + 1e-9 {
+                    ms.violated = true;
+                    ms.slot.scrapped |= r.scrap;
+                    self.s.residency_violations += 1;
+                    if self.record {
+                        self.events.push(Event::Residency {
+                            module: ModuleId::from_index(m),
+                            wafer: ms.slot.wafer,
+                            waited: ms.pending,
+                            scrapped: r.scrap,
+                        });
+                    }
+                }
+            }
         }
         for r in 0..self.s.robots.len() {
             self.progress(r, dt);
@@ -780,9 +764,10 @@ impl Env {
                 let slot = if t == self.lp {
                     let id = self.p.wafers - self.s.before + 1;
                     self.s.before -= 1;
-                    Slot { wafer: id, step: 1 }
+                    Slot { wafer: id, step: 1, scrapped: false }
                 } else {
                     let slot = std::mem::take(&mut self.s.modules[t].slot);
+                    self.s.modules[t].violated = false;
                     if self.info[t].kind == ModuleKind::Airlock {
                         let d = self.info[t].process * self.draw_factor(t);
                         self.s.modules[t].remaining = d;
@@ -798,13 +783,18 @@ impl Env {
             Command::Place => {
                 let slot = std::mem::take(&mut self.s.robots[r].arms[(run.arm - 1) as usize]);
                 wafer = slot.wafer;
-                if t == self.lp {
+                if t == self.lp && slot.scrapped {
+                    self.s.scrapped += 1;
+                    if self.record {
+                        self.events.push(Event::ScrappedOut { wafer });
+                    }
+                } else if t == self.lp {
                     self.s.after += 1;
                     if self.record {
                         self.events.push(Event::WaferDone { wafer });
                     }
                 } else {
-                    self.s.modules[t].slot = Slot { wafer: slot.wafer, step: slot.step + 1 };
+                    self.s.modules[t].slot = Slot { step: slot.step + 1, ..slot };
                     let d = self.info[t].process * self.draw_factor(t);
                     self.s.modules[t].remaining = d;
                     if self.record {

@@ -85,6 +85,14 @@ pub struct EpisodeStats {
     /// When the load port ran out of unprocessed wafers, s.
     #[serde(default)]
     pub supply_exhausted_at: Option<f64>,
+    /// Finished wafers that waited past their module's residency limit
+    /// (only for programs with residency limits).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub residency_violations: Option<u32>,
+    /// Scrapped wafers returned to the load port (not in `wafers`; only for
+    /// programs with residency limits).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub scrapped: Option<u32>,
 }
 
 impl EpisodeStats {
@@ -92,6 +100,7 @@ impl EpisodeStats {
     pub fn of(env: &Env, seed: u64, reward_sum: f64, invalid_actions: u64) -> EpisodeStats {
         let s = env.state();
         let t = s.time.max(f64::MIN_POSITIVE);
+        let limits = env.program().modules.iter().any(|m| m.residency.is_some());
         EpisodeStats {
             seed,
             wafers: s.after,
@@ -105,6 +114,8 @@ impl EpisodeStats {
             invalid_actions,
             deadlocked_at: env.stuck().then_some(s.last_handover),
             supply_exhausted_at: s.supply_exhausted_at,
+            residency_violations: limits.then_some(s.residency_violations),
+            scrapped: limits.then_some(s.scrapped),
         }
     }
 }
@@ -118,6 +129,8 @@ impl EpisodeStats {
             substeps: self.substeps,
             moving_dist: self.moving_dist,
             reward_sum: self.reward_sum,
+            residency_violations: self.residency_violations.unwrap_or(0),
+            scrapped: self.scrapped.unwrap_or(0),
         }
     }
 }

@@ -30,6 +30,7 @@
 
 pub mod env;
 pub mod eval;
+pub mod event;
 pub mod log;
 pub mod obs;
 pub mod policy;

@@ -99,6 +99,10 @@ impl<W: Write> EventLog<W> {
                     (t_after, EventRecord::Process { module: module(m), wafer, duration })
                 }
                 EnvEvent::WaferDone { wafer } => (t_after, EventRecord::Done { wafer }),
+                EnvEvent::Residency { module: m, wafer, waited, scrapped } => {
+                    (t_after, EventRecord::Residency { module: module(m), wafer, waited, scrapped })
+                }
+                EnvEvent::ScrappedOut { wafer } => (t_after, EventRecord::Scrap { wafer }),
             };
             let _ = writeln!(self.buf, "{}", line(&EventLine { t, i, event })?);
         }

@@ -98,7 +98,7 @@ pub fn write(p: &Program, s: &State, kind: ObsKind, horizon: f64, o: &mut [f64])
             row[0] = 0.0;
             row[1] = if s.before > 0 { r4(ws) } else { 0.0 };
             row[2] = bool01(s.before > 0);
-            row[3] = bool01(s.before + s.after < p.wafers);
+            row[3] = bool01(s.before + s.after + s.scrapped < p.wafers);
             row[4] = r4((p.wafers - s.before + 1) as f64 * ids);
         } else {
             row[0] = r4(ms.remaining * ts);

@@ -12,6 +12,10 @@ pub struct Slot {
     pub wafer: u32,
     /// The wafer's step (waypoint); 0 when empty.
     pub step: u32,
+    /// Scrapped: it waited past a `residency ... scrap` limit; it still
+    /// follows the recipe out of the tool but does not count.
+    #[serde(default)]
+    pub scrapped: bool,
 }
 
 impl Slot {
@@ -34,6 +38,9 @@ pub struct ModuleState {
     pub reserved_by: Option<RobotId>,
     /// Seconds spent processing or pumping since reset.
     pub busy_time: f64,
+    /// The wafer here has passed the module's residency limit (counted once).
+    #[serde(default)]
+    pub violated: bool,
 }
 
 /// The robot's running action.
@@ -113,6 +120,12 @@ pub struct State {
     /// When the load port handed out its last unprocessed wafer, s.
     #[serde(default)]
     pub supply_exhausted_at: Option<f64>,
+    /// Finished wafers that waited past a residency limit since reset.
+    #[serde(default)]
+    pub residency_violations: u32,
+    /// Scrapped wafers returned to the load port (not in `after`).
+    #[serde(default)]
+    pub scrapped: u32,
 }
 
 impl State {
@@ -129,6 +142,8 @@ impl State {
             substeps: 0,
             last_handover: 0.0,
             supply_exhausted_at: (p.wafers == 0).then_some(0.0),
+            residency_violations: 0,
+            scrapped: 0,
         }
     }
 
@@ -168,7 +183,7 @@ impl State {
     /// (semantics §4.1 `ready_to_place`).
     pub fn ready_to_place(&self, p: &Program, m: ModuleId) -> bool {
         if m == p.loadport {
-            return self.before + self.after < p.wafers;
+            return self.before + self.after + self.scrapped < p.wafers;
         }
         let ms = self.module(m);
         !ms.slot.full() && ms.remaining == 0.0

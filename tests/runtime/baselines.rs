@@ -69,18 +69,23 @@ fn assert_live(path: &str, pol: &mut dyn Policy, seeds: u64) {
                 return;
             }
         };
+        // Wafers out of the tool: counted, and scrapped ones (residency
+        // limits), which leave through the recipe too.
+        let out = |e: &Env| e.state().after + e.state().scrapped;
         let mut done_at_1800 = None;
+        let mut last = 0;
         let st = run_episode(&mut env, pol, seed, |e| {
             if done_at_1800.is_none() && e.time() >= 1800.0 {
-                done_at_1800 = Some(e.done_count());
+                done_at_1800 = Some(out(e));
             }
+            last = out(e);
         });
         assert_eq!(st.invalid_actions, 0, "{path}");
-        if st.wafers == p.wafers {
+        if last == p.wafers {
             continue; // every wafer of the supply finished
         }
         assert!(
-            st.wafers > done_at_1800.unwrap_or(0),
+            last > done_at_1800.unwrap_or(0),
             "{path} seed {seed}: no wafer finished after 1800 s ({} in all)",
             st.wafers
         );

@@ -341,7 +341,8 @@ fn check_state(env: &Env, name: &str) -> Result<(), TestCaseError> {
     let in_modules =
         s.modules.iter().enumerate().filter(|(m, ms)| *m != p.loadport.index() && ms.slot.full()).count() as u32;
     let on_arms: u32 = s.robots.iter().map(|r| r.arms.iter().filter(|x| x.full()).count() as u32).sum();
-    prop_assert_eq!(s.before + s.after + in_modules + on_arms, p.wafers, "{}: wafers not conserved", name);
+    // Scrapped wafers (residency limits) come back too, uncounted.
+    prop_assert_eq!(s.before + s.after + s.scrapped + in_modules + on_arms, p.wafers, "{}: wafers not conserved", name);
     // Reservations: at most one robot in flight per module, and it holds it;
     // the load port is never reserved.
     let lp = p.loadport.index();

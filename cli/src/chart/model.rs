@@ -449,6 +449,8 @@ pub fn build(log: &Log) -> Chart {
                 }
             }
             EventKind::Done { wafer } => last_done = Some((wafer, e.i, n)),
+            // Not drawn yet: the Gantt shows the waits themselves.
+            EventKind::Residency { .. } | EventKind::Scrap { .. } => {}
             EventKind::Complete { robot, command, arm, target, wafer } => {
                 let r = robot as usize;
                 let p =

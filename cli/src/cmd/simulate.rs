@@ -82,6 +82,12 @@ pub struct SimReport {
     pub groups: Vec<(String, f64)>,
     /// Utilisation per robot.
     pub robots: Vec<(String, f64)>,
+    /// With residency limits: the mean violations per episode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub residency_violations_mean: Option<f64>,
+    /// With residency limits: the mean scrapped wafers back per episode.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub scrapped_mean: Option<f64>,
     /// Every episode.
     pub episodes: Vec<EpisodeStats>,
     /// Wall time, s.
@@ -211,10 +217,19 @@ fn sim_report(spec: &Spec, policy: &str, e: &Evaluation, wall: f64) -> SimReport
         moving_dist_mean: e.moving_dist_mean,
         groups,
         robots,
+        residency_violations_mean: mean_of(&e.episodes, |x| x.residency_violations),
+        scrapped_mean: mean_of(&e.episodes, |x| x.scrapped),
         episodes: e.episodes.clone(),
         wall_s: wall,
         substeps_per_s: e.substeps as f64 / wall.max(1e-9),
     }
+}
+
+/// The mean of a per-episode count that only programs with residency
+/// limits have (`None` without them).
+pub fn mean_of(episodes: &[EpisodeStats], f: impl Fn(&EpisodeStats) -> Option<u32>) -> Option<f64> {
+    let xs: Option<Vec<u32>> = episodes.iter().map(f).collect();
+    xs.filter(|x| !x.is_empty()).map(|x| x.iter().map(|&v| v as f64).sum::<f64>() / x.len() as f64)
 }
 
 /// Step `k` (0-based) as the recipe names it: its modules, abbreviated.
@@ -300,6 +315,14 @@ fn report_text(r: &SimReport, spec: &Spec, header: &str) -> String {
             "  mean bound  {m:.1} wafers/h in {} s on average, reached {:.0} %",
             r.horizon,
             pct_of(r.upeh_mean, m)
+        );
+    }
+    if let (Some(v), Some(sc)) = (r.residency_violations_mean, r.scrapped_mean) {
+        let per: Vec<String> = r.episodes.iter().map(|e| e.residency_violations.unwrap_or(0).to_string()).collect();
+        let _ = writeln!(
+            o,
+            "  residency   {v:.1} violations per episode ({}), {sc:.1} scrapped wafers back per episode",
+            per.join(", ")
         );
     }
     for line in episode_notes(&r.episodes) {

@@ -136,6 +136,14 @@ fn module_compiled(tool: &Tool, ceiling: &Ceiling, bound: Option<&ThroughputBoun
             let _ = writeln!(o, "- process time {} s", num(module.process_time));
         }
     }
+    if let Some(r) = module.residency {
+        let _ = writeln!(
+            o,
+            "- residency limit {} s: a finished wafer must be picked within it, else it is {}",
+            num(r.limit),
+            if r.scrap { "scrapped (it does not count)" } else { "counted as a violation" }
+        );
+    }
     let group = ceiling.groups.iter().find(|g| module.steps.iter().any(|k| g.steps.contains(k)));
     if let Some(g) = group {
         let share = if g.capacity > 0.0 { 100.0 * ceiling.wafers_per_hour / g.capacity } else { 0.0 };

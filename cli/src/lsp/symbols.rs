@@ -183,6 +183,7 @@ impl Builder<'_> {
                     entry.process = Some(self.text(q.span));
                     self.quantity(q);
                 }
+                ModuleAttr::Residency { limit, .. } => self.quantity(limit),
                 ModuleAttr::Wafers(..) => {}
             }
         }

@@ -5,7 +5,7 @@
 use super::units::Dim;
 use super::{given_twice, Names, Resolver, Statements, MAX_ARMS};
 use crate::codes;
-use crate::model::{Module, ModuleKind, Robot, StartState, Step};
+use crate::model::{Module, ModuleKind, Residency, Robot, StartState, Step};
 use ctool_grammar::ast::{self, Ident, Item, Span};
 use ctool_grammar::diag::Diagnostic;
 use indexmap::IndexMap;
@@ -46,6 +46,7 @@ impl Resolver {
                         position: [0.0; 3],
                         process_time: 0.0,
                         wafers: None,
+                        residency: None,
                         steps: Vec::new(),
                         span: m.name.span,
                     });
@@ -157,12 +158,14 @@ impl Resolver {
         let mut at: Option<(Option<[f64; 3]>, Span)> = None;
         let mut process: Option<(Option<f64>, Span)> = None;
         let mut wafers: Option<(Option<u32>, Span)> = None;
+        let mut residency: Option<(Option<Residency>, Span)> = None;
         let mut ok = true;
         for a in &m.attrs {
             let (key, first) = match a {
                 ast::ModuleAttr::At(..) => ("at", at.as_ref().map(|x| x.1)),
                 ast::ModuleAttr::Process(..) => ("process", process.as_ref().map(|x| x.1)),
                 ast::ModuleAttr::Wafers(..) => ("wafers", wafers.as_ref().map(|x| x.1)),
+                ast::ModuleAttr::Residency { .. } => ("residency", residency.as_ref().map(|x| x.1)),
             };
             if let Some(first) = first {
                 let within = format!("for `{}`", m.name.text);
@@ -207,6 +210,39 @@ impl Resolver {
                     }
                     let v = self.integer(n, "the wafer supply", 1).map(|v| v as u32);
                     wafers = Some((v, *s));
+                }
+                ast::ModuleAttr::Residency { limit, scrap, span } => {
+                    if m.kind == ast::ModuleKind::LoadPort {
+                        self.err(
+                            Diagnostic::error(codes::resolve::LOADPORT_RESIDENCY, "a load port has no residency limit")
+                                .with_primary(*span, "not allowed on a load port")
+                                .with_help("a residency limit belongs to the chamber a finished wafer waits in"),
+                        );
+                        ok = false;
+                        continue;
+                    }
+                    let v = match self.quantity(limit, Dim::Time, "a residency limit") {
+                        Some(v) if v <= 0.0 => {
+                            self.err(
+                                Diagnostic::error(
+                                    codes::resolve::RESIDENCY_ZERO,
+                                    format!("the residency limit of `{}` must be above 0 s", m.name.text),
+                                )
+                                .with_primary(limit.span, "not above 0")
+                                .with_help(
+                                    "the limit is how long a finished wafer may wait to be picked, e.g. `residency \
+                                     20 s`; remove it if the wafer may wait for ever",
+                                ),
+                            );
+                            None
+                        }
+                        Some(v) => Some(Residency { limit: v, scrap: scrap.is_some() }),
+                        None => None,
+                    };
+                    if v.is_none() {
+                        ok = false;
+                    }
+                    residency = Some((v, *span));
                 }
             }
         }
@@ -258,6 +294,7 @@ impl Resolver {
             position: position?,
             process_time: process_time?,
             wafers,
+            residency: residency.and_then(|r| r.0),
             steps: Vec::new(),
             span: m.name.span,
         })

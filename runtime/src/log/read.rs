@@ -52,6 +52,22 @@ pub enum EventKind {
         /// Wafer.
         wafer: u32,
     },
+    /// A finished wafer waited past its module's residency limit.
+    Residency {
+        /// Module index.
+        module: u32,
+        /// Wafer.
+        wafer: u32,
+        /// How long it had waited, s.
+        waited: f64,
+        /// Scrapped (it will not count).
+        scrapped: bool,
+    },
+    /// A scrapped wafer returned to the load port.
+    Scrap {
+        /// Wafer.
+        wafer: u32,
+    },
 }
 
 /// One event of a read log.
@@ -222,6 +238,10 @@ pub fn parse(text: &str) -> Result<Log, LogError> {
                 EventKind::Process { module: module(&m)?, wafer: wafer.unwrap_or(0), duration }
             }
             EventRecord::Done { wafer } => EventKind::Done { wafer },
+            EventRecord::Residency { module: m, wafer, waited, scrapped } => {
+                EventKind::Residency { module: module(&m)?, wafer, waited, scrapped }
+            }
+            EventRecord::Scrap { wafer } => EventKind::Scrap { wafer },
         };
         if !(e.t.is_finite() && e.t >= 0.0) {
             return Err(err(LogErrorKind::BadTime(e.t)));
@@ -262,6 +282,8 @@ mod tests {
             },
             EventRecord::Process { module: Cow::Borrowed("M"), wafer: None, duration: 2.0 },
             EventRecord::Done { wafer: 1 },
+            EventRecord::Residency { module: Cow::Borrowed("M"), wafer: 1, waited: 21.0, scrapped: true },
+            EventRecord::Scrap { wafer: 1 },
         ];
         for (event, tag) in records.into_iter().zip(EVENT_TAGS) {
             let line = EventLine { t: 0.5, i: 3, event };

@@ -172,10 +172,29 @@ pub enum EventRecord<'a> {
         #[serde(default)]
         wafer: u32,
     },
+    /// A finished wafer waited past its module's residency limit.
+    Residency {
+        /// Module name.
+        #[serde(borrow)]
+        module: Cow<'a, str>,
+        /// Wafer.
+        wafer: u32,
+        /// How long it had waited, s.
+        waited: f64,
+        /// The module scraps it (it will not count).
+        #[serde(default)]
+        scrapped: bool,
+    },
+    /// A scrapped wafer returned to the load port (not counted).
+    Scrap {
+        /// Wafer.
+        #[serde(default)]
+        wafer: u32,
+    },
 }
 
 /// The `ev` tags, in the order of [`EventRecord`]'s variants.
-pub const EVENT_TAGS: [&str; 4] = ["issue", "complete", "process", "done"];
+pub const EVENT_TAGS: [&str; 6] = ["issue", "complete", "process", "done", "residency", "scrap"];
 
 /// The totals of the episode (missing fields read as 0).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
@@ -191,6 +210,16 @@ pub struct Footer {
     pub moving_dist: u64,
     /// Sum of rewards.
     pub reward_sum: f64,
+    /// Residency violations (tools with residency limits only).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub residency_violations: u32,
+    /// Scrapped wafers returned to the load port.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub scrapped: u32,
+}
+
+fn is_zero(x: &u32) -> bool {
+    *x == 0
 }
 
 /// The last line: `"footer": true` and the totals.
