@@ -149,6 +149,8 @@ fn observation(tool: &Tool) -> ObsLayout {
     let max_c = tool.modules.iter().flat_map(|m| m.position).fold(0.0, f64::max);
     let robot_offset = unit_rows * 8;
     let time_offset = robot_offset + robot_rows * 20;
+    // Residency limits add one value per module row after the time value.
+    let residency_offset = tool.modules.iter().any(|m| m.residency.is_some()).then_some(time_offset + 1);
     ObsLayout {
         unit_width: 8,
         robot_width: 20,
@@ -156,12 +158,13 @@ fn observation(tool: &Tool) -> ObsLayout {
         robot_rows,
         robot_offset,
         time_offset,
-        len: time_offset + 1,
+        len: time_offset + 1 + if residency_offset.is_some() { unit_rows } else { 0 },
         time_scale: if max_p > 0.0 { py_round(1.0 / max_p, 4) } else { 1.0 },
         waypoint_scale: py_round(1.0 / tool.recipe.len() as f64, 4),
         position_scale: if max_c > 0.0 { py_round(1.0 / max_c, 4) } else { 1.0 },
         wafer_id_scale: py_round(1.0 / 1000.0, 5),
         time_value_scale: 0.1,
+        residency_offset,
     }
 }
 

@@ -98,12 +98,20 @@ pub struct RewardWeights {
     pub parallel_processing: f64,
     /// Pending-time penalty (`penalty_pending_time`).
     pub pending_time: f64,
+    /// Penalty per residency violation (ctool only; absent from programs
+    /// that leave it 0, so their bytes and hashes stay).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub residency: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl RewardWeights {
     /// Keys of the `reward` block.
     pub const KEYS: &'static [&'static str] =
-        &["completion", "progress", "idle_move", "prediction_move", "parallel_processing", "pending_time"];
+        &["completion", "progress", "idle_move", "prediction_move", "parallel_processing", "pending_time", "residency"];
 
     /// Sets the weight named `key` (one of [`RewardWeights::KEYS`]; any
     /// other key sets `pending_time`).
@@ -114,6 +122,7 @@ impl RewardWeights {
             "idle_move" => self.idle_move = v,
             "prediction_move" => self.prediction_move = v,
             "parallel_processing" => self.parallel_processing = v,
+            "residency" => self.residency = v,
             _ => self.pending_time = v,
         }
     }
@@ -128,6 +137,7 @@ impl Default for RewardWeights {
             prediction_move: 0.0,
             parallel_processing: 0.0,
             pending_time: 0.0,
+            residency: 0.0,
         }
     }
 }

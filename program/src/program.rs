@@ -200,6 +200,11 @@ pub struct ObsLayout {
     pub wafer_id_scale: f64,
     /// Factor of the time value (0.1: the reference's round(t / 10, 2)).
     pub time_value_scale: f64,
+    /// With residency limits: offset of one value per module row after the
+    /// time value, the time left before the module's limit as a fraction of
+    /// it (absent, and the layout the reference's, without limits).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub residency_offset: Option<u32>,
 }
 
 impl ObsLayout {
@@ -224,6 +229,9 @@ impl ObsLayout {
             let (row, f) = (o / rw, o % rw);
             let name = p.robots.get(row).map_or(format!("pad{row}"), |r| r.name.clone());
             format!("robot[{name}].{}", ROBOT_FIELDS[f])
+        } else if let Some(row) = self.residency_offset.and_then(|r| offset.checked_sub(r as usize)) {
+            let name = p.modules.get(row).map_or(format!("pad{row}"), |m| m.name.clone());
+            format!("unit[{name}].residency_left")
         } else {
             "time".to_string()
         }

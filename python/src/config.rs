@@ -64,6 +64,7 @@ pub fn weights_pairs(w: &RewardWeights) -> Vec<(&'static str, f64)> {
         ("prediction_move", w.prediction_move),
         ("parallel_processing", w.parallel_processing),
         ("pending_time", w.pending_time),
+        ("residency", w.residency),
     ]
 }
 

@@ -541,6 +541,7 @@ impl Env {
         if self.record {
             self.events.clear();
         }
+        let violations_before = self.s.residency_violations;
         let n = self.s.robots.len();
         let valid = self.is_valid(action);
         let mut note = MoveNote::Ok;
@@ -584,6 +585,9 @@ impl Env {
         }
         if w.idle_move > 0.0 && note == MoveNote::IdleMove {
             r -= w.idle_move;
+        }
+        if w.residency > 0.0 {
+            r -= w.residency * (self.s.residency_violations - violations_before) as f64;
         }
         self.phi_prev = phi;
         self.done_prev = self.s.after;

@@ -144,6 +144,20 @@ pub fn write(p: &Program, s: &State, kind: ObsKind, horizon: f64, o: &mut [f64])
         ObsKind::Reference => r4(py_round2(s.time / 10.0)),
         ObsKind::TimeLeft => r4(((horizon - s.time) / horizon).clamp(0.0, 1.0)),
     };
+    // Residency: the time left before the limit as a fraction of it, for a
+    // finished wafer waiting (0 once passed); 1 for a module with a limit
+    // and no waiting wafer, 0 for one without a limit.
+    if let Some(off) = lay.residency_offset {
+        for (m, (ms, md)) in s.modules.iter().zip(&p.modules).enumerate() {
+            o[off as usize + m] = match md.residency {
+                Some(r) if ms.slot.full() && ms.remaining == 0.0 => {
+                    r4(((r.limit - ms.pending) / r.limit).clamp(0.0, 1.0))
+                }
+                Some(_) => 1.0,
+                None => 0.0,
+            };
+        }
+    }
 }
 
 #[cfg(test)]

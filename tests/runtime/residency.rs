@@ -102,6 +102,41 @@ fn a_spec_without_limits_keeps_its_program() {
     let back = ctool_program::Program::from_json(&q.to_json()).unwrap();
     assert_eq!(back.modules[1].residency, q.modules[1].residency);
     assert_ne!(q.hash, p.hash);
+    // The observation gains one value per module row, after the time value.
+    assert_eq!(p.observation.residency_offset, None);
+    assert_eq!(q.observation.residency_offset, Some(p.observation.len));
+    assert_eq!(q.observation.len, p.observation.len + q.observation.unit_rows);
+    assert_eq!(q.observation.field_name(p.observation.len as usize + 1, &q), "unit[PM].residency_left");
+}
+
+/// The observation's residency value: 1 while PM holds no finished wafer,
+/// then the time left as a fraction of the limit, 0 once passed; 0 for the
+/// load port (no limit).
+#[test]
+fn the_observation_shows_the_time_left() {
+    let p = compile(&one_chamber("residency 5 s"));
+    let mut cfg = EnvConfig::from_program(&p);
+    cfg.dt = 0.1;
+    cfg.horizon = 100.0;
+    let mut env = Env::new(p.clone(), cfg).unwrap();
+    env.reset(0);
+    let off = p.observation.residency_offset.unwrap() as usize;
+    assert_eq!((env.obs()[off], env.obs()[off + 1]), (0.0, 1.0));
+    let pm = ModuleId::from_index(1);
+    let mut seen = Vec::new();
+    let mut greedy = Greedy::new(&p);
+    for _ in 0..5000 {
+        let ready = env.state().module(pm).slot.full() && env.state().module(pm).remaining == 0.0;
+        let a = if ready { env.noop() } else { greedy.act(&env) };
+        env.step(a);
+        if env.state().module(pm).slot.full() && env.state().module(pm).remaining == 0.0 {
+            let waited = env.state().module(pm).pending;
+            let want = ((5.0 - waited) / 5.0_f64).clamp(0.0, 1.0);
+            assert!((env.obs()[off + 1] - want).abs() < 1e-4, "{} vs {want}", env.obs()[off + 1]);
+            seen.push(env.obs()[off + 1]);
+        }
+    }
+    assert!(seen.iter().any(|&x| x > 0.5) && seen.contains(&0.0), "{seen:?}");
 }
 
 #[derive(Clone, Debug)]
@@ -186,4 +221,23 @@ proptest! {
             }
         }
     }
+}
+
+/// `reward { residency W }` pays -W in the sub-step that passes the limit
+/// and nothing else (the other terms off).
+#[test]
+fn the_residency_penalty_is_paid_once_per_violation() {
+    let src = one_chamber("residency 5 s").replace(
+        "    recipe LP -> PM -> LP\n",
+        "    recipe LP -> PM -> LP\n    reward {\n        completion 0\n        progress 0\n        residency 2\n    }\n",
+    );
+    let p = compile(&src);
+    assert_eq!(p.reward.residency, 2.0);
+    let (late, _) = run(&p, 6.0, 200.0);
+    assert_eq!(late.residency_violations, Some(1));
+    assert_eq!(late.reward_sum, -2.0);
+    let (on_time, _) = run(&p, 0.0, 200.0);
+    assert_eq!(on_time.reward_sum, 0.0);
+    // Without the key the program serialises as before.
+    assert!(!compile(&one_chamber("residency 5 s")).to_json().contains("\"residency\": 0"));
 }

@@ -140,6 +140,13 @@ pub struct RewardOverride {
     pub parallel_processing: f64,
     /// Pending-time penalty.
     pub pending_time: f64,
+    /// Penalty per residency violation (left out of the file when 0).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub residency: f64,
+}
+
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 impl Default for RewardOverride {
@@ -151,6 +158,7 @@ impl Default for RewardOverride {
             prediction_move: 0.0,
             parallel_processing: 0.0,
             pending_time: 0.0,
+            residency: 0.0,
         }
     }
 }
@@ -322,6 +330,7 @@ pub fn reward_weights(cfg: &TrainConfig, p: &Program) -> RewardWeights {
             prediction_move: r.prediction_move,
             parallel_processing: r.parallel_processing,
             pending_time: r.pending_time,
+            residency: r.residency,
         },
     }
 }

@@ -21,7 +21,7 @@ pub const SETTINGS: &[(SettingsKind, &[&str])] = &[
     (SettingsKind::Run, &["horizon", "dt"]),
     (
         SettingsKind::Reward,
-        &["completion", "progress", "idle_move", "prediction_move", "parallel_processing", "pending_time"],
+        &["completion", "progress", "idle_move", "prediction_move", "parallel_processing", "pending_time", "residency"],
     ),
     (SettingsKind::Padding, &["units", "robots"]),
     (SettingsKind::Options, &["selection", "pair_actions", "random_init_states"]),

@@ -136,8 +136,8 @@ pub(super) fn generate(spec: &Spec, tool: &str, file: &str) -> Out {
     // reward
     let reward_span = a.reward.unwrap_or(args_span);
     let start = block_start(&mut o, "reward");
-    for (i, key) in RewardWeights::KEYS.iter().enumerate() {
-        let w = a.weights[i];
+    // The reference's six terms (the first keys; `residency` is ctool's own).
+    for (key, &w) in RewardWeights::KEYS.iter().zip(&a.weights) {
         o.setting(key, &fmt_num(w.map_or(0.0, |n| n.v)), w.map(|n| n.span), reward_span);
     }
     block_end(&mut o, start, reward_span);

@@ -118,7 +118,9 @@ impl Resolver {
                             format!("reward weight `{}` is negative", e.key.text),
                         )
                         .with_primary(q.span, "negative")
-                        .with_help("weights are >= 0; penalties (`idle_move`, `pending_time`) already subtract"),
+                        .with_help(
+                            "weights are >= 0; penalties (`idle_move`, `pending_time`, `residency`) already subtract",
+                        ),
                     );
                 }
                 Some(v) => w.set(&e.key.text, v),
