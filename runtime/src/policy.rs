@@ -111,6 +111,46 @@ fn swaps_into(places: &[Vec<usize>], rs: &RobotState, arms: usize, t: usize) -> 
     rs.arms[..arms].iter().any(|x| x.full() && places.get(x.step as usize + 1).is_some_and(|ms| ms.contains(&t)))
 }
 
+/// Lookahead's residency rule: a wafer may be taken towards step `k`
+/// whose modules have residency limits only when every wafer at step `k`
+/// or on its way there (this one included) will find a module of step
+/// `k + 1` empty or done before it finishes; else it would wait for one
+/// past its limit. Always true for steps without limits and before the
+/// load port.
+fn drainable(env: &Env, k: u32) -> bool {
+    let p = env.program();
+    let s = env.state();
+    let Some(group) = p.recipe.get((k as usize).wrapping_sub(1)) else { return true };
+    if !group.iter().any(|m| p.module(*m).residency.is_some()) {
+        return true;
+    }
+    let Some(next) = p.recipe.get(k as usize) else { return true };
+    if next.contains(&p.loadport) {
+        return true;
+    }
+    let process = group.iter().map(|m| p.module(*m).process_time).fold(f64::INFINITY, f64::min);
+    let in_group = group.iter().filter(|m| s.module(**m).slot.full() && s.module(**m).slot.step == k).count();
+    let on_arms = s.robots.iter().flat_map(|r| r.arms.iter()).filter(|a| a.full() && (a.step == k || a.step + 1 == k));
+    let ahead = in_group + on_arms.count() + 1;
+    let slots = next.iter().filter(|n| !s.module(**n).slot.full() || s.module(**n).remaining < process).count();
+    ahead <= slots
+}
+
+/// Whether the residency rule admits action `a` of the current robot: a
+/// pick (not from a limited module) towards a limited step that could not
+/// be drained in time is refused ([`drainable`]); everything else passes.
+/// Lookahead and the rollout planner's candidates use it.
+pub(crate) fn residency_admits(env: &Env, a: usize) -> bool {
+    let p = env.program();
+    let act = &p.actions[a];
+    match act.target {
+        Some(t) if act.command == Command::Pick && p.module(t).residency.is_none() => {
+            drainable(env, env.state().pick_step(p, t) + 1)
+        }
+        _ => true,
+    }
+}
+
 /// True when some wafer in a module or on an arm is at `step`.
 fn wafer_at_step(env: &Env, step: u32) -> bool {
     let s = env.state();
@@ -174,6 +214,16 @@ impl Greedy {
 
 impl Policy for Greedy {
     fn act(&mut self, env: &Env) -> ActionId {
+        self.act_with(env, false)
+    }
+    fn name(&self) -> &str {
+        "greedy"
+    }
+}
+
+impl Greedy {
+    /// Greedy's decision, with lookahead's residency rule when `residency`.
+    fn act_with(&mut self, env: &Env, residency: bool) -> ActionId {
         let noop = env.noop();
         if env.state().robot(env.current_robot()).remaining > 0.0 {
             return noop;
@@ -183,7 +233,7 @@ impl Policy for Greedy {
         // (`deadlock auto`) prevent every one, so there only the last-arm
         // rule stays (a pick into a dead end blocks the arm: throughput).
         let auto = env.program().masks.supervisor.is_some();
-        let rules = Rules { wip_cap: !auto, hold_back: !auto, last_arm: true };
+        let rules = Rules { wip_cap: !auto, hold_back: !auto, last_arm: true, residency };
         // When the rules leave nothing and the tool is frozen (no robot and
         // no module busy), waiting changes nothing ever: take the best
         // action the masks allow. Masks that keep every state live always
@@ -191,9 +241,6 @@ impl Policy for Greedy {
         self.choose(env, rules)
             .or_else(|| if frozen(env) { self.choose(env, Rules::NONE) } else { None })
             .unwrap_or(noop)
-    }
-    fn name(&self) -> &str {
-        "greedy"
     }
 }
 
@@ -206,11 +253,15 @@ struct Rules {
     hold_back: bool,
     /// No pick with the last free arm of a wafer that cannot be delivered.
     last_arm: bool,
+    /// Residency limits (lookahead): finished wafers of limited modules are
+    /// picked first, and no wafer is taken towards a limited step that
+    /// could not be drained in time ([`drainable`]).
+    residency: bool,
 }
 
 impl Rules {
     /// The masks alone.
-    const NONE: Rules = Rules { wip_cap: false, hold_back: false, last_arm: false };
+    const NONE: Rules = Rules { wip_cap: false, hold_back: false, last_arm: false, residency: false };
 }
 
 /// Nothing runs: every robot idle, no module processing or pumping.
@@ -255,6 +306,10 @@ impl Greedy {
                         continue;
                     }
                     let w = env.state().pick_step(p, ModuleId::from_index(t));
+                    let limited = rules.residency && p.modules[t].residency.is_some();
+                    if rules.residency && !residency_admits(env, a) {
+                        continue;
+                    }
                     let keeps_free_arm = held + 1 < arms;
                     let deliverable = self.places[r.index()]
                         .get(w as usize + 1)
@@ -266,7 +321,8 @@ impl Greedy {
                     {
                         continue;
                     }
-                    w as i64
+                    // A waiting wafer of a limited module before any other.
+                    w as i64 + if limited { 500 } else { 0 }
                 }
                 _ => continue,
             };
@@ -503,7 +559,7 @@ impl Lookahead {
 
 impl Policy for Lookahead {
     fn act(&mut self, env: &Env) -> ActionId {
-        let a = self.greedy.act(env);
+        let a = self.greedy.act_with(env, true);
         let p = env.program();
         if p.action(a).command != Command::NoOp {
             return a;

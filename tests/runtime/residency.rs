@@ -241,3 +241,29 @@ fn the_residency_penalty_is_paid_once_per_violation() {
     // Without the key the program serialises as before.
     assert!(!compile(&one_chamber("residency 5 s")).to_json().contains("\"residency\": 0"));
 }
+
+/// On `examples/residency.ctool` greedy, which ignores the limits, scraps
+/// most wafers; lookahead (waiting wafers of limited modules first, no
+/// wafer taken towards a step that could not be drained in time) and the
+/// planner on it scrap none and finish more.
+#[test]
+fn lookahead_and_the_planner_avoid_what_greedy_violates() {
+    let src = std::fs::read_to_string(format!("{}/../examples/residency.ctool", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let p = compile(&src);
+    let episode = |name: &str, horizon: f64| {
+        let mut cfg = EnvConfig::from_program(&p);
+        cfg.dt = 0.1;
+        cfg.horizon = horizon;
+        let mut env = Env::new(p.clone(), cfg).unwrap();
+        let mut pol = ctool_runtime::policy::by_name(name, &p, 0).unwrap();
+        ctool_runtime::eval::run_episode(&mut env, pol.as_mut(), 0, |_| {})
+    };
+    let greedy = episode("greedy", 3600.0);
+    let lookahead = episode("lookahead", 3600.0);
+    assert!(greedy.residency_violations.unwrap() > 30, "{greedy:?}");
+    assert_eq!(lookahead.residency_violations, Some(0));
+    assert!(lookahead.wafers > 2 * greedy.wafers, "lookahead {} vs greedy {}", lookahead.wafers, greedy.wafers);
+    let planner = episode("rollout", 600.0);
+    assert_eq!(planner.residency_violations, Some(0));
+    assert!(planner.wafers + 1 >= episode("lookahead", 600.0).wafers);
+}

@@ -340,7 +340,8 @@ impl Rollout {
             }
             let keep = match p.actions[a].command {
                 Command::Move => self.opts.moves,
-                _ => true,
+                // No candidate that would overfill a residency-limited step.
+                _ => super::residency_admits(env, a),
             };
             if keep {
                 self.candidates.push(ActionId::from_index(a));
