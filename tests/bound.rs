@@ -48,6 +48,8 @@ fn episode(p: &Arc<Program>, policy: &str, seed: u64, dt: f64, horizon: f64) -> 
 struct Gen {
     /// Per process step: (airlock, process s) per module.
     steps: Vec<Vec<(bool, u32)>>,
+    /// Per module in order (cycled): cleaning every N wafers (0: none) for T s.
+    clean: Vec<(u32, u32)>,
     arms: Vec<u32>,
     speed: u32,
     handling_tenths: u32,
@@ -71,7 +73,9 @@ fn spec(g: &Gen) -> String {
             let y = 700 * m as i32 - 700 + g.jitter[(j + 1) % g.jitter.len()];
             j += 2;
             let kind = if airlock { "airlock" } else { "module" };
-            s += &format!("    {kind} S{}.{} at ({x}, {y}, 0) process {process} s\n", i + 1, m + 1);
+            let (every, t) = g.clean[(j / 2) % g.clean.len()];
+            let clean = if every > 0 { format!(" clean every {every} wafers for {t} s") } else { String::new() };
+            s += &format!("    {kind} S{}.{} at ({x}, {y}, 0) process {process} s{clean}\n", i + 1, m + 1);
         }
     }
     let all: Vec<String> = (1..=g.steps.len()).map(|i| format!("S{i}.*")).collect();
@@ -109,9 +113,11 @@ fn gen() -> impl Strategy<Value = Gen> {
         prop::sample::select(vec![0u32, 10, 30]),
         any::<bool>(),
         prop::collection::vec(-300i32..300, 4),
+        prop::collection::vec((prop::sample::select(vec![0u32, 0, 1, 2, 5]), 1u32..120), 1..=4),
     )
-        .prop_map(|(steps, arms, speed, handling_tenths, variation, full, jitter)| Gen {
+        .prop_map(|(steps, arms, speed, handling_tenths, variation, full, jitter, clean)| Gen {
             steps,
+            clean,
             arms,
             speed,
             handling_tenths,

@@ -27,6 +27,7 @@ mod supervisor;
 
 mod runtime {
     mod baselines;
+    mod cleaning;
     mod deadlock_traces;
     mod goldens;
     mod log_replay;

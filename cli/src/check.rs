@@ -186,6 +186,9 @@ pub struct Summary {
     /// Residency limits: module, limit (s), scrap (absent without limits).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub residency: Vec<(String, f64, bool)>,
+    /// Cleaning: module, every N wafers, for T s (absent without cleaning).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub clean: Vec<(String, u32, f64)>,
 }
 
 /// One recipe step in the summary.
@@ -260,6 +263,7 @@ pub fn summary(tool: &Tool, src: &str) -> Summary {
             .iter()
             .filter_map(|m| m.residency.map(|r| (m.name.clone(), r.limit, r.scrap)))
             .collect(),
+        clean: tool.modules.iter().filter_map(|m| m.clean.map(|c| (m.name.clone(), c.every, c.time))).collect(),
     }
 }
 
@@ -320,6 +324,14 @@ pub fn summary_text_as(s: &Summary, file_name: &str, verdict: &str) -> String {
             .map(|(m, l, scrap)| format!("{m} {l} s{}", if *scrap { " (scrap)" } else { "" }))
             .collect();
         let _ = writeln!(o, "  residency limits: {}", limits.join(", "));
+    }
+    if !s.clean.is_empty() {
+        let c: Vec<String> = s
+            .clean
+            .iter()
+            .map(|(m, n, t)| format!("{m} for {t} s every {n} wafer{}", if *n == 1 { "" } else { "s" }))
+            .collect();
+        let _ = writeln!(o, "  cleaning: {}", c.join(", "));
     }
     o
 }

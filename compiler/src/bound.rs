@@ -136,19 +136,30 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
     // airlock pumps back meanwhile, so its gap is the larger of both; the
     // mean bound keeps the airlock's pump-back draw alone (a valid, looser
     // term).
+    // Cleaning (T after every N-th pick, after the pump-back): the gap
+    // after that pick is max(g + T, x) instead of max(g, x) (the robot's
+    // exchange runs meanwhile), so each wafer costs 1 / N of the excess
+    // and the window gains one excess (n wafers need only floor((n - 1) /
+    // N) cleanings). The mean bound's airlock counts T after its pump draw.
+    let excess = |m: usize, g: f64, x: f64| {
+        tool.modules[m].clean.map_or((0.0, 0.0), |c| {
+            let e = ((g + c.time).max(x) - g.max(x)).max(0.0);
+            (e / c.every as f64, e)
+        })
+    };
     let cycle = |m: usize, x: f64| match (mean, airlock(m)) {
         // The airlock's pump-back is a second draw per wafer.
-        (true, true) => tool.modules[m].process_time * 2.0 + 2.0 * h,
-        (true, false) => tool.modules[m].process_time + 2.0 * h + x,
-        (false, _) => pmin(m) + 2.0 * h + gap(m).max(x),
+        (true, true) => tool.modules[m].process_time * 2.0 + 2.0 * h + excess(m, 0.0, 0.0).0,
+        (true, false) => tool.modules[m].process_time + 2.0 * h + x + excess(m, 0.0, x).0,
+        (false, _) => pmin(m) + 2.0 * h + gap(m).max(x) + excess(m, gap(m), x).0,
     };
     // A unit's window gains the last draw's excess over the mean, v P; an
     // airlock's its last pump-back and both draws' excess, (1 + 3 v) P.
     // N wafers need N - 1 exchanges: the window gains one.
     let bonus = |m: usize, x: f64| match (mean, airlock(m)) {
-        (true, false) => v * tool.modules[m].process_time + x,
-        (true, true) => (1.0 + 3.0 * v) * tool.modules[m].process_time,
-        (false, _) => gap(m).max(x),
+        (true, false) => v * tool.modules[m].process_time + x + excess(m, 0.0, x).1,
+        (true, true) => (1.0 + 3.0 * v) * tool.modules[m].process_time + excess(m, 0.0, 0.0).1,
+        (false, _) => gap(m).max(x) + excess(m, gap(m), x).1,
     };
     // Steps at which module m may hold a finished wafer at reset: its first
     // step with `start full`; any of its steps with random initial states.

@@ -69,10 +69,13 @@ pub struct Ceiling {
 fn module_cycle(tool: &Tool, m: usize) -> f64 {
     let module = &tool.modules[m];
     let h2 = 2.0 * tool.handling;
-    match module.kind {
-        ModuleKind::Airlock => 2.0 * module.process_time + h2,
-        _ => module.process_time + h2,
-    }
+    // A cleaning of T after every N wafers costs T / N per wafer.
+    let clean = module.clean.map_or(0.0, |c| c.time / c.every as f64);
+    clean
+        + match module.kind {
+            ModuleKind::Airlock => 2.0 * module.process_time + h2,
+            _ => module.process_time + h2,
+        }
 }
 
 /// Computes the ceiling.

@@ -36,6 +36,10 @@ ctool_grammar::diagnostic_codes! {
         LOADPORT_RESIDENCY = "ctool::resolve::loadport-residency";
         /// a `residency` limit that is not positive
         RESIDENCY_ZERO = "ctool::resolve::residency-zero";
+        /// `clean` on a load port
+        LOADPORT_CLEAN = "ctool::resolve::loadport-clean";
+        /// `clean every 0 wafers`, or a cleaning of 0 s
+        CLEAN_ZERO = "ctool::resolve::clean-zero";
         /// a module without `at`
         MISSING_POSITION = "ctool::resolve::missing-position";
         /// a `module` or `airlock` without `process`

@@ -51,6 +51,7 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
             steps: m.steps.clone(),
             step_bits: bits(&m.steps),
             residency: m.residency,
+            clean: m.clean,
         })
         .collect();
     let robots: Vec<ProgRobot> = tool

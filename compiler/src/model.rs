@@ -6,7 +6,7 @@ use ctool_grammar::ast::Span;
 use serde::Serialize;
 use std::ops::Range;
 
-pub use ctool_program::model::{Command, ModuleKind, Options, Residency, RewardWeights, RunParams, StartState};
+pub use ctool_program::model::{Clean, Command, ModuleKind, Options, Residency, RewardWeights, RunParams, StartState};
 
 /// A module (load port, airlock, process module, buffer).
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -23,6 +23,8 @@ pub struct Module {
     pub wafers: Option<u32>,
     /// `residency`: how long a finished wafer may wait to be picked.
     pub residency: Option<Residency>,
+    /// `clean every N wafers for T`.
+    pub clean: Option<Clean>,
     /// Recipe steps (1-based) that list this module, ascending.
     pub steps: Vec<u32>,
     /// Span of the name in its declaration.

@@ -283,6 +283,16 @@ pub enum ModuleAttr {
         /// The whole attribute.
         span: Span,
     },
+    /// `clean every N wafers for T`: after every N wafers the module is
+    /// cleaned for T.
+    Clean {
+        /// N.
+        every: Number,
+        /// T.
+        time: Quantity,
+        /// The whole attribute.
+        span: Span,
+    },
 }
 
 impl ModuleAttr {
@@ -290,7 +300,7 @@ impl ModuleAttr {
     pub fn span(&self) -> Span {
         match self {
             ModuleAttr::At(_, s) | ModuleAttr::Process(_, s) | ModuleAttr::Wafers(_, s) => *s,
-            ModuleAttr::Residency { span, .. } => *span,
+            ModuleAttr::Residency { span, .. } | ModuleAttr::Clean { span, .. } => *span,
         }
     }
 }

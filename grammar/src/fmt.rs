@@ -121,6 +121,9 @@ impl Printer<'_> {
                         ModuleAttr::At(p, _) => self.out.push_str(&format!(" at {}", position(p))),
                         ModuleAttr::Process(q, _) => self.out.push_str(&format!(" process {}", quantity(q))),
                         ModuleAttr::Wafers(n, _) => self.out.push_str(&format!(" wafers {}", n.text)),
+                        ModuleAttr::Clean { every, time, .. } => {
+                            self.out.push_str(&format!(" clean every {} wafers for {}", every.text, quantity(time)))
+                        }
                         ModuleAttr::Residency { limit, scrap, .. } => {
                             self.out.push_str(&format!(" residency {}", quantity(limit)));
                             if scrap.is_some() {

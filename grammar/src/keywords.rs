@@ -45,6 +45,9 @@ pub const KEYWORDS: &[&str] = &[
     "auto",
     "residency",
     "scrap",
+    "clean",
+    "every",
+    "for",
 ];
 
 #[cfg(test)]

@@ -130,6 +130,14 @@ impl Builder {
         for a in inner {
             let aspan = span_of(&a);
             let rule = a.as_rule();
+            if rule == Rule::attr_clean {
+                // clean every N wafers for T
+                let parts: Vec<_> = a.into_inner().collect();
+                let every = self.number(&parts[2]);
+                let time = self.quantity(parts[5].clone());
+                attrs.push(ModuleAttr::Clean { every, time, span: aspan });
+                continue;
+            }
             if rule == Rule::attr_residency {
                 let mut parts = a.into_inner().skip(1);
                 let limit = self.quantity(parts.next().expect("the limit"));

@@ -49,6 +49,16 @@ pub struct Residency {
     pub scrap: bool,
 }
 
+/// Cleaning (purge): after every `every` wafers a module is cleaned for
+/// `time` and takes no wafer meanwhile (docs/semantics.md, "Cleaning").
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Clean {
+    /// Wafers between two cleanings (>= 1).
+    pub every: u32,
+    /// Duration of a cleaning, s (> 0).
+    pub time: f64,
+}
+
 /// What an action does.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum Command {

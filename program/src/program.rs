@@ -5,7 +5,7 @@
 use crate::bound::ThroughputBound;
 use crate::bytecode::MaskCode;
 use crate::ids::{ActionId, ModuleId, RobotId};
-use crate::model::{Command, ModuleKind, Options, Residency, RewardWeights, RunParams, StartState};
+use crate::model::{Clean, Command, ModuleKind, Options, Residency, RewardWeights, RunParams, StartState};
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
@@ -84,6 +84,9 @@ pub struct ProgModule {
     /// (format version 3; absent, and the program unchanged, without it).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub residency: Option<Residency>,
+    /// `clean every N wafers for T` (format version 3; absent without it).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clean: Option<Clean>,
 }
 
 /// A robot.
@@ -287,11 +290,12 @@ impl Program {
     }
 
     /// The lowest format version that can hold this program: 3 with a
-    /// residency limit (a reader of version 2 would ignore it), 2 with a
+    /// residency limit or cleaning (a reader of version 2 would ignore
+    /// them), 2 with a
     /// supervisor table or a pattern with `empty` or `carrying`, else 1.
     pub fn required_version(&self) -> u32 {
         let v2_pattern = self.deadlocks.iter().any(|d| !d.empty.is_empty() || !d.carrying.is_empty());
-        if self.modules.iter().any(|m| m.residency.is_some()) {
+        if self.modules.iter().any(|m| m.residency.is_some() || m.clean.is_some()) {
             3
         } else if self.masks.supervisor.is_some() || v2_pattern {
             2

@@ -11,7 +11,7 @@ use crate::obs::{self, ObsKind};
 use crate::rng::{Noise, PyRandom, RngMode, Xoshiro};
 pub use crate::state::{ModuleState, RobotState, Running, Slot, State};
 use crate::vm;
-use ctool_program::model::Residency;
+use ctool_program::model::{Clean, Residency};
 use ctool_program::{ActionId, Command, ModuleId, ModuleKind, Program, RewardWeights, RobotId, StartState};
 use std::sync::Arc;
 
@@ -103,6 +103,7 @@ struct ModInfo {
     pos: [f64; 3],
     process: f64,
     residency: Option<Residency>,
+    clean: Option<Clean>,
 }
 
 /// Everything that changes while an environment runs: restoring it
@@ -207,7 +208,13 @@ impl Env {
         let info = p
             .modules
             .iter()
-            .map(|m| ModInfo { kind: m.kind, pos: m.position, process: m.process_time, residency: m.residency })
+            .map(|m| ModInfo {
+                kind: m.kind,
+                pos: m.position,
+                process: m.process_time,
+                residency: m.residency,
+                clean: m.clean,
+            })
             .collect();
         let k_max = p.recipe.len();
         let pr = &p.progress;
@@ -777,6 +784,18 @@ impl Env {
                         self.s.modules[t].remaining = d;
                         if self.record {
                             self.events.push(Event::ProcessStart { module: run.target, wafer: 0, duration: d });
+                        }
+                    }
+                    // Cleaning after every N-th wafer, after a pump-back.
+                    if let Some(c) = self.info[t].clean {
+                        let ms = &mut self.s.modules[t];
+                        ms.since_clean += 1;
+                        if ms.since_clean >= c.every {
+                            ms.since_clean = 0;
+                            ms.remaining += c.time;
+                            if self.record {
+                                self.events.push(Event::Clean { module: run.target, duration: c.time });
+                            }
                         }
                     }
                     slot

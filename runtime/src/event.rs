@@ -59,4 +59,12 @@ pub enum Event {
         /// Wafer.
         wafer: u32,
     },
+    /// A module starts its cleaning (`clean every N wafers for T`) after
+    /// the pick of its N-th wafer since the last one.
+    Clean {
+        /// Module.
+        module: ModuleId,
+        /// Duration, s.
+        duration: f64,
+    },
 }

@@ -103,6 +103,9 @@ impl<W: Write> EventLog<W> {
                     (t_after, EventRecord::Residency { module: module(m), wafer, waited, scrapped })
                 }
                 EnvEvent::ScrappedOut { wafer } => (t_after, EventRecord::Scrap { wafer }),
+                EnvEvent::Clean { module: m, duration } => {
+                    (t_after, EventRecord::Clean { module: module(m), duration })
+                }
             };
             let _ = writeln!(self.buf, "{}", line(&EventLine { t, i, event })?);
         }

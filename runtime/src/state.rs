@@ -41,6 +41,9 @@ pub struct ModuleState {
     /// The wafer here has passed the module's residency limit (counted once).
     #[serde(default)]
     pub violated: bool,
+    /// Wafers picked from it since its last cleaning (`clean`).
+    #[serde(default)]
+    pub since_clean: u32,
 }
 
 /// The robot's running action.

@@ -23,6 +23,9 @@ pub enum BarKind {
     Place,
     /// An arm carrying a wafer.
     Carry,
+    /// A module being cleaned (`clean every N wafers for T`); in the legend
+    /// only of charts that have one.
+    Clean,
 }
 
 impl BarKind {
@@ -49,6 +52,7 @@ impl BarKind {
             BarKind::Pick => "pick",
             BarKind::Place => "place",
             BarKind::Carry => "carry",
+            BarKind::Clean => "clean",
         }
     }
 
@@ -63,6 +67,7 @@ impl BarKind {
             BarKind::Pick => "pick",
             BarKind::Place => "place",
             BarKind::Carry => "arm carries a wafer",
+            BarKind::Clean => "cleaning",
         }
     }
 }
@@ -449,8 +454,21 @@ pub fn build(log: &Log) -> Chart {
                 }
             }
             EventKind::Done { wafer } => last_done = Some((wafer, e.i, n)),
-            // Not drawn yet: the Gantt shows the waits themselves.
-            EventKind::Residency { .. } | EventKind::Scrap { .. } => {}
+            EventKind::Clean { module, duration } if duration > 0.0 => bars.push(Bar {
+                row: module_row[module as usize],
+                span: 1,
+                t0: e.t,
+                t1: (e.t + duration).min(t_end),
+                kind: BarKind::Clean,
+                wafer: 0,
+                module,
+                src: [n, NO_EVENT, NO_EVENT],
+                open: e.t + duration > t_end,
+                initial: false,
+                command: None,
+            }),
+            // Not drawn: the Gantt shows the waits themselves.
+            EventKind::Residency { .. } | EventKind::Scrap { .. } | EventKind::Clean { .. } => {}
             EventKind::Complete { robot, command, arm, target, wafer } => {
                 let r = robot as usize;
                 let p =
@@ -577,7 +595,7 @@ fn stats(log: &Log, bars: &[Bar], rows: &[Row], t_end: f64) -> Stats {
     for b in bars {
         let d = clip(b);
         match b.kind {
-            BarKind::Process | BarKind::Pump => busy[b.module as usize] += d,
+            BarKind::Process | BarKind::Pump | BarKind::Clean => busy[b.module as usize] += d,
             BarKind::Waiting => blocking[b.module as usize] += d,
             BarKind::Travel | BarKind::Move | BarKind::Pick | BarKind::Place => {
                 let RowKind::Arm { robot, .. } = rows[b.row as usize].kind else { continue };

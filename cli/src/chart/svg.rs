@@ -71,6 +71,7 @@ fn css(id: &str) -> String {
         "#{id} .bar{{shape-rendering:crispEdges}}\
 #{id} .process{{fill:#2b5c8f}}\
 #{id} .pump{{fill:#a9c6e6}}\
+#{id} .clean{{fill:#e0b040}}\
 #{id} .wait{{fill:url(#{id}-hatch);stroke:#b23a1e;stroke-width:.7}}\
 #{id} .travel{{fill:#cce8b5;stroke:#5e8f43;stroke-width:.6}}\
 #{id} .move{{fill:#eef7e6;stroke:#5e8f43;stroke-width:.8;stroke-dasharray:2 1.5}}\
@@ -131,6 +132,7 @@ fn bar_title(c: &Chart, b: &Bar) -> String {
     match b.kind {
         BarKind::Process => format!("{who} · wafer {} · processing {span}{open}", b.wafer),
         BarKind::Pump => format!("{who} · pumping back, empty · {span}{open}"),
+        BarKind::Clean => format!("{who} · cleaning · {span}{open}"),
         BarKind::Waiting => format!(
             "{who} · wafer {} · finished, waiting to be picked {span}{}{open}",
             b.wafer,
@@ -161,10 +163,11 @@ fn legend_item(k: BarKind) -> (&'static str, f64) {
 }
 
 /// Legend entries and their positions, wrapped to the plot's width.
-fn legend_layout(x0: f64, x1: f64, y0: f64) -> Vec<(BarKind, f64, f64)> {
+fn legend_layout(x0: f64, x1: f64, y0: f64, clean: bool) -> Vec<(BarKind, f64, f64)> {
     let mut out = Vec::new();
     let (mut x, mut y) = (x0, y0);
-    for k in BarKind::ALL {
+    let extra = if clean { Some(BarKind::Clean) } else { None };
+    for k in BarKind::ALL.into_iter().chain(extra) {
         if k == BarKind::Place {
             continue;
         }
@@ -190,7 +193,7 @@ pub fn svg(c: &Chart, o: &RenderOptions) -> String {
     let row_h: f64 = if n_rows > 40 { 13.0 } else { 18.0 };
     let robot_gap = 10.0;
     let title_h = 26.0;
-    let legend = legend_layout(x0, x1, title_h + 4.0);
+    let legend = legend_layout(x0, x1, title_h + 4.0, c.bars.iter().any(|b| b.kind == BarKind::Clean));
     let legend_h = 22.0 + legend.last().map_or(0.0, |l| l.2 - (title_h + 4.0));
     let axis_h = 18.0;
     let top = title_h + legend_h + axis_h;

@@ -136,6 +136,16 @@ fn module_compiled(tool: &Tool, ceiling: &Ceiling, bound: Option<&ThroughputBoun
             let _ = writeln!(o, "- process time {} s", num(module.process_time));
         }
     }
+    if let Some(c) = module.clean {
+        let _ = writeln!(
+            o,
+            "- cleaned for {} s after every {} wafer{} (it takes no wafer meanwhile; {} s per wafer in the ceiling and the bound)",
+            num(c.time),
+            c.every,
+            if c.every == 1 { "" } else { "s" },
+            num(c.time / c.every as f64)
+        );
+    }
     if let Some(r) = module.residency {
         let _ = writeln!(
             o,

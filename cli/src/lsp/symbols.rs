@@ -184,6 +184,7 @@ impl Builder<'_> {
                     self.quantity(q);
                 }
                 ModuleAttr::Residency { limit, .. } => self.quantity(limit),
+                ModuleAttr::Clean { time, .. } => self.quantity(time),
                 ModuleAttr::Wafers(..) => {}
             }
         }

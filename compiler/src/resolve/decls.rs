@@ -5,7 +5,7 @@
 use super::units::Dim;
 use super::{given_twice, Names, Resolver, Statements, MAX_ARMS};
 use crate::codes;
-use crate::model::{Module, ModuleKind, Residency, Robot, StartState, Step};
+use crate::model::{Clean, Module, ModuleKind, Residency, Robot, StartState, Step};
 use ctool_grammar::ast::{self, Ident, Item, Span};
 use ctool_grammar::diag::Diagnostic;
 use indexmap::IndexMap;
@@ -47,6 +47,7 @@ impl Resolver {
                         process_time: 0.0,
                         wafers: None,
                         residency: None,
+                        clean: None,
                         steps: Vec::new(),
                         span: m.name.span,
                     });
@@ -159,6 +160,7 @@ impl Resolver {
         let mut process: Option<(Option<f64>, Span)> = None;
         let mut wafers: Option<(Option<u32>, Span)> = None;
         let mut residency: Option<(Option<Residency>, Span)> = None;
+        let mut clean: Option<(Option<Clean>, Span)> = None;
         let mut ok = true;
         for a in &m.attrs {
             let (key, first) = match a {
@@ -166,6 +168,7 @@ impl Resolver {
                 ast::ModuleAttr::Process(..) => ("process", process.as_ref().map(|x| x.1)),
                 ast::ModuleAttr::Wafers(..) => ("wafers", wafers.as_ref().map(|x| x.1)),
                 ast::ModuleAttr::Residency { .. } => ("residency", residency.as_ref().map(|x| x.1)),
+                ast::ModuleAttr::Clean { .. } => ("clean", clean.as_ref().map(|x| x.1)),
             };
             if let Some(first) = first {
                 let within = format!("for `{}`", m.name.text);
@@ -244,6 +247,48 @@ impl Resolver {
                     }
                     residency = Some((v, *span));
                 }
+                ast::ModuleAttr::Clean { every, time, span } => {
+                    if m.kind == ast::ModuleKind::LoadPort {
+                        self.err(
+                            Diagnostic::error(codes::resolve::LOADPORT_CLEAN, "a load port is not cleaned")
+                                .with_primary(*span, "not allowed on a load port")
+                                .with_help("cleaning belongs to the chambers; remove `clean ...` here"),
+                        );
+                        ok = false;
+                        continue;
+                    }
+                    let n = self.integer(every, "the wafers between cleanings", 0);
+                    let t = match self.quantity(time, Dim::Time, "a cleaning time") {
+                        Some(t) if t < 0.0 => {
+                            self.negative(time, "a cleaning time");
+                            None
+                        }
+                        t => t,
+                    };
+                    let zero = match (n, t) {
+                        (Some(0), _) => Some((every.span, "cleaning every 0 wafers")),
+                        (_, Some(0.0)) => Some((time.span, "a cleaning of 0 s")),
+                        _ => None,
+                    };
+                    if let Some((at, what)) = zero {
+                        self.err(
+                            Diagnostic::error(codes::resolve::CLEAN_ZERO, format!("`{}` has {what}", m.name.text))
+                                .with_primary(at, "must be above 0")
+                                .with_help(
+                                    "write e.g. `clean every 25 wafers for 120 s` (cleaned after every 25th \
+                                     wafer, for 120 s); remove `clean` for a module that is never cleaned",
+                                ),
+                        );
+                    }
+                    let v = match (n, t, zero) {
+                        (Some(n), Some(t), None) => Some(Clean { every: n as u32, time: t }),
+                        _ => None,
+                    };
+                    if v.is_none() {
+                        ok = false;
+                    }
+                    clean = Some((v, *span));
+                }
             }
         }
         let position = match at {
@@ -295,6 +340,7 @@ impl Resolver {
             process_time: process_time?,
             wafers,
             residency: residency.and_then(|r| r.0),
+            clean: clean.and_then(|c| c.0),
             steps: Vec::new(),
             span: m.name.span,
         })

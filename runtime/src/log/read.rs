@@ -68,6 +68,13 @@ pub enum EventKind {
         /// Wafer.
         wafer: u32,
     },
+    /// A module starts its cleaning.
+    Clean {
+        /// Module index.
+        module: u32,
+        /// Duration, s.
+        duration: f64,
+    },
 }
 
 /// One event of a read log.
@@ -242,6 +249,7 @@ pub fn parse(text: &str) -> Result<Log, LogError> {
                 EventKind::Residency { module: module(&m)?, wafer, waited, scrapped }
             }
             EventRecord::Scrap { wafer } => EventKind::Scrap { wafer },
+            EventRecord::Clean { module: m, duration } => EventKind::Clean { module: module(&m)?, duration },
         };
         if !(e.t.is_finite() && e.t >= 0.0) {
             return Err(err(LogErrorKind::BadTime(e.t)));
@@ -284,6 +292,7 @@ mod tests {
             EventRecord::Done { wafer: 1 },
             EventRecord::Residency { module: Cow::Borrowed("M"), wafer: 1, waited: 21.0, scrapped: true },
             EventRecord::Scrap { wafer: 1 },
+            EventRecord::Clean { module: Cow::Borrowed("M"), duration: 120.0 },
         ];
         for (event, tag) in records.into_iter().zip(EVENT_TAGS) {
             let line = EventLine { t: 0.5, i: 3, event };

@@ -191,10 +191,18 @@ pub enum EventRecord<'a> {
         #[serde(default)]
         wafer: u32,
     },
+    /// A module starts its cleaning.
+    Clean {
+        /// Module name.
+        #[serde(borrow)]
+        module: Cow<'a, str>,
+        /// Duration, s.
+        duration: f64,
+    },
 }
 
 /// The `ev` tags, in the order of [`EventRecord`]'s variants.
-pub const EVENT_TAGS: [&str; 6] = ["issue", "complete", "process", "done", "residency", "scrap"];
+pub const EVENT_TAGS: [&str; 7] = ["issue", "complete", "process", "done", "residency", "scrap", "clean"];
 
 /// The totals of the episode (missing fields read as 0).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
