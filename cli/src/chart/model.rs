@@ -75,6 +75,25 @@ impl BarKind {
 /// No event (in [`Bar::src`]).
 pub const NO_EVENT: u32 = u32::MAX;
 
+/// A module's bar from `t0` for `duration` (processing, pumping back or
+/// cleaning), cut at the chart's end `t_end`; `n` is its event.
+#[allow(clippy::too_many_arguments)]
+fn module_bar(row: u32, module: u32, wafer: u32, kind: BarKind, t0: f64, duration: f64, t_end: f64, n: u32) -> Bar {
+    Bar {
+        row,
+        span: 1,
+        t0,
+        t1: (t0 + duration).min(t_end),
+        kind,
+        wafer,
+        module,
+        src: [n, NO_EVENT, NO_EVENT],
+        open: t0 + duration > t_end,
+        initial: false,
+        command: None,
+    }
+}
+
 /// One bar of the chart.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Bar {
@@ -418,55 +437,18 @@ pub fn build(log: &Log) -> Chart {
             }
             EventKind::Process { module, wafer, duration } => {
                 let m = module as usize;
-                if wafer == 0 {
-                    if duration > 0.0 {
-                        bars.push(Bar {
-                            row: module_row[m],
-                            span: 1,
-                            t0: e.t,
-                            t1: (e.t + duration).min(t_end),
-                            kind: BarKind::Pump,
-                            wafer: 0,
-                            module,
-                            src: [n, NO_EVENT, NO_EVENT],
-                            open: e.t + duration > t_end,
-                            initial: false,
-                            command: None,
-                        });
-                    }
-                } else {
-                    if duration > 0.0 {
-                        bars.push(Bar {
-                            row: module_row[m],
-                            span: 1,
-                            t0: e.t,
-                            t1: (e.t + duration).min(t_end),
-                            kind: BarKind::Process,
-                            wafer,
-                            module,
-                            src: [n, NO_EVENT, NO_EVENT],
-                            open: e.t + duration > t_end,
-                            initial: false,
-                            command: None,
-                        });
-                    }
+                let kind = if wafer == 0 { BarKind::Pump } else { BarKind::Process };
+                if duration > 0.0 {
+                    bars.push(module_bar(module_row[m], module, wafer, kind, e.t, duration, t_end, n));
+                }
+                if wafer != 0 {
                     occupant[m] = Some((wafer, e.t + duration, n));
                 }
             }
             EventKind::Done { wafer } => last_done = Some((wafer, e.i, n)),
-            EventKind::Clean { module, duration } if duration > 0.0 => bars.push(Bar {
-                row: module_row[module as usize],
-                span: 1,
-                t0: e.t,
-                t1: (e.t + duration).min(t_end),
-                kind: BarKind::Clean,
-                wafer: 0,
-                module,
-                src: [n, NO_EVENT, NO_EVENT],
-                open: e.t + duration > t_end,
-                initial: false,
-                command: None,
-            }),
+            EventKind::Clean { module, duration } if duration > 0.0 => {
+                bars.push(module_bar(module_row[module as usize], module, 0, BarKind::Clean, e.t, duration, t_end, n))
+            }
             // Not drawn: the Gantt shows the waits themselves.
             EventKind::Residency { .. } | EventKind::Scrap { .. } | EventKind::Clean { .. } => {}
             EventKind::Complete { robot, command, arm, target, wafer } => {
