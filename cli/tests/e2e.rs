@@ -498,3 +498,17 @@ fn suite_writes_and_checks_its_table() {
     assert_eq!(o.status.code(), Some(1));
     assert!(String::from_utf8_lossy(&o.stderr).contains("is not a suite table"));
 }
+
+/// `eval` of a policy on a tool with residency limits reports the
+/// violations and scrapped wafers per episode, in JSON and in text.
+#[test]
+fn eval_reports_residency_violations() {
+    let args = ["eval", "examples/policies/residency", "--episodes", "1", "--horizon", "600"];
+    let mut with_json = args.to_vec();
+    with_json.extend(["--format", "json"]);
+    let doc = json(&with_json);
+    for row in doc["results"].as_array().unwrap() {
+        assert!(row["residency_violations_mean"].is_number() && row["scrapped_mean"].is_number(), "{row}");
+    }
+    assert!(run(&args, 0).contains("residency violations"));
+}

@@ -113,6 +113,16 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     // The bound for the episodes' horizon (docs/analysis.md, "Throughput bound").
     let bound = program.bound.as_ref().map(|b| b.wafers_per_hour_within(protocol.horizon));
     let mean_bound = program.bound.as_ref().and_then(|b| b.mean_wafers_per_hour_within(protocol.horizon));
+    // Residency limits: the violations and scrapped wafers per episode.
+    let residency = |e: &Evaluation| {
+        let v = super::simulate::mean_of(&e.episodes, |x| x.residency_violations)?;
+        let s = super::simulate::mean_of(&e.episodes, |x| x.scrapped)?;
+        Some((v, s))
+    };
+    let residency_text = |e: &Evaluation| {
+        residency(e)
+            .map_or(String::new(), |(v, s)| format!("; {v:.1} residency violations, {s:.1} scrapped per episode"))
+    };
     let of_bound = |m: f64| match (bound, mean_bound) {
         (Some(b), Some(e)) => format!(" ({:.0} % of bound, {:.0} % of mean bound)", pct_of(m, b), pct_of(m, e)),
         (Some(b), None) => format!(" ({:.0} % of bound)", pct_of(m, b)),
@@ -123,7 +133,8 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
             let row = |(n, e): &(String, Evaluation)| {
                 serde_json::json!({"policy": n, "upeh_mean": e.upeh_mean, "upeh_ci95": e.upeh_ci95, "episodes": e.upeh(),
                 "pct_of_bound": bound.map(|b| pct_of(e.upeh_mean, b)),
-                "pct_of_mean_bound": mean_bound.map(|b| pct_of(e.upeh_mean, b))})
+                "pct_of_mean_bound": mean_bound.map(|b| pct_of(e.upeh_mean, b)),
+                "residency_violations_mean": residency(e).map(|r| r.0), "scrapped_mean": residency(e).map(|r| r.1)})
             };
             let mut out: Vec<serde_json::Value> = rows.iter().chain(&baselines).map(row).collect();
             if let Some((n, v)) = &across {
@@ -140,7 +151,13 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
             crate::outln!("{what}: `{}`, {}, deterministic policy", program.tool, resolved.header);
             let width = rows.iter().chain(&baselines).map(|(n, _)| n.chars().count()).max().unwrap_or(20).max(20);
             for (n, e) in &rows {
-                crate::outln!("  {n:<width$} {:6.1} {} UPEH{}", e.upeh_mean, pm(e.upeh_ci95), of_bound(e.upeh_mean));
+                crate::outln!(
+                    "  {n:<width$} {:6.1} {} UPEH{}{}",
+                    e.upeh_mean,
+                    pm(e.upeh_ci95),
+                    of_bound(e.upeh_mean),
+                    residency_text(e)
+                );
                 for line in episode_notes(&e.episodes) {
                     crate::outln!("  {:<width$}   note: {line}", "");
                 }
@@ -150,7 +167,13 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
                 crate::outln!("  {n:<width$} {m:6.1} {} UPEH (95% CI over the runs' means){}", pm(ci), of_bound(m));
             }
             for (n, e) in &baselines {
-                crate::outln!("  {n:<width$} {:6.1} {} UPEH{}", e.upeh_mean, pm(e.upeh_ci95), of_bound(e.upeh_mean));
+                crate::outln!(
+                    "  {n:<width$} {:6.1} {} UPEH{}{}",
+                    e.upeh_mean,
+                    pm(e.upeh_ci95),
+                    of_bound(e.upeh_mean),
+                    residency_text(e)
+                );
             }
             crate::outln!(
                 "  {:<width$} {:6.1} wafers/h (bottleneck {})",
