@@ -56,6 +56,15 @@ struct Gen {
     variation: u32,
     full: bool,
     jitter: Vec<i32>,
+    /// Wafer types: a second type through the stages kept (at least the
+    /// first), released `a` A then `b` B per cycle.
+    types: Option<(u32, u32, Vec<bool>)>,
+}
+
+/// The stages (1-based) type B passes, when the tool has types.
+fn b_stages(g: &Gen) -> Option<Vec<usize>> {
+    let (_, _, keep) = g.types.as_ref()?;
+    Some((1..=g.steps.len()).filter(|&i| i == 1 || keep[(i - 1) % keep.len()]).collect())
 }
 
 fn spec(g: &Gen) -> String {
@@ -90,17 +99,31 @@ fn spec(g: &Gen) -> String {
             400 + 500 * r,
             m = all.join(", ")
         );
-        // Never take a wafer into the last free arm while its next step is full.
-        for k in 1..=g.steps.len() {
+        // Never take a wafer into the last free arm while its next step is
+        // full (type B's steps come after type A's).
+        let n = g.steps.len();
+        for k in 1..=n {
             let held: Vec<String> = (1..=a).map(|x| format!("R{r}.{x}")).collect();
+            let mut steps = vec![k.to_string()];
+            if let Some(j) = b_stages(g).and_then(|b| b.iter().position(|&i| i == k)) {
+                steps.push((n + 3 + j).to_string());
+            }
             s += &format!(
                 "    deadlock {{\n        holding {}\n        full S{k}.*\n        step {}\n    }}\n",
                 held.join(", "),
-                k
+                steps.join(", ")
             );
         }
     }
-    s += &format!("    recipe LP -> {} -> LP\n}}\n", all.join(" -> "));
+    match (&g.types, b_stages(g)) {
+        (Some((a, b, _)), Some(stages)) => {
+            let route: Vec<String> = stages.iter().map(|i| format!("S{i}.*")).collect();
+            s += &format!("    recipe A: LP -> {} -> LP\n", all.join(" -> "));
+            s += &format!("    recipe B: LP -> {} -> LP\n", route.join(" -> "));
+            s += &format!("    mix A {a}, B {b}\n}}\n");
+        }
+        _ => s += &format!("    recipe LP -> {} -> LP\n}}\n", all.join(" -> ")),
+    }
     s
 }
 
@@ -114,8 +137,9 @@ fn gen() -> impl Strategy<Value = Gen> {
         any::<bool>(),
         prop::collection::vec(-300i32..300, 4),
         prop::collection::vec((prop::sample::select(vec![0u32, 0, 1, 2, 5]), 1u32..120), 1..=4),
+        prop::option::weighted(0.4, (1u32..=3, 1u32..=3, prop::collection::vec(any::<bool>(), 1..=3))),
     )
-        .prop_map(|(steps, arms, speed, handling_tenths, variation, full, jitter, clean)| Gen {
+        .prop_map(|(steps, arms, speed, handling_tenths, variation, full, jitter, clean, types)| Gen {
             steps,
             clean,
             arms,
@@ -124,6 +148,7 @@ fn gen() -> impl Strategy<Value = Gen> {
             variation,
             full,
             jitter,
+            types,
         })
 }
 

@@ -509,7 +509,16 @@ fn pass_fixtures_cover_the_grammar() {
                         });
                     }
                 }
+                Item::Mix(m) => {
+                    seen.insert("mix");
+                    if m.entries.iter().any(|e| e.1.is_some()) {
+                        seen.insert("mix count");
+                    }
+                }
                 Item::Recipe(r) => {
+                    if r.name.is_some() {
+                        seen.insert("named recipe");
+                    }
                     for s in &r.steps {
                         if s.bracketed {
                             seen.insert("bracketed step");

@@ -35,6 +35,7 @@ mod runtime {
     mod properties;
     mod residency;
     mod traces;
+    mod types;
 }
 
 mod trainer {

@@ -512,3 +512,29 @@ fn eval_reports_residency_violations() {
     }
     assert!(run(&args, 0).contains("residency violations"));
 }
+
+/// With wafer types, `simulate` and `eval` report each type's wafers and
+/// UPEH beside the total, in JSON and in text.
+#[test]
+fn simulate_and_eval_report_each_wafer_type() {
+    let sim = ["simulate", "examples/types.ctool", "--policy", "greedy", "--episodes", "1", "--horizon", "600"];
+    let mut with_json = sim.to_vec();
+    with_json.extend(["--format", "json"]);
+    let doc = json(&with_json);
+    let types = doc["types"].as_array().expect("a types array");
+    let names: Vec<&str> = types.iter().map(|t| t["name"].as_str().unwrap()).collect();
+    assert_eq!(names, ["Logic", "Memory"]);
+    let per: Vec<u64> =
+        doc["episodes"][0]["wafers_by_type"].as_array().unwrap().iter().map(|x| x.as_u64().unwrap()).collect();
+    assert_eq!(per.iter().sum::<u64>(), doc["episodes"][0]["wafers"].as_u64().unwrap());
+    assert_eq!(types[0]["wafers_mean"].as_f64().unwrap(), per[0] as f64);
+    assert!(run(&sim, 0).contains("per type    Logic"));
+    let eval = ["eval", "examples/policies/types", "--episodes", "1", "--horizon", "600", "--format", "json"];
+    for row in json(&eval)["results"].as_array().unwrap() {
+        assert_eq!(row["types"].as_array().map(Vec::len), Some(2), "{row}");
+    }
+    // A tool without types has no such fields.
+    let radial =
+        json(&["simulate", "examples/radial.ctool", "--episodes", "1", "--horizon", "100", "--format", "json"]);
+    assert!(radial.get("types").is_none() && radial["episodes"][0].get("wafers_by_type").is_none());
+}

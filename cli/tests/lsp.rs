@@ -855,3 +855,24 @@ fn hover_on_deadlock_auto_shows_the_table() {
     assert!(outline.to_string().contains("deadlock auto"), "{outline}");
     assert_eq!(c.shutdown(), 0);
 }
+
+#[test]
+fn wafer_types_hover_complete_and_outline() {
+    let (mut c, _) = Client::initialized(json!({}), json!({"deadlockIdleMs": 0}));
+    let spec = std::fs::read_to_string(format!("{ROOT}/tests/fixtures/pass/wafer-types.ctool")).unwrap();
+    c.open(&spec);
+    assert!(c.diagnostics(1).iter().all(|d| d["severity"] != 1), "the spec compiles");
+    // The type's name in the mix: its steps and its share of the cycle.
+    let h = c.at("textDocument/hover", pos16(&spec, "B\n", 0), json!({}));
+    let text = h["result"]["contents"]["value"].as_str().unwrap_or_default().to_string();
+    assert!(text.contains("wafer type") && text.contains("steps 5 to 8") && text.contains("1 of every 3"), "{text}");
+    // Go to definition: the recipe that names it.
+    let d = c.at("textDocument/definition", pos16(&spec, "A 2", 0), json!({}));
+    assert_eq!(range_start(&d["result"][0]["range"]), pos16(&spec, "A: LP", 0), "{d}");
+    // Completion offers the types.
+    let items = c.at("textDocument/completion", pos16(&spec, "A 2", 0), json!({}));
+    assert!(items.to_string().contains("\"wafer type\""), "{items}");
+    let outline = c.request("textDocument/documentSymbol", json!({"textDocument": {"uri": URI}}));
+    assert!(outline.to_string().contains("recipe A") && outline.to_string().contains("\"mix\""), "{outline}");
+    assert_eq!(c.shutdown(), 0);
+}

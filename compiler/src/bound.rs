@@ -100,6 +100,86 @@ fn exchange(tool: &Tool, edges: &[Edge], m: usize) -> f64 {
     }
 }
 
+/// The horizon lines of price set `y` for a tool with wafer types
+/// (docs/analysis.md §9, "Wafer types"). A wafer of type t costs d_t, the
+/// priced work of its steps. Of the R wafers released by H, at least
+/// `s_t R - c_t` are of type t (c_t: its count in the cycle), and at most
+/// H_t of them are still in the tool (the modules and arms that can hold
+/// one), so the M >= R wafers through the tool satisfy `M d - sum_t d_t
+/// (c_t + H_t) <= capacity` with `d = sum_t s_t d_t`; and `M d_min <=
+/// capacity` always. The wafers a full start puts into the tool count one
+/// each, unpriced.
+#[allow(clippy::too_many_arguments)]
+fn typed_lines(
+    tool: &Tool,
+    label: &str,
+    res: &[Resource],
+    y: &[f64],
+    nu: &BTreeMap<u32, f64>,
+    mu: &BTreeMap<u32, f64>,
+    lp: usize,
+) -> Vec<BoundLine> {
+    let shares = tool.shares();
+    let cost: Vec<f64> = tool
+        .types
+        .iter()
+        .map(|t| {
+            nu.range(t.first..=t.last).map(|(_, x)| x).sum::<f64>()
+                + mu.range(t.first..=t.last).map(|(_, x)| x).sum::<f64>()
+        })
+        .collect();
+    let in_mix: Vec<usize> = (0..cost.len()).filter(|&t| shares[t] > 0.0).collect();
+    let mean: f64 = in_mix.iter().map(|&t| shares[t] * cost[t]).sum();
+    let least = in_mix.iter().map(|&t| cost[t]).fold(INF, f64::min);
+    if !(mean.is_finite() && mean > 0.0) {
+        return Vec::new();
+    }
+    let priced: Vec<(&Resource, f64)> = res.iter().zip(y.iter().copied()).filter(|&(_, p)| p > 0.0).collect();
+    let rate = priced.iter().map(|&(_, p)| p).sum::<f64>();
+    let window = priced.iter().map(|&(r, p)| p * (r.bonus - r.offset)).sum::<f64>();
+    let valid_from = priced.iter().map(|&(r, _)| r.offset - r.bonus).fold(0.0, f64::max);
+    // H_t: modules with a step of type t, and the arms of the robots that
+    // pick at one.
+    let holds = |t: &crate::model::WaferType| {
+        let of_t = |k: &u32| (t.first..=t.last).contains(k);
+        let modules = tool.modules.iter().enumerate().filter(|&(m, md)| m != lp && md.steps.iter().any(of_t)).count();
+        let arms: usize = (0..tool.robots.len())
+            .filter(|&r| {
+                targets(tool, r, Command::Pick).iter().any(|&m| crate::transfer::source_steps(tool, m).iter().any(of_t))
+            })
+            .map(|r| tool.robots[r].arms as usize)
+            .sum();
+        (modules + arms) as f64
+    };
+    let initial = match tool.start {
+        StartState::Full => (tool.modules.iter().enumerate().filter(|&(m, md)| m != lp && !md.steps.is_empty()).count()
+            as f64)
+            .min(tool.wafers as f64),
+        StartState::Empty => 0.0,
+    };
+    let slack: f64 = in_mix
+        .iter()
+        .map(|&t| cost[t] * (tool.mix.iter().filter(|&&x| x == t).count() as f64 + holds(&tool.types[t])))
+        .sum();
+    let mut lines = vec![BoundLine {
+        label: label.to_string(),
+        per_second: rate / mean,
+        intercept: (window + slack) / mean + initial,
+        valid_from_s: valid_from,
+        initial: Vec::new(),
+    }];
+    if least > 0.0 {
+        lines.push(BoundLine {
+            label: format!("{label}, cheapest type"),
+            per_second: rate / least,
+            intercept: window / least + initial,
+            valid_from_s: valid_from,
+            initial: Vec::new(),
+        });
+    }
+    lines
+}
+
 /// Computes the bound of a checked tool, with its mean bound when the
 /// process times vary.
 pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBound, BoundError> {
@@ -120,11 +200,20 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Result<ThroughputBo
 /// time offsets stay at the shortest draws, valid for every draw.
 fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<ThroughputBound, BoundError> {
     let lp = tool.loadport();
-    let kk = tool.recipe.len() as u32;
     let step = |k: u32| &tool.recipe[(k - 1) as usize].modules;
-    if kk < 2 || step(1) != &vec![lp] || step(kk) != &vec![lp] || (2..kk).any(|k| step(k).contains(&lp)) {
+    let segments = tool.segments();
+    let shape_ok = |&(f, l): &(u32, u32)| {
+        l > f && step(f) == &vec![lp] && step(l) == &vec![lp] && (f + 1..l).all(|k| !step(k).contains(&lp))
+    };
+    if !segments.iter().all(shape_ok) {
         return Err(BoundError::Shape);
     }
+    // Steps a module serves (each recipe's inner steps) and the transfers
+    // k -> k + 1 (every step but each recipe's last); with wafer types each
+    // carries its type's share of the wafers.
+    let inner: Vec<u32> = segments.iter().flat_map(|&(f, l)| f + 1..l).collect();
+    let transfers = tool.transitions();
+    let last = |k: u32| tool.is_last_step(k);
     let h = tool.handling;
     let v = tool.variation;
     let pmin = |m: usize| tool.modules[m].process_time * (1.0 - v);
@@ -166,7 +255,7 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
     let full = tool.start == StartState::Full;
     let random = !full && tool.options.random_init_states > 0;
     let init_steps = |m: usize| -> Vec<u32> {
-        let steps = tool.modules[m].steps.iter().copied().filter(|&s| s < kk);
+        let steps = tool.modules[m].steps.iter().copied().filter(|&s| !last(s));
         match m != lp {
             true if full => steps.take(1).collect(),
             true if random => steps.collect(),
@@ -191,14 +280,16 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
     // Earliest pick completion of a wafer at (m, k) and place completion into (n, k).
     let mut pick: BTreeMap<(usize, u32), f64> = BTreeMap::new();
     let mut place: BTreeMap<(usize, u32), f64> = BTreeMap::new();
-    pick.insert((lp, 1), h);
-    for k in 1..kk {
+    for &(f, _) in &segments {
+        pick.insert((lp, f), h);
+    }
+    for &k in &transfers {
         for e in edges.iter().filter(|e| e.k == k) {
             let Some(&t) = pick.get(&(e.m, k)) else { continue };
             let p = place.entry((e.n, k + 1)).or_insert(INF);
             *p = p.min(t + travel(e) + h);
         }
-        if k + 1 < kk {
+        if !last(k + 1) {
             for &n in step(k + 1) {
                 let mut t = place.get(&(n, k + 1)).map_or(INF, |&p| p + pmin(n) + h);
                 if init_steps(n).contains(&(k + 1)) {
@@ -210,18 +301,20 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
             }
         }
     }
-    let first_done = place.get(&(lp, kk)).copied().unwrap_or(INF);
+    let first_done = segments.iter().map(|&(_, l)| place.get(&(lp, l)).copied().unwrap_or(INF)).fold(INF, f64::min);
     // Least time from a pick completion at (m, k) / place completion into (n, k) to the finish.
     let mut after_pick: BTreeMap<(usize, u32), f64> = BTreeMap::new();
     let mut after_place: BTreeMap<(usize, u32), f64> = BTreeMap::new();
-    after_place.insert((lp, kk), 0.0);
-    for k in (1..kk).rev() {
+    for &(_, l) in &segments {
+        after_place.insert((lp, l), 0.0);
+    }
+    for &k in transfers.iter().rev() {
         for e in edges.iter().filter(|e| e.k == k) {
             let Some(&t) = after_place.get(&(e.n, k + 1)) else { continue };
             let p = after_pick.entry((e.m, k)).or_insert(INF);
             *p = p.min(travel(e) + h + t);
         }
-        if k > 1 {
+        if !tool.is_first_step(k) {
             for &m in step(k) {
                 if let Some(&t) = after_pick.get(&(m, k)) {
                     after_place.insert((m, k), pmin(m) + h + t);
@@ -274,7 +367,7 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
         let mut work = Vec::new();
         let mut start = INF;
         let mut end = INF;
-        for k in 1..kk {
+        for &k in &transfers {
             let ek: Vec<&&Edge> = mine.iter().filter(|e| e.k == k).collect();
             if ek.is_empty() {
                 continue;
@@ -309,20 +402,22 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
     // The steady-state LP.
     let mut model = vars.maximise(lambda).using(clarabel);
     model.settings().verbose(false);
-    for k in 1..kk {
-        for module in [true, false] {
-            if module && k == 1 {
-                continue;
-            }
-            let mut sum = Expression::from(0.0);
-            for r in res.iter().filter(|r| r.module == module) {
-                for &(j, _, x) in &r.work {
-                    if j == k {
-                        sum += x;
-                    }
+    let flows = inner.iter().map(|&k| (true, k)).chain(transfers.iter().map(|&k| (false, k)));
+    for (module, k) in flows {
+        let mut sum = Expression::from(0.0);
+        for r in res.iter().filter(|r| r.module == module) {
+            for &(j, _, x) in &r.work {
+                if j == k {
+                    sum += x;
                 }
             }
+        }
+        // Without types the share is 1 and the constraint the one of old.
+        let share = tool.step_share(k);
+        if share == 1.0 {
             model.add_constraint((sum - lambda).eq(0.0));
+        } else {
+            model.add_constraint((sum - share * lambda).eq(0.0));
         }
     }
     let caps: Vec<_> = res
@@ -344,10 +439,10 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
     let used: Vec<f64> = used.iter().map(|&u| (u * 1e4).round() / 1e4).collect();
 
     // Lines: the LP prices, then every step's module group and every robot alone.
-    let module_steps: Vec<u32> = (2..kk).collect();
+    let module_steps: Vec<u32> = inner.clone();
     let mut lines = Vec::new();
     let mut price_sets: Vec<(String, Vec<f64>)> = vec![("LP".into(), prices.clone())];
-    for k in 2..kk {
+    for &k in &inner {
         let y =
             res.iter()
                 .map(|r| if r.module && r.work.iter().any(|w| w.0 == k) { 1.0 / r.work[0].1.max(1e-9) } else { 0.0 });
@@ -366,7 +461,11 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
                 .fold(INF, f64::min)
         };
         let nu: BTreeMap<u32, f64> = module_steps.iter().map(|&k| (k, cheapest(true, k))).collect();
-        let mu: BTreeMap<u32, f64> = (1..kk).map(|k| (k, cheapest(false, k))).collect();
+        let mu: BTreeMap<u32, f64> = transfers.iter().map(|&k| (k, cheapest(false, k))).collect();
+        if !tool.types.is_empty() {
+            lines.extend(typed_lines(tool, &label, &res, &y, &nu, &mu, lp));
+            continue;
+        }
         let d: f64 = nu.values().chain(mu.values()).sum();
         if !(d.is_finite() && d > 0.0) {
             continue;
@@ -413,7 +512,7 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
     let tight: Vec<bool> = prices.iter().map(|&p| total > 0.0 && p > 1e-6 * total).collect();
     let mut limiting = Vec::new();
     let mut covered = vec![false; res.len()];
-    for k in 2..kk {
+    for &k in &inner {
         let members: Vec<usize> =
             (0..res.len()).filter(|&i| res[i].module && res[i].work.iter().any(|w| w.0 == k)).collect();
         if members.len() > 1 && members.iter().all(|&i| tight[i] && !covered[i]) {

@@ -116,18 +116,20 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Ceiling {
         let cycles: Vec<f64> = mods.iter().map(|&m| module_cycle(tool, m)).collect();
         let min_cycle = cycles.iter().copied().fold(f64::INFINITY, f64::min);
         let max_cycle = cycles.iter().copied().fold(0.0, f64::max);
+        // With wafer types a step carries its type's share of the wafers.
         let capacity = if steps.len() == 1 {
-            cycles.iter().map(|c| 3600.0 / c).sum()
+            cycles.iter().map(|c| 3600.0 / c).sum::<f64>() / tool.step_share(steps[0])
         } else {
             let demand: f64 = steps
                 .iter()
                 .map(|&k| {
-                    tool.recipe[(k - 1) as usize]
-                        .modules
-                        .iter()
-                        .filter(|&&m| m != lp)
-                        .map(|&m| module_cycle(tool, m))
-                        .fold(f64::INFINITY, f64::min)
+                    tool.step_share(k)
+                        * tool.recipe[(k - 1) as usize]
+                            .modules
+                            .iter()
+                            .filter(|&&m| m != lp)
+                            .map(|&m| module_cycle(tool, m))
+                            .fold(f64::INFINITY, f64::min)
                 })
                 .sum();
             3600.0 * mods.len() as f64 / demand
@@ -146,7 +148,8 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Ceiling {
     for (r, robot) in tool.robots.iter().enumerate() {
         let mut moves = Vec::new();
         let mut travel = 0.0;
-        for k in 1..k_max {
+        let mut handling_time = 0.0;
+        for k in tool.transitions() {
             let servers = g.robots_between(k);
             if servers.len() != 1 || !servers.contains(&r) {
                 continue;
@@ -163,10 +166,14 @@ pub fn compute(tool: &Tool, g: &TransferGraph, src: &str) -> Ceiling {
                     ));
                 }
             }
-            travel += best / robot.speed / robot.arms as f64;
+            travel += tool.step_share(k) * best / robot.speed / robot.arms as f64;
+            handling_time += tool.step_share(k) * 2.0 * tool.handling;
         }
         let handlings = 2 * moves.len() as u32;
-        let handling_time = handlings as f64 * tool.handling;
+        // The mean per wafer with types; without, the same sum written exactly.
+        if tool.types.is_empty() {
+            handling_time = handlings as f64 * tool.handling;
+        }
         let busy = handling_time + travel;
         robots.push(RobotBound {
             robot: robot.name.clone(),

@@ -52,8 +52,16 @@ ctool_grammar::diagnostic_codes! {
         MISSING_HANDLING = "ctool::resolve::missing-handling";
         /// the tool has no `recipe`
         MISSING_RECIPE = "ctool::resolve::missing-recipe";
-        /// the tool has more than one `recipe`
+        /// the tool has more than one `recipe` and not every one names its wafer type (`recipe A: ...`)
         MANY_RECIPES = "ctool::resolve::many-recipes";
+        /// two recipes name the same wafer type
+        DUPLICATE_TYPE = "ctool::resolve::duplicate-type";
+        /// a `mix` entry names no wafer type (or the tool's one recipe is unnamed)
+        UNKNOWN_TYPE = "ctool::resolve::unknown-type";
+        /// warning: a wafer type that the `mix` never releases
+        TYPE_NOT_IN_MIX = "ctool::resolve::type-not-in-mix";
+        /// a `mix` cycle longer than 255 wafers
+        MIX_TOO_LONG = "ctool::resolve::mix-too-long";
         /// a robot lacks `arms`, `speed` or `at`
         MISSING_ATTRIBUTE = "ctool::resolve::missing-attribute";
         /// a robot with more than 2 arms
@@ -130,7 +138,7 @@ ctool_grammar::diagnostic_codes! {
     mod limits {
         /// a size or value beyond what ctool supports (too many modules, robots, actions or recipe steps; a coordinate, time, speed, wafer supply, padding or reward weight out of range); the message gives the limit
         TOO_LARGE = "ctool::limits::too-large";
-        /// `random_init_states` on a tool whose even recipe steps do not all have two modules
+        /// `random_init_states` on a tool whose even recipe steps do not all have two modules, or with wafer types
         RANDOM_INIT_STATES = "ctool::limits::random-init-states";
     }
 

@@ -48,7 +48,7 @@ pub fn shape(tool: &Tool, src: &str) -> Diagnostics {
                 )),
         );
     }
-    for (end, k) in [("start", 1u32), ("end", k_max)] {
+    for (end, k) in tool.segments().into_iter().flat_map(|(f, l)| [("start", f), ("end", l)]) {
         if !processing || k == 0 || k_max < 2 && end == "end" {
             continue;
         }
@@ -86,7 +86,7 @@ pub fn shape(tool: &Tool, src: &str) -> Diagnostics {
             diags.push(Diagnostic::error(codes::check::RECIPE_ENDS, message).with_primary(span, what).with_help(help));
         }
     }
-    for k in 2..k_max {
+    for k in tool.segments().into_iter().flat_map(|(f, l)| f + 1..l) {
         let step = &tool.recipe[(k - 1) as usize];
         if let Some(i) = step.modules.iter().position(|&m| m == lp) {
             diags.push(
@@ -123,7 +123,6 @@ pub fn shape(tool: &Tool, src: &str) -> Diagnostics {
 pub fn reach(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
     let mut diags = Diagnostics::new();
     let lp = tool.loadport();
-    let k_max = tool.recipe.len() as u32;
     let step_text = |k: u32| {
         let s = tool.recipe[(k - 1) as usize].span;
         src[s.start..s.end].to_string()
@@ -134,7 +133,7 @@ pub fn reach(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
         (0..tool.robots.len())
             .filter(|&r| {
                 targets(tool, r, command).iter().any(|&m| match command {
-                    Command::Pick => source_steps(tool, m, k_max).contains(&k),
+                    Command::Pick => source_steps(tool, m).contains(&k),
                     _ => tool.modules[m].steps.contains(&k),
                 })
             })
@@ -142,24 +141,25 @@ pub fn reach(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
             .collect()
     };
 
-    // Reachability from (load port, 1) and co-reachability to (load port, K).
-    let start = g.nodes[&(lp, 1)];
-    let goal = g.nodes[&(lp, k_max)];
+    // Reachability from (load port, first step) and co-reachability to
+    // (load port, last step), of each recipe.
     let mut fwd = BTreeSet::new();
-    let mut bfs = Bfs::new(&g.graph, start);
-    while let Some(n) = bfs.next(&g.graph) {
-        fwd.insert(g.graph[n]);
-    }
     let mut bwd = BTreeSet::new();
-    let rev = Reversed(&g.graph);
-    let mut bfs = Bfs::new(rev, goal);
-    while let Some(n) = bfs.next(rev) {
-        bwd.insert(g.graph[n]);
+    for (f, l) in tool.segments() {
+        let mut bfs = Bfs::new(&g.graph, g.nodes[&(lp, f)]);
+        while let Some(n) = bfs.next(&g.graph) {
+            fwd.insert(g.graph[n]);
+        }
+        let rev = Reversed(&g.graph);
+        let mut bfs = Bfs::new(rev, g.nodes[&(lp, l)]);
+        while let Some(n) = bfs.next(rev) {
+            bwd.insert(g.graph[n]);
+        }
     }
     // A step no robot connects is reported by the transfer pass; report
     // per-module problems only where the step itself is connected, so one
     // mistake gives one diagnostic.
-    for k in 2..k_max {
+    for k in tool.segments().into_iter().flat_map(|(f, l)| f + 1..l) {
         let step = &tool.recipe[(k - 1) as usize];
         let any_reached = step.modules.iter().any(|&m| fwd.contains(&(m, k)));
         let any_leaves = step.modules.iter().any(|&m| bwd.contains(&(m, k)));

@@ -215,6 +215,17 @@ fn random_init(tool: &Tool, d: &mut Diagnostics) {
     if tool.options.random_init_states == 0 || tool.start != StartState::Empty {
         return;
     }
+    if let Some(t) = tool.types.first() {
+        d.push(
+            Diagnostic::error(
+                codes::limits::RANDOM_INIT_STATES,
+                "random initial states are the reference's, for one recipe; this tool has wafer types",
+            )
+            .with_primary(t.span, "a wafer type")
+            .with_help("remove `random_init_states` from `options`, or give the tool one unnamed recipe"),
+        );
+        return;
+    }
     let lp = tool.loadport();
     let k_max = tool.recipe.len();
     for (k, step) in tool.recipe.iter().enumerate().skip(1).step_by(2) {

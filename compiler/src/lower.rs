@@ -38,7 +38,6 @@ fn bits(steps: &[u32]) -> u64 {
 /// Lowers a tool; `src` is its source text (for source locations).
 pub fn lower(tool: &Tool, src: &str) -> Program {
     let lines = Lines::new(src);
-    let k_max = tool.recipe.len() as u32;
     let lp = tool.loadport();
     let modules: Vec<ProgModule> = tool
         .modules
@@ -111,6 +110,12 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
         loadport: ModuleId::from_index(lp),
         robots,
         recipe: tool.recipe.iter().map(|s| s.modules.iter().map(|&m| ModuleId::from_index(m)).collect()).collect(),
+        types: tool
+            .types
+            .iter()
+            .map(|t| ctool_program::ProgType { name: t.name.clone(), first: t.first, last: t.last })
+            .collect(),
+        mix: tool.mix.iter().map(|&t| t as u32).collect(),
         actions,
         observation: observation(tool),
         progress: progress(tool),
@@ -118,7 +123,7 @@ pub fn lower(tool: &Tool, src: &str) -> Program {
         run: tool.run,
         options: tool.options,
         deadlocks,
-        masks: masks(tool, &lines, k_max),
+        masks: masks(tool, &lines),
         bound: None,
     };
     p.format_version = p.required_version();
@@ -152,6 +157,9 @@ fn observation(tool: &Tool) -> ObsLayout {
     let time_offset = robot_offset + robot_rows * 20;
     // Residency limits add one value per module row after the time value.
     let residency_offset = tool.modules.iter().any(|m| m.residency.is_some()).then_some(time_offset + 1);
+    let after_residency = time_offset + 1 + if residency_offset.is_some() { unit_rows } else { 0 };
+    // Wafer types add one value per module row and two per robot row.
+    let type_offset = (!tool.types.is_empty()).then_some(after_residency);
     ObsLayout {
         unit_width: 8,
         robot_width: 20,
@@ -159,13 +167,14 @@ fn observation(tool: &Tool) -> ObsLayout {
         robot_rows,
         robot_offset,
         time_offset,
-        len: time_offset + 1 + if residency_offset.is_some() { unit_rows } else { 0 },
+        len: after_residency + if type_offset.is_some() { unit_rows + 2 * robot_rows } else { 0 },
         time_scale: if max_p > 0.0 { py_round(1.0 / max_p, 4) } else { 1.0 },
         waypoint_scale: py_round(1.0 / tool.recipe.len() as f64, 4),
         position_scale: if max_c > 0.0 { py_round(1.0 / max_c, 4) } else { 1.0 },
         wafer_id_scale: py_round(1.0 / 1000.0, 5),
         time_value_scale: 0.1,
         residency_offset,
+        type_offset,
     }
 }
 
@@ -227,7 +236,7 @@ impl Sources<'_> {
     }
 }
 
-fn masks(tool: &Tool, lines: &Lines, k_max: u32) -> MaskCode {
+fn masks(tool: &Tool, lines: &Lines) -> MaskCode {
     let lp = tool.loadport();
     let mut s = Sources { lines, list: Vec::new(), index: BTreeMap::new() };
     let mut code = MaskCode::default();
@@ -248,7 +257,7 @@ fn masks(tool: &Tool, lines: &Lines, k_max: u32) -> MaskCode {
     for a in &tool.actions {
         if let (Command::Pick, Some(t)) = (a.command, a.target) {
             let e = arm_steps.entry((a.robot, a.arm)).or_default();
-            for k in source_steps(tool, t, k_max) {
+            for k in source_steps(tool, t) {
                 if !e.contains(&k) {
                     e.push(k);
                 }
@@ -304,7 +313,7 @@ fn masks(tool: &Tool, lines: &Lines, k_max: u32) -> MaskCode {
                     let dsrc = s.get(pat.span, what);
                     // A wafer in `t` is at one of `t`'s steps (the load port
                     // hands out step-1 wafers only).
-                    let possible = source_steps(tool, t, k_max);
+                    let possible = source_steps(tool, t);
                     let matching: Vec<u32> = possible.iter().copied().filter(|k| pat.steps.contains(k)).collect();
                     if matching.is_empty() {
                         continue; // the step test can never pass

@@ -76,6 +76,20 @@ pub struct Step {
     pub span: Span,
 }
 
+/// A wafer type: a named recipe, whose steps are a contiguous block of the
+/// tool's step numbers (docs/language.md §7.1).
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct WaferType {
+    /// Its name (`recipe A: ...`).
+    pub name: String,
+    /// Where the name is written.
+    pub span: Span,
+    /// Its first step (the load port), 1-based.
+    pub first: u32,
+    /// Its last step (the load port again).
+    pub last: u32,
+}
+
 /// An arm named in a deadlock pattern.
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct ArmRef {
@@ -157,8 +171,13 @@ pub struct Tool {
     /// Every action in the reference order: robots in order, each robot's
     /// no-op (first unless placed by `noop`), then its clauses, arms, targets.
     pub actions: Vec<Action>,
-    /// Recipe steps; step k is `recipe[k - 1]`.
+    /// Recipe steps; step k is `recipe[k - 1]`. With wafer types, the
+    /// recipes one after the other.
     pub recipe: Vec<Step>,
+    /// Wafer types in declaration order (empty: one unnamed recipe).
+    pub types: Vec<WaferType>,
+    /// The load port's supply cycle: type indices, repeated (empty without types).
+    pub mix: Vec<usize>,
     /// Deadlock patterns in declaration order.
     pub deadlocks: Vec<DeadlockPattern>,
     /// `deadlock auto`: the masks are synthesised (where it is written).
@@ -174,6 +193,50 @@ pub struct Tool {
 }
 
 impl Tool {
+    /// The recipe of each wafer type as `(first, last)` steps: one segment
+    /// `(1, K)` without types.
+    pub fn segments(&self) -> Vec<(u32, u32)> {
+        if self.types.is_empty() {
+            vec![(1, self.recipe.len() as u32)]
+        } else {
+            self.types.iter().map(|t| (t.first, t.last)).collect()
+        }
+    }
+
+    /// The steps `k` a wafer moves on from to `k + 1`: every step but the
+    /// last of each recipe.
+    pub fn transitions(&self) -> Vec<u32> {
+        self.segments().into_iter().flat_map(|(f, l)| f..l).collect()
+    }
+
+    /// True when step `k` is the last step of a recipe (the wafer is finished).
+    pub fn is_last_step(&self, k: u32) -> bool {
+        self.segments().iter().any(|&(_, l)| l == k)
+    }
+
+    /// True when step `k` is the first step of a recipe (the supply).
+    pub fn is_first_step(&self, k: u32) -> bool {
+        self.segments().iter().any(|&(f, _)| f == k)
+    }
+
+    /// The share of the supply that passes step `k`: its type's share (1
+    /// without types).
+    pub fn step_share(&self, k: u32) -> f64 {
+        match self.types.iter().position(|t| (t.first..=t.last).contains(&k)) {
+            Some(t) => self.shares()[t],
+            None => 1.0,
+        }
+    }
+
+    /// Each type's share of the supply (one `1.0` without types).
+    pub fn shares(&self) -> Vec<f64> {
+        if self.types.is_empty() {
+            return vec![1.0];
+        }
+        let n = self.mix.len().max(1) as f64;
+        (0..self.types.len()).map(|t| self.mix.iter().filter(|&&x| x == t).count() as f64 / n).collect()
+    }
+
     /// Index of the load port.
     pub fn loadport(&self) -> usize {
         self.modules.iter().position(|m| m.kind == ModuleKind::LoadPort).expect("resolved tools have a load port")

@@ -49,7 +49,7 @@ impl TransferGraph {
                 }
             }
             for &m in &picks {
-                for &k in source_steps(tool, m, k_max).iter() {
+                for &k in source_steps(tool, m).iter() {
                     for &n in places_by_step.get(&(k + 1)).map_or(&[][..], Vec::as_slice) {
                         let e = edges.entry((nodes[&(m, k)], nodes[&(n, k + 1)])).or_default();
                         // Robots come in order, so a repeat is the last one.
@@ -97,13 +97,16 @@ pub fn targets(tool: &Tool, r: usize, command: Command) -> Vec<usize> {
 }
 
 /// The steps a wafer picked from `m` can be at: the load port only hands out
-/// unprocessed wafers (step 1); other modules hold wafers at any of their
-/// steps except the last step of the recipe.
-pub fn source_steps(tool: &Tool, m: usize, k_max: u32) -> Vec<u32> {
-    if tool.modules[m].kind == ModuleKind::LoadPort {
-        return if tool.modules[m].steps.contains(&1) { vec![1] } else { Vec::new() };
-    }
-    tool.modules[m].steps.iter().copied().filter(|&k| k < k_max).collect()
+/// unprocessed wafers (the first step of a recipe); other modules hold
+/// wafers at any of their steps except the last step of a recipe.
+pub fn source_steps(tool: &Tool, m: usize) -> Vec<u32> {
+    let lp = tool.modules[m].kind == ModuleKind::LoadPort;
+    tool.modules[m]
+        .steps
+        .iter()
+        .copied()
+        .filter(|&k| if lp { tool.is_first_step(k) } else { !tool.is_last_step(k) })
+        .collect()
 }
 
 fn step_text(src: &str, tool: &Tool, k: u32) -> String {
@@ -137,11 +140,10 @@ fn movers_into(g: &TransferGraph, m: usize, k: u32) -> BTreeSet<usize> {
 /// k and k + 1) gets no warning: the step's error already explains it.
 pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
     let mut diags = Diagnostics::new();
-    let k_max = g.steps;
     // A robot that can do nothing, where recipe steps are unserved, is their
     // likely cause: one error at the robot, not one per step. (A robot
     // with nothing to do beside robots that serve every step is allowed.)
-    let any_unserved = (1..k_max).any(|k| g.robots_between(k).is_empty());
+    let any_unserved = tool.transitions().into_iter().any(|k| g.robots_between(k).is_empty());
     let idle: Vec<&crate::model::Robot> = tool
         .robots
         .iter()
@@ -162,7 +164,7 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
         );
     }
     let mut unserved = BTreeSet::new();
-    for k in 1..k_max {
+    for k in tool.transitions() {
         if !g.robots_between(k).is_empty() {
             continue;
         }
@@ -179,7 +181,7 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
         for (r, robot) in tool.robots.iter().enumerate() {
             let picks = targets(tool, r, Command::Pick);
             let places = targets(tool, r, Command::Place);
-            if picks.iter().any(|m| source_steps(tool, *m, k_max).contains(&k)) {
+            if picks.iter().any(|m| source_steps(tool, *m).contains(&k)) {
                 pickers.push(robot.name.as_str());
             }
             if places.iter().any(|n| tool.modules[*n].steps.contains(&(k + 1))) {
@@ -249,14 +251,14 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
         // The steps this robot can pick wafers at, and the steps its places
         // serve: sets, so each action is checked in O(log n).
         let pick_steps: BTreeSet<u32> =
-            targets(tool, r, Command::Pick).into_iter().flat_map(|p| source_steps(tool, p, k_max)).collect();
+            targets(tool, r, Command::Pick).into_iter().flat_map(|p| source_steps(tool, p)).collect();
         let place_steps: BTreeSet<u32> =
             targets(tool, r, Command::Place).into_iter().flat_map(|n| tool.modules[n].steps.iter().copied()).collect();
         for a in &tool.actions[tool.robots[r].actions.clone()] {
             let Some(m) = a.target else { continue };
             let (usable, explained) = match a.command {
                 Command::Pick => {
-                    let steps = source_steps(tool, m, k_max);
+                    let steps = source_steps(tool, m);
                     let usable = steps.iter().any(|k| place_steps.contains(&(k + 1)));
                     (usable, steps.iter().any(|k| unserved.contains(k)))
                 }
@@ -305,7 +307,7 @@ pub fn check(tool: &Tool, g: &TransferGraph, src: &str) -> Diagnostics {
         let mut steps = BTreeSet::new();
         for &m in &group.unused {
             if command == Command::Pick {
-                for k in source_steps(tool, m, k_max) {
+                for k in source_steps(tool, m) {
                     steps.insert(k + 1);
                     others.extend(movers_from(g, m, k));
                 }

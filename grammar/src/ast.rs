@@ -161,8 +161,10 @@ pub enum Item {
     Module(ModuleDecl),
     /// A transport robot and its reach.
     Robot(RobotDecl),
-    /// The flow recipe.
+    /// The flow recipe (of one wafer type, when named).
     Recipe(Recipe),
+    /// `mix A 2, B 1`: the load port's cycle of wafer types.
+    Mix(Mix),
     /// A deadlock pattern.
     Deadlock(Deadlock),
     /// `deadlock auto`: the compiler synthesises the masks.
@@ -181,6 +183,7 @@ impl Item {
             Item::Module(x) => x.span,
             Item::Robot(x) => x.span,
             Item::Recipe(x) => x.span,
+            Item::Mix(x) => x.span,
             Item::Deadlock(x) => x.span,
             Item::DeadlockAuto(s) => *s,
             Item::Settings(x) => x.span,
@@ -378,11 +381,22 @@ pub struct Reach {
     pub span: Span,
 }
 
-/// `recipe STEP -> STEP -> ...`
+/// `recipe [TYPE:] STEP -> STEP -> ...`
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Recipe {
+    /// The wafer type it is the recipe of (`recipe A: ...`), if named.
+    pub name: Option<Ident>,
     /// The steps in order; step k of the reference is `steps[k - 1]`.
     pub steps: Vec<RecipeStep>,
+    /// The statement.
+    pub span: Span,
+}
+
+/// `mix A 2, B 1`: the load port releases wafers in this cycle of types.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Mix {
+    /// The entries in order: a type and how many of it in a row (`None`: 1).
+    pub entries: Vec<(Ident, Option<Number>)>,
     /// The statement.
     pub span: Span,
 }

@@ -136,6 +136,15 @@ impl Printer<'_> {
             }
             Item::Robot(r) => self.robot(r),
             Item::Recipe(r) => self.recipe(r),
+            Item::Mix(m) => {
+                let entries: Vec<String> = m
+                    .entries
+                    .iter()
+                    .map(|(n, c)| c.as_ref().map_or(n.text.clone(), |c| format!("{} {}", n.text, c.text)))
+                    .collect();
+                self.out.push_str(&format!("mix {}", entries.join(", ")));
+                self.end(m.span);
+            }
             Item::Deadlock(d) => self.deadlock(d),
             Item::DeadlockAuto(span) => {
                 self.out.push_str("deadlock auto");
@@ -188,11 +197,12 @@ impl Printer<'_> {
             .iter()
             .map(|s| if s.bracketed { format!("[{}]", names(&s.patterns)) } else { names(&s.patterns) })
             .collect();
-        let one_line = format!("recipe {}", steps.join(" -> "));
+        let head = r.name.as_ref().map_or("recipe".to_string(), |n| format!("recipe {}:", n.text));
+        let one_line = format!("{head} {}", steps.join(" -> "));
         if one_line.len() + INDENT.len() <= MAX_WIDTH {
             self.out.push_str(&one_line);
         } else {
-            self.out.push_str(&format!("recipe {}", steps[0]));
+            self.out.push_str(&format!("{head} {}", steps[0]));
             for s in &steps[1..] {
                 self.out.push('\n');
                 self.indent(2);

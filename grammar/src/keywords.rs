@@ -48,6 +48,7 @@ pub const KEYWORDS: &[&str] = &[
     "clean",
     "every",
     "for",
+    "mix",
 ];
 
 #[cfg(test)]

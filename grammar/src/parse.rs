@@ -108,6 +108,7 @@ impl Builder {
             Rule::module_decl => Item::Module(self.module(p)),
             Rule::robot_decl => Item::Robot(self.robot(p)),
             Rule::recipe => Item::Recipe(self.recipe(p)),
+            Rule::mix => Item::Mix(self.mix(p)),
             Rule::deadlock => Item::Deadlock(self.deadlock(p)),
             Rule::deadlock_auto => Item::DeadlockAuto(span_of(&p)),
             Rule::settings_block => Item::Settings(self.settings(p)),
@@ -208,10 +209,24 @@ impl Builder {
         Reach { kind, arms, targets, span }
     }
 
+    fn mix(&mut self, p: Pair<'_, Rule>) -> Mix {
+        let span = span_of(&p);
+        let mut entries = Vec::new();
+        for e in p.into_inner().filter(|c| c.as_rule() == Rule::mix_entry) {
+            let mut inner = e.into_inner();
+            let name = ident(&inner.next().expect("name"));
+            let count = inner.next().map(|n| self.number(&n));
+            entries.push((name, count));
+        }
+        Mix { entries, span }
+    }
+
     fn recipe(&mut self, p: Pair<'_, Rule>) -> Recipe {
         let span = span_of(&p);
-        let steps = p
-            .into_inner()
+        let inner: Vec<Pair<'_, Rule>> = p.into_inner().collect();
+        let name = inner.iter().position(|c| c.as_rule() == Rule::colon).map(|i| ident(&inner[i - 1]));
+        let steps = inner
+            .into_iter()
             .filter(|c| c.as_rule() == Rule::recipe_step)
             .map(|s| {
                 let sspan = span_of(&s);
@@ -230,7 +245,7 @@ impl Builder {
                 RecipeStep { patterns, bracketed, span: sspan }
             })
             .collect();
-        Recipe { steps, span }
+        Recipe { name, steps, span }
     }
 
     fn deadlock(&mut self, p: Pair<'_, Rule>) -> Deadlock {

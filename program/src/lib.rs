@@ -49,5 +49,7 @@ pub use bound::{BoundLine, BoundResource, ThroughputBound};
 pub use ids::{ActionId, ModuleId, RobotId};
 pub use model::{Command, ModuleKind, Options, RewardWeights, RunParams, StartState};
 pub use numeric::{distance, py_round};
-pub use program::{ObsLayout, ProgAction, ProgDeadlock, ProgModule, ProgRobot, Program, ProgramError, Progress};
+pub use program::{
+    ObsLayout, ProgAction, ProgDeadlock, ProgModule, ProgRobot, ProgType, Program, ProgramError, Progress,
+};
 pub use supervisor::{Supervisor, SupervisorStats, Twins};

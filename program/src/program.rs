@@ -10,10 +10,11 @@ use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
 
 /// Version of the program format; bumped on every incompatible change.
-/// Version 2 added the supervisor table (`deadlock auto`); a program that
-/// has none is written as version 1, byte for byte as before, so that
-/// older readers and every recorded program hash stay valid.
-pub const FORMAT_VERSION: u32 = 3;
+/// Version 2 added the supervisor table (`deadlock auto`), version 3
+/// residency limits and cleaning, version 4 wafer types; a program that
+/// uses none of them is written as version 1, byte for byte as before, so
+/// that older readers and every recorded program hash stay valid.
+pub const FORMAT_VERSION: u32 = 4;
 
 /// The oldest format version this crate reads.
 pub const OLDEST_FORMAT_VERSION: u32 = 1;
@@ -43,7 +44,15 @@ pub struct Program {
     /// Robots in decision order.
     pub robots: Vec<ProgRobot>,
     /// Recipe: step k (1-based) is `recipe[k - 1]`, a list of modules.
+    /// With wafer types, their recipes one after the other.
     pub recipe: Vec<Vec<ModuleId>>,
+    /// Wafer types (format version 4; absent for one unnamed recipe).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub types: Vec<ProgType>,
+    /// The load port's supply cycle: wafer `i` (1-based) is of type
+    /// `mix[(i - 1) % mix.len()]` (absent without types).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub mix: Vec<u32>,
     /// The action table in the reference order.
     pub actions: Vec<ProgAction>,
     /// Observation layout.
@@ -63,6 +72,17 @@ pub struct Program {
     /// The throughput bound (left out of the content hash: derived data).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub bound: Option<ThroughputBound>,
+}
+
+/// A wafer type: a named recipe, steps `first..=last` of [`Program::recipe`].
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct ProgType {
+    /// Name.
+    pub name: String,
+    /// First step (the load port), 1-based.
+    pub first: u32,
+    /// Last step (the load port again).
+    pub last: u32,
 }
 
 /// A module.
@@ -208,6 +228,11 @@ pub struct ObsLayout {
     /// it (absent, and the layout the reference's, without limits).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub residency_offset: Option<u32>,
+    /// With wafer types: offset of one value per module row and two per
+    /// robot row (its arms), the wafer's type as (type + 1) / types, 0 when
+    /// empty (absent without types).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub type_offset: Option<u32>,
 }
 
 impl ObsLayout {
@@ -232,6 +257,16 @@ impl ObsLayout {
             let (row, f) = (o / rw, o % rw);
             let name = p.robots.get(row).map_or(format!("pad{row}"), |r| r.name.clone());
             format!("robot[{name}].{}", ROBOT_FIELDS[f])
+        } else if let Some(i) = self.type_offset.and_then(|r| offset.checked_sub(r as usize)) {
+            let units = self.unit_rows as usize;
+            if i < units {
+                let name = p.modules.get(i).map_or(format!("pad{i}"), |m| m.name.clone());
+                format!("unit[{name}].wafer_type")
+            } else {
+                let (row, arm) = ((i - units) / 2, (i - units) % 2 + 1);
+                let name = p.robots.get(row).map_or(format!("pad{row}"), |r| r.name.clone());
+                format!("robot[{name}].arm{arm}_wafer_type")
+            }
         } else if let Some(row) = self.residency_offset.and_then(|r| offset.checked_sub(r as usize)) {
             let name = p.modules.get(row).map_or(format!("pad{row}"), |m| m.name.clone());
             format!("unit[{name}].residency_left")
@@ -289,18 +324,64 @@ impl Program {
         Ok(p)
     }
 
-    /// The lowest format version that can hold this program: 3 with a
+    /// The lowest format version that can hold this program: 4 with wafer
+    /// types, 3 with a
     /// residency limit or cleaning (a reader of version 2 would ignore
     /// them), 2 with a
     /// supervisor table or a pattern with `empty` or `carrying`, else 1.
     pub fn required_version(&self) -> u32 {
         let v2_pattern = self.deadlocks.iter().any(|d| !d.empty.is_empty() || !d.carrying.is_empty());
-        if self.modules.iter().any(|m| m.residency.is_some() || m.clean.is_some()) {
+        if !self.types.is_empty() {
+            4
+        } else if self.modules.iter().any(|m| m.residency.is_some() || m.clean.is_some()) {
             3
         } else if self.masks.supervisor.is_some() || v2_pattern {
             2
         } else {
             1
+        }
+    }
+
+    /// Number of wafer types (1 for one unnamed recipe).
+    pub fn type_count(&self) -> usize {
+        self.types.len().max(1)
+    }
+
+    /// The type of wafer `id` (1-based; 0 without types).
+    pub fn wafer_type(&self, id: u32) -> usize {
+        if self.mix.is_empty() {
+            0
+        } else {
+            self.mix[(id.max(1) as usize - 1) % self.mix.len()] as usize
+        }
+    }
+
+    /// The step a wafer of type `t` is created at (1 without types).
+    pub fn first_step(&self, t: usize) -> u32 {
+        self.types.get(t).map_or(1, |x| x.first)
+    }
+
+    /// The type a wafer at step `k` is of (0 without types).
+    pub fn step_type(&self, k: u32) -> usize {
+        self.types.iter().position(|x| (x.first..=x.last).contains(&k)).unwrap_or(0)
+    }
+
+    /// True when step `k` is the last step of a recipe: a wafer placed
+    /// there is finished.
+    pub fn is_last_step(&self, k: u32) -> bool {
+        if self.types.is_empty() {
+            k as usize == self.recipe.len()
+        } else {
+            self.types.iter().any(|x| x.last == k)
+        }
+    }
+
+    /// True when step `k` is the first step of a recipe (the supply).
+    pub fn is_first_step(&self, k: u32) -> bool {
+        if self.types.is_empty() {
+            k == 1
+        } else {
+            self.types.iter().any(|x| x.first == k)
         }
     }
 

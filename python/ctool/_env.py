@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, Dict, Mapping, Optional, Tuple
+from typing import Any, Dict, List, Mapping, Optional, Tuple
 
 import gymnasium as gym
 import numpy as np
@@ -174,6 +174,12 @@ class Env(gym.Env):
     def wafers_done(self) -> int:
         """Wafers returned to the load port in this episode."""
         return self._core.wafers_done
+
+    @property
+    def wafers_done_by_type(self) -> List[int]:
+        """With wafer types: the wafers returned per type, in the order of
+        ``program.wafer_types`` (they sum to ``wafers_done``); empty without."""
+        return self._core.wafers_done_by_type
 
     @property
     def episode_seed(self) -> int:

@@ -134,6 +134,12 @@ class Program:
         return self._core.modules
 
     @property
+    def wafer_types(self) -> List[str]:
+        """Wafer types (named recipes) in declaration order; empty for a
+        tool with one unnamed recipe."""
+        return self._core.wafer_types
+
+    @property
     def robot_actions(self) -> List[Tuple[int, int]]:
         """Per robot, the range ``[start, end)`` of its actions."""
         return self._core.robot_actions

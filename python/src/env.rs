@@ -152,6 +152,12 @@ impl EnvCore {
     fn wafers_done(&self) -> u32 {
         self.env.done_count()
     }
+    /// With wafer types: wafers returned per type (the program's
+    /// `wafer_types` order); empty without types.
+    #[getter]
+    fn wafers_done_by_type(&self) -> Vec<u32> {
+        self.env.state().done_by_type.clone()
+    }
     /// Sub-steps taken in this episode.
     #[getter]
     fn substeps(&self) -> u64 {

@@ -101,6 +101,12 @@ impl ProgramCore {
     fn robots(&self) -> Vec<String> {
         self.program.robots.iter().map(|r| r.name.clone()).collect()
     }
+    /// Wafer types (named recipes) in declaration order; empty for one
+    /// unnamed recipe.
+    #[getter]
+    fn wafer_types(&self) -> Vec<String> {
+        self.program.types.iter().map(|t| t.name.clone()).collect()
+    }
     /// Module names in declaration order.
     #[getter]
     fn modules(&self) -> Vec<String> {

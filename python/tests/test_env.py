@@ -9,7 +9,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import ctool
-from conftest import RADIAL, REFERENCE, TRACK
+from conftest import RADIAL, REFERENCE, ROOT, TRACK
 
 
 @pytest.mark.parametrize("spec", [RADIAL, TRACK])
@@ -208,3 +208,18 @@ def test_policies_act_on_wrapped_envs():
         g.act(object())
     with pytest.raises(ValueError):
         ctool.baseline("smart")
+
+
+def test_wafer_types_are_counted_per_type():
+    env = ctool.Env(ROOT / "examples" / "types.ctool", horizon=600.0)
+    assert env.program.wafer_types == ["Logic", "Memory"]
+    env.reset(seed=3)
+    rng = np.random.default_rng(3)
+    done = False
+    while not done:
+        valid = np.flatnonzero(env.action_masks())
+        _, _, terminated, truncated, _ = env.step(int(rng.choice(valid)))
+        done = terminated or truncated
+    per_type = env.wafers_done_by_type
+    assert len(per_type) == 2 and sum(per_type) == env.wafers_done > 0
+    assert ctool.Env(RADIAL).wafers_done_by_type == []

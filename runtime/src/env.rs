@@ -15,6 +15,9 @@ use ctool_program::model::{Clean, Residency};
 use ctool_program::{ActionId, Command, ModuleId, ModuleKind, Program, RewardWeights, RobotId, StartState};
 use std::sync::Arc;
 
+mod complete;
+mod start;
+
 /// How an environment runs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct EnvConfig {
@@ -145,6 +148,8 @@ pub struct Env {
     place_base: Vec<f64>,
     /// Per step k: AP_k + AM_k (value on a robot, last taken from step k).
     carried: Vec<f64>,
+    /// With wafer types: the value of a finished wafer of each type.
+    done_values: Vec<f64>,
     lp: usize,
     /// Each robot's no-op.
     noops: Vec<ActionId>,
@@ -220,10 +225,25 @@ impl Env {
         let pr = &p.progress;
         let mut place_base = vec![0.0; k_max + 2];
         let mut carried = vec![0.0; k_max + 2];
+        // With wafer types each recipe's potential starts at 0 at its first
+        // step: the running sums less their value there.
+        let start = |k: usize| {
+            let f = p.first_step(p.step_type(k as u32)) as usize;
+            if p.types.is_empty() {
+                0.0
+            } else {
+                pr.ap[f - 1] + pr.am[f - 1]
+            }
+        };
         for k in 1..=k_max {
-            place_base[k] = pr.ap[k - 1] + pr.am[k - 1];
-            carried[k] = pr.ap[k] + pr.am[k - 1];
+            place_base[k] = pr.ap[k - 1] + pr.am[k - 1] - start(k);
+            carried[k] = pr.ap[k] + pr.am[k - 1] - start(k);
         }
+        let done_values = p
+            .types
+            .iter()
+            .map(|t| pr.ap[t.last as usize] + pr.am[t.last as usize - 1] - start(t.last as usize))
+            .collect();
         let n_actions = p.actions.len();
         let obs_len = obs::len(p, cfg.obs);
         let lp = p.loadport.index();
@@ -249,6 +269,7 @@ impl Env {
             done_prev: 0,
             place_base,
             carried,
+            done_values,
             lp,
             noops,
             handovers: 0,
@@ -411,6 +432,7 @@ impl Env {
         s.current = RobotId(0);
         s.before = self.p.wafers;
         s.after = 0;
+        s.done_by_type.fill(0);
         s.residency_violations = 0;
         s.scrapped = 0;
         s.moving_dist = 0;
@@ -445,59 +467,6 @@ impl Env {
         &self.obs
     }
 
-    /// The initial fill of `start full` (semantics §3.4): modules grouped by
-    /// their first step, steps in descending order, each gets the next
-    /// load-port wafer as a finished wafer of that step.
-    fn fill(&mut self) {
-        if let Noise::Py(py) = &mut self.noise {
-            // The reference picks its initial-state sample with
-            // `random.choice` from a one-element list.
-            py.skip_choice_of_one();
-        }
-        let k_max = self.p.recipe.len() as u32;
-        for k in (1..=k_max).rev() {
-            for m in 0..self.info.len() {
-                if m == self.lp || self.p.modules[m].steps.first() != Some(&k) || self.s.before == 0 {
-                    continue;
-                }
-                let wafer = self.p.wafers - self.s.before + 1;
-                self.s.before -= 1;
-                self.s.modules[m].slot = Slot { wafer, step: k, scrapped: false };
-                let _ = self.draw_factor(m); // drawn, then the fill forces the time to 0
-                self.s.modules[m].remaining = 0.0;
-            }
-        }
-    }
-
-    /// Random initial states (semantics §11.3, seeded generator only): two
-    /// distinct modules of every even step (the last step excluded) get a
-    /// finished wafer, steps in descending order.
-    fn random_fill(&mut self) {
-        let k_max = self.p.recipe.len();
-        let lp = self.p.loadport;
-        let mut k = if k_max.is_multiple_of(2) { k_max - 2 } else { k_max - 1 };
-        while k >= 2 {
-            let group: Vec<ModuleId> = self.p.recipe[k - 1].iter().copied().filter(|&m| m != lp).collect();
-            let n = group.len() as u64;
-            let first = (self.noise_u64() % n) as usize;
-            let mut second = (self.noise_u64() % (n - 1)) as usize;
-            if second >= first {
-                second += 1;
-            }
-            let mut chosen = [group[first].index(), group[second].index()];
-            chosen.sort_unstable();
-            for m in chosen {
-                if self.s.before == 0 {
-                    break;
-                }
-                let wafer = self.p.wafers - self.s.before + 1;
-                self.s.before -= 1;
-                self.s.modules[m].slot = Slot { wafer, step: k as u32, scrapped: false };
-            }
-            k -= 2;
-        }
-    }
-
     fn noise_u64(&mut self) -> u64 {
         match &mut self.noise {
             Noise::Xo(x) => x.next_u64(),
@@ -526,7 +495,13 @@ impl Env {
             let k = ms.slot.step as usize;
             sum += (self.place_base[k] + self.info[m].process) - ms.remaining;
         }
-        sum += self.s.after as f64 * self.p.progress.done_value;
+        if self.done_values.is_empty() {
+            sum += self.s.after as f64 * self.p.progress.done_value;
+        } else {
+            for (n, v) in self.s.done_by_type.iter().zip(&self.done_values) {
+                sum += *n as f64 * v;
+            }
+        }
         for r in &self.s.robots {
             for a in &r.arms {
                 if a.full() {
@@ -761,87 +736,6 @@ impl Env {
         }
         let new = self.s.robots[r].pos;
         self.s.moving_dist += ctool_program::distance(old, new) as u64;
-    }
-
-    /// A pick or place completes: the wafer changes hands.
-    fn complete(&mut self, r: usize, run: Running) {
-        if run.command != Command::Move {
-            self.handovers = self.handovers.wrapping_add(1);
-        }
-        let t = run.target.index();
-        let mut wafer = 0;
-        match run.command {
-            Command::Pick => {
-                let slot = if t == self.lp {
-                    let id = self.p.wafers - self.s.before + 1;
-                    self.s.before -= 1;
-                    Slot { wafer: id, step: 1, scrapped: false }
-                } else {
-                    let slot = std::mem::take(&mut self.s.modules[t].slot);
-                    self.s.modules[t].violated = false;
-                    if self.info[t].kind == ModuleKind::Airlock {
-                        let d = self.info[t].process * self.draw_factor(t);
-                        self.s.modules[t].remaining = d;
-                        if self.record {
-                            self.events.push(Event::ProcessStart { module: run.target, wafer: 0, duration: d });
-                        }
-                    }
-                    // Cleaning after every N-th wafer, after a pump-back.
-                    if let Some(c) = self.info[t].clean {
-                        let ms = &mut self.s.modules[t];
-                        ms.since_clean += 1;
-                        if ms.since_clean >= c.every {
-                            ms.since_clean = 0;
-                            ms.remaining += c.time;
-                            if self.record {
-                                self.events.push(Event::Clean { module: run.target, duration: c.time });
-                            }
-                        }
-                    }
-                    slot
-                };
-                wafer = slot.wafer;
-                self.s.robots[r].arms[(run.arm - 1) as usize] = slot;
-            }
-            Command::Place => {
-                let slot = std::mem::take(&mut self.s.robots[r].arms[(run.arm - 1) as usize]);
-                wafer = slot.wafer;
-                if t == self.lp && slot.scrapped {
-                    self.s.scrapped += 1;
-                    if self.record {
-                        self.events.push(Event::ScrappedOut { wafer });
-                    }
-                } else if t == self.lp {
-                    self.s.after += 1;
-                    if self.record {
-                        self.events.push(Event::WaferDone { wafer });
-                    }
-                } else {
-                    self.s.modules[t].slot = Slot { step: slot.step + 1, ..slot };
-                    let d = self.info[t].process * self.draw_factor(t);
-                    self.s.modules[t].remaining = d;
-                    if self.record {
-                        self.events.push(Event::ProcessStart { module: run.target, wafer, duration: d });
-                    }
-                }
-            }
-            _ => {}
-        }
-        if run.command != Command::Move {
-            self.s.robots[r].last_pick_place = Some(run.command);
-            if self.s.modules[t].reserved_by == Some(RobotId::from_index(r)) {
-                self.s.modules[t].reserved_by = None;
-            }
-        }
-        if self.record {
-            self.events.push(Event::Completed {
-                robot: RobotId::from_index(r),
-                command: run.command,
-                arm: run.arm,
-                target: run.target,
-                wafer,
-            });
-        }
     }
 
     /// True when the tool is frozen with wafers in it: every robot idle, no

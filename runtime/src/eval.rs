@@ -93,6 +93,10 @@ pub struct EpisodeStats {
     /// programs with residency limits).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub scrapped: Option<u32>,
+    /// With wafer types: wafers returned per type, in declaration order
+    /// (they sum to `wafers`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub wafers_by_type: Option<Vec<u32>>,
 }
 
 impl EpisodeStats {
@@ -116,6 +120,7 @@ impl EpisodeStats {
             supply_exhausted_at: s.supply_exhausted_at,
             residency_violations: limits.then_some(s.residency_violations),
             scrapped: limits.then_some(s.scrapped),
+            wafers_by_type: (!s.done_by_type.is_empty()).then(|| s.done_by_type.clone()),
         }
     }
 }

@@ -158,6 +158,28 @@ pub fn write(p: &Program, s: &State, kind: ObsKind, horizon: f64, o: &mut [f64])
             };
         }
     }
+    // Wafer types: each module's wafer, then each robot's two arms, as
+    // (type + 1) / types; 0 when empty.
+    if let Some(off) = lay.type_offset {
+        let off = off as usize;
+        let n = p.types.len() as f64;
+        let ty = |slot: &crate::state::Slot| {
+            if slot.full() {
+                r4((p.step_type(slot.step) + 1) as f64 / n)
+            } else {
+                0.0
+            }
+        };
+        for (m, ms) in s.modules.iter().enumerate() {
+            o[off + m] = if m == p.loadport.index() { 0.0 } else { ty(&ms.slot) };
+        }
+        let arms = off + lay.unit_rows as usize;
+        for (r, rs) in s.robots.iter().enumerate() {
+            for i in 0..2 {
+                o[arms + 2 * r + i] = ty(&rs.arms[i]);
+            }
+        }
+    }
 }
 
 #[cfg(test)]

@@ -408,7 +408,7 @@ impl PaperTrack {
                 let from: Vec<usize> = picks
                     .iter()
                     .copied()
-                    .filter(|&m| if m == lp { k == 1 } else { p.modules[m].steps.contains(&k) })
+                    .filter(|&m| if m == lp { p.is_first_step(k) } else { p.modules[m].steps.contains(&k) })
                     .collect();
                 let to: Vec<usize> =
                     places.iter().copied().filter(|&m| p.modules[m].steps.contains(&(k + 1))).collect();
@@ -431,6 +431,9 @@ impl PaperTrack {
     /// robot with a transfer needs two arms, and every recipe transition must
     /// be some robot's transfer. `Err` says what does not fit.
     pub fn fits(p: &Program) -> Result<(), String> {
+        if !p.types.is_empty() {
+            return Err("its rules are written for one recipe, and this tool has wafer types".into());
+        }
         let rules = PaperTrack::new(p);
         for (r, ts) in rules.transfers.iter().enumerate() {
             if !ts.is_empty() && p.robots[r].arms < 2 {

@@ -129,6 +129,10 @@ pub struct State {
     /// Scrapped wafers returned to the load port (not in `after`).
     #[serde(default)]
     pub scrapped: u32,
+    /// With wafer types: finished wafers of each type (they sum to `after`);
+    /// empty without types.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub done_by_type: Vec<u32>,
 }
 
 impl State {
@@ -147,6 +151,7 @@ impl State {
             supply_exhausted_at: (p.wafers == 0).then_some(0.0),
             residency_violations: 0,
             scrapped: 0,
+            done_by_type: vec![0; p.types.len()],
         }
     }
 
@@ -205,8 +210,12 @@ impl State {
     /// The step of the wafer a pick from `m` takes (the load port hands out
     /// step-1 wafers).
     pub fn pick_step(&self, p: &Program, m: ModuleId) -> u32 {
-        if m == p.loadport {
+        if m == p.loadport && p.mix.is_empty() {
             1
+        } else if m == p.loadport {
+            // Picks in flight take the wafers before it.
+            let id = p.wafers - self.before + 1 + self.loadport_picks_in_flight(p);
+            p.first_step(p.wafer_type(id))
         } else {
             self.module(m).slot.step
         }

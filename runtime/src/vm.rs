@@ -90,7 +90,8 @@ impl GuardState for Sim<'_> {
 
 /// Writes the committed abstract state of `s` into `key` (docs/bytecode.md,
 /// "Supervisor table"): the state once every pick and place in flight has
-/// completed. Wafers are read by step; the load port's byte stays 0.
+/// completed. Wafers are read by step; the load port's byte is 0, or with
+/// wafer types the position of the next wafer in the supply cycle.
 pub fn committed_key<'k>(p: &Program, s: &State, key: &'k mut [u8]) -> &'k [u8] {
     let (n_mod, n_rob) = (p.modules.len(), p.robots.len());
     let lp = p.loadport.index();
@@ -123,7 +124,24 @@ pub fn committed_key<'k>(p: &Program, s: &State, key: &'k mut [u8]) -> &'k [u8] 
         let (t, arm) = (run.target.index(), n_mod + 2 * r + (run.arm as usize).saturating_sub(1));
         match run.command {
             Command::Pick => {
-                key[arm] = if t == lp { 1 } else { std::mem::take(&mut key[t]) };
+                key[arm] = if t != lp {
+                    std::mem::take(&mut key[t])
+                } else if p.mix.is_empty() {
+                    1
+                } else {
+                    // Picks from the load port take wafers in the order they complete.
+                    let earlier = s
+                        .robots
+                        .iter()
+                        .enumerate()
+                        .filter(|&(q, o)| {
+                            o.action.is_some_and(|x| x.command == Command::Pick && x.target == p.loadport)
+                                && (o.remaining < rs.remaining || o.remaining == rs.remaining && q < r)
+                        })
+                        .count() as u32;
+                    let id = p.wafers - s.before + 1 + earlier;
+                    step(p.first_step(p.wafer_type(id)))
+                };
             }
             Command::Place => {
                 let w = std::mem::take(&mut key[arm]);
@@ -136,6 +154,10 @@ pub fn committed_key<'k>(p: &Program, s: &State, key: &'k mut [u8]) -> &'k [u8] 
         if p.options.pair_actions {
             key[n_mod + 2 * n_rob + r] = code(Some(run.command));
         }
+    }
+    if !p.mix.is_empty() {
+        let next = p.wafers - s.before + s.loadport_picks_in_flight(p);
+        key[lp] = (next as usize % p.mix.len()) as u8;
     }
     key
 }

@@ -225,7 +225,16 @@ fn oracle(env: &Env, a: usize) -> bool {
         if !ready {
             return false;
         }
-        let w = if m == lp { 1 } else { ms.slot.step };
+        // With wafer types the load port hands out the next wafer of its
+        // cycle (the picks in flight take the ones before it).
+        let w = match (m == lp, p.mix.is_empty()) {
+            (false, _) => ms.slot.step,
+            (true, true) => 1,
+            (true, false) => {
+                let i = (p.wafers - s.before + lp_picks) as usize % p.mix.len();
+                p.types[p.mix[i] as usize].first
+            }
+        };
         // With a supervisor table the spec's patterns are folded into it.
         let patterns = if p.masks.supervisor.is_some() { &[][..] } else { &p.deadlocks[..] };
         for d in patterns {
@@ -292,7 +301,24 @@ fn supervisor_forbids(env: &Env, a: usize) -> bool {
         let Some(run) = rs.action.filter(|x| x.command != Command::Move) else { continue };
         let (m, slot) = (run.target.index(), n_mod + 2 * r + run.arm as usize - 1);
         if run.command == Command::Pick {
-            raw[slot] = if m == lp { 1 } else { raw[m] };
+            raw[slot] = if m != lp {
+                raw[m]
+            } else if p.mix.is_empty() {
+                1
+            } else {
+                // Types: the wafers in the order the picks complete.
+                let before_it = s
+                    .robots
+                    .iter()
+                    .enumerate()
+                    .filter(|&(q, o)| {
+                        o.action.is_some_and(|x| x.command == Command::Pick && x.target.index() == lp)
+                            && (o.remaining, q) < (rs.remaining, r)
+                    })
+                    .count() as u32;
+                let i = (p.wafers - s.before + before_it) as usize % p.mix.len();
+                p.types[p.mix[i] as usize].first as u8
+            };
             if m != lp {
                 raw[m] = 0;
             }
@@ -305,6 +331,14 @@ fn supervisor_forbids(env: &Env, a: usize) -> bool {
         if p.options.pair_actions {
             raw[n_mod + 2 * n_rob + r] = code(run.command);
         }
+    }
+    if !p.mix.is_empty() {
+        let in_flight = s
+            .robots
+            .iter()
+            .filter(|o| o.action.is_some_and(|x| x.command == Command::Pick && x.target.index() == lp))
+            .count() as u32;
+        raw[lp] = ((p.wafers - s.before + in_flight) as usize % p.mix.len()) as u8;
     }
     let mut key = raw.clone();
     for c in &t.classes {
@@ -343,6 +377,19 @@ fn check_state(env: &Env, name: &str) -> Result<(), TestCaseError> {
     let on_arms: u32 = s.robots.iter().map(|r| r.arms.iter().filter(|x| x.full()).count() as u32).sum();
     // Scrapped wafers (residency limits) come back too, uncounted.
     prop_assert_eq!(s.before + s.after + s.scrapped + in_modules + on_arms, p.wafers, "{}: wafers not conserved", name);
+    // Wafer types: the per-type counts sum to the total, and every wafer
+    // of an empty start is at a step of the type its ID has in the mix.
+    if !p.types.is_empty() {
+        prop_assert_eq!(s.done_by_type.iter().sum::<u32>(), s.after, "{}: per-type counts", name);
+        if p.start == ctool_program::StartState::Empty {
+            let slots = s.modules.iter().map(|m| m.slot).chain(s.robots.iter().flat_map(|r| r.arms));
+            for w in slots.filter(|w| w.full()) {
+                let t = p.types.iter().position(|t| (t.first..=t.last).contains(&w.step));
+                let want = p.mix[(w.wafer as usize - 1) % p.mix.len()] as usize;
+                prop_assert_eq!(t, Some(want), "{}: wafer {} at step {}", name, w.wafer, w.step);
+            }
+        }
+    }
     // Reservations: at most one robot in flight per module, and it holds it;
     // the load port is never reserved.
     let lp = p.loadport.index();

@@ -119,9 +119,16 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         let s = super::simulate::mean_of(&e.episodes, |x| x.scrapped)?;
         Some((v, s))
     };
+    // Wafer types: the UPEH of each.
+    let types = |e: &Evaluation| super::simulate::type_reports(&program, &e.episodes, protocol.horizon);
     let residency_text = |e: &Evaluation| {
-        residency(e)
-            .map_or(String::new(), |(v, s)| format!("; {v:.1} residency violations, {s:.1} scrapped per episode"))
+        let mut t = residency(e)
+            .map_or(String::new(), |(v, s)| format!("; {v:.1} residency violations, {s:.1} scrapped per episode"));
+        let per: Vec<String> = types(e).iter().map(|x| format!("{} {:.1}", x.name, x.upeh_mean)).collect();
+        if !per.is_empty() {
+            t.push_str(&format!("; per type {}", per.join(", ")));
+        }
+        t
     };
     let of_bound = |m: f64| match (bound, mean_bound) {
         (Some(b), Some(e)) => format!(" ({:.0} % of bound, {:.0} % of mean bound)", pct_of(m, b), pct_of(m, e)),
@@ -131,10 +138,15 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
     match a.format {
         Format::Json => {
             let row = |(n, e): &(String, Evaluation)| {
-                serde_json::json!({"policy": n, "upeh_mean": e.upeh_mean, "upeh_ci95": e.upeh_ci95, "episodes": e.upeh(),
+                let mut v = serde_json::json!({"policy": n, "upeh_mean": e.upeh_mean, "upeh_ci95": e.upeh_ci95, "episodes": e.upeh(),
                 "pct_of_bound": bound.map(|b| pct_of(e.upeh_mean, b)),
                 "pct_of_mean_bound": mean_bound.map(|b| pct_of(e.upeh_mean, b)),
-                "residency_violations_mean": residency(e).map(|r| r.0), "scrapped_mean": residency(e).map(|r| r.1)})
+                "residency_violations_mean": residency(e).map(|r| r.0), "scrapped_mean": residency(e).map(|r| r.1)});
+                let t = types(e);
+                if !t.is_empty() {
+                    v["types"] = serde_json::json!(t);
+                }
+                v
             };
             let mut out: Vec<serde_json::Value> = rows.iter().chain(&baselines).map(row).collect();
             if let Some((n, v)) = &across {

@@ -5,6 +5,7 @@ use super::{with_progress, Ctx};
 use crate::args::{EpisodeArgs, Format, MasksArg};
 use crate::error::CliError;
 use crate::spec::{Checks, Spec};
+use ctool_program::Program;
 use ctool_runtime::eval::{evaluate, EpisodeStats, Evaluation, Hooks};
 use ctool_runtime::policy::{self, Policy};
 use ctool_runtime::{EnvConfig, RngMode};
@@ -88,6 +89,10 @@ pub struct SimReport {
     /// With residency limits: the mean scrapped wafers back per episode.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub scrapped_mean: Option<f64>,
+    /// With wafer types: per type (declaration order), its name, mean
+    /// wafers per episode and UPEH.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub types: Vec<TypeReport>,
     /// Every episode.
     pub episodes: Vec<EpisodeStats>,
     /// Wall time, s.
@@ -219,10 +224,38 @@ fn sim_report(spec: &Spec, policy: &str, e: &Evaluation, wall: f64) -> SimReport
         robots,
         residency_violations_mean: mean_of(&e.episodes, |x| x.residency_violations),
         scrapped_mean: mean_of(&e.episodes, |x| x.scrapped),
+        types: type_reports(program, &e.episodes, e.protocol.horizon),
         episodes: e.episodes.clone(),
         wall_s: wall,
         substeps_per_s: e.substeps as f64 / wall.max(1e-9),
     }
+}
+
+/// One wafer type's share of an evaluation.
+#[derive(Clone, Debug, serde::Serialize)]
+pub struct TypeReport {
+    /// The type's name.
+    pub name: String,
+    /// Mean wafers of this type per episode.
+    pub wafers_mean: f64,
+    /// Its UPEH: `wafers_mean * 3600 / horizon`.
+    pub upeh_mean: f64,
+}
+
+/// Per-type means of `episodes` (empty without wafer types).
+pub fn type_reports(program: &Program, episodes: &[EpisodeStats], horizon: f64) -> Vec<TypeReport> {
+    let n = episodes.len().max(1) as f64;
+    program
+        .types
+        .iter()
+        .enumerate()
+        .map(|(t, ty)| {
+            let sum: u32 =
+                episodes.iter().map(|e| e.wafers_by_type.as_ref().and_then(|w| w.get(t).copied()).unwrap_or(0)).sum();
+            let mean = sum as f64 / n;
+            TypeReport { name: ty.name.clone(), wafers_mean: mean, upeh_mean: mean * 3600.0 / horizon }
+        })
+        .collect()
 }
 
 /// The mean of a per-episode count that only programs with residency
@@ -324,6 +357,11 @@ fn report_text(r: &SimReport, spec: &Spec, header: &str) -> String {
             "  residency   {v:.1} violations per episode ({}), {sc:.1} scrapped wafers back per episode",
             per.join(", ")
         );
+    }
+    if !r.types.is_empty() {
+        let per: Vec<String> =
+            r.types.iter().map(|t| format!("{} {:.1} ({:.1} wafers)", t.name, t.upeh_mean, t.wafers_mean)).collect();
+        let _ = writeln!(o, "  per type    {} UPEH", per.join(", "));
     }
     for line in episode_notes(&r.episodes) {
         let _ = writeln!(o, "  note        {line}");

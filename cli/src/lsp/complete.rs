@@ -150,6 +150,9 @@ pub fn complete(doc: &Document, pos: Position, enc: Encoding) -> CompletionList 
                 }
             }
         }
+        for t in names.types.iter().filter(|t| keep(t)) {
+            items.push(item(t, CompletionItemKind::TYPE_PARAMETER, "wafer type".to_string(), '2', range));
+        }
         incomplete = total > MAX_ITEMS;
     }
     if items.len() > MAX_ITEMS {

@@ -84,6 +84,8 @@ pub struct KnownNames {
     pub modules: Vec<String>,
     /// Robots and their arm counts (0 when not written as a whole number).
     pub robots: Vec<(String, u32)>,
+    /// Wafer types (named recipes).
+    pub types: Vec<String>,
 }
 
 /// An open document.
@@ -197,6 +199,7 @@ impl Document {
                 self.known_names = Arc::new(KnownNames {
                     modules: self.symbols.modules.iter().map(|m| m.name.clone()).collect(),
                     robots: self.symbols.robots.iter().map(|r| (r.name.clone(), r.arms.map_or(0, |a| a.0))).collect(),
+                    types: self.symbols.types.clone(),
                 });
                 self.file = Some(file);
             }

@@ -414,6 +414,27 @@ pub fn symbol(doc: &Document, sym: &Sym) -> Option<String> {
             }
             Some(o)
         }
+        Sym::WaferType(name) => {
+            let Some(c) = compiled else { return Some(format!("**wafer type** `{name}`")) };
+            let (i, t) = c.tool.types.iter().enumerate().find(|(_, t)| &t.name == name)?;
+            let shares = c.tool.shares();
+            let route: Vec<String> = (t.first..=t.last)
+                .map(|k| {
+                    let sp = c.tool.recipe[(k - 1) as usize].span;
+                    src.get(sp.start..sp.end).unwrap_or("").to_string()
+                })
+                .collect();
+            Some(format!(
+                "**wafer type** `{name}`: steps {} to {} ({})\n\n{} of every {} wafers the load port releases \
+                 ({:.0} %)",
+                t.first,
+                t.last,
+                route.join(" -> "),
+                c.tool.mix.iter().filter(|&&x| x == i).count(),
+                c.tool.mix.len(),
+                100.0 * shares[i]
+            ))
+        }
         Sym::DeadlockAuto => {
             let c = compiled?;
             let Some(t) = &c.program.masks.supervisor else {

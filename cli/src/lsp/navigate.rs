@@ -96,9 +96,10 @@ pub fn document_symbols(doc: &Document, enc: Encoding) -> Vec<DocumentSymbol> {
                         o.entry(name, None, SymbolKind::ENUM_MEMBER, (s.span, s.span), Vec::new())
                     })
                     .collect();
-                let first = r.steps.first().map_or(r.span, |s| s.span);
+                let first = r.name.as_ref().map_or(r.steps.first().map_or(r.span, |s| s.span), |n| n.span);
                 let detail = Some(format!("{} steps", r.steps.len()));
-                o.entry("recipe".to_string(), detail, SymbolKind::EVENT, (r.span, first), steps)
+                let name = r.name.as_ref().map_or("recipe".to_string(), |n| format!("recipe {}", n.text));
+                o.entry(name, detail, SymbolKind::EVENT, (r.span, first), steps)
             }
             Item::Deadlock(d) => {
                 patterns += 1;
@@ -116,6 +117,10 @@ pub fn document_symbols(doc: &Document, enc: Encoding) -> Vec<DocumentSymbol> {
             Item::Settings(b) => {
                 let detail = Some("settings".to_string());
                 o.entry(b.kind.keyword().to_string(), detail, SymbolKind::PROPERTY, (b.span, b.kind_span), Vec::new())
+            }
+            Item::Mix(m) => {
+                let detail = Some("supply cycle of wafer types".to_string());
+                o.entry("mix".to_string(), detail, SymbolKind::PROPERTY, (m.span, m.span), Vec::new())
             }
             Item::Handling(_) | Item::Variation(_) | Item::Start(_) => continue,
         };

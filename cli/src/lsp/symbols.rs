@@ -25,6 +25,8 @@ pub enum Sym {
     Label(String),
     /// `deadlock auto`: the synthesised masks.
     DeadlockAuto,
+    /// A wafer type (a named recipe), by name.
+    WaferType(String),
 }
 
 /// One place where a symbol is written.
@@ -107,6 +109,8 @@ pub struct Symbols {
     module_names: HashMap<String, Vec<usize>>,
     /// Robot name to indices into `robots`.
     robot_names: HashMap<String, Vec<usize>>,
+    /// Wafer types (named recipes) in declaration order.
+    pub types: Vec<String>,
 }
 
 /// The prefix a pattern matches: the text before its first `*`.
@@ -243,8 +247,17 @@ impl Builder<'_> {
             Item::Module(m) => self.module(m),
             Item::Robot(r) => self.robot(r),
             Item::Recipe(r) => {
+                if let Some(n) = &r.name {
+                    self.occ(n.span, Sym::WaferType(n.text.clone()), true);
+                    self.out.types.push(n.text.clone());
+                }
                 for id in r.steps.iter().flat_map(|s| &s.patterns) {
                     self.module_ref(id);
+                }
+            }
+            Item::Mix(m) => {
+                for (n, _) in &m.entries {
+                    self.occ(n.span, Sym::WaferType(n.text.clone()), false);
                 }
             }
             Item::Deadlock(d) => {
@@ -341,7 +354,7 @@ impl Symbols {
                     _ => r.name_span,
                 })
                 .collect(),
-            Sym::Label(_) | Sym::DeadlockAuto => {
+            Sym::Label(_) | Sym::DeadlockAuto | Sym::WaferType(_) => {
                 self.occurrences.iter().filter(|o| o.decl && o.sym == *sym).map(|o| o.span).collect()
             }
         }

@@ -224,8 +224,9 @@ impl Analysis {
 /// Number of canonical states the explicit search may have to visit (an
 /// upper bound, saturating).
 pub fn estimate(p: &Program, s: &Setup) -> u128 {
-    let mut total: u128 = 1;
-    let values = |m: usize| -> u128 { 1 + model::source_steps(p, m, s.k_max).len() as u128 };
+    // The load port's slot holds the position in the supply cycle.
+    let mut total: u128 = s.supply.len() as u128;
+    let values = |m: usize| -> u128 { 1 + model::source_steps(p, m).len() as u128 };
     let mut seen = vec![false; s.n_mod];
     for c in &s.classes {
         let v = values(c[0]);
@@ -467,7 +468,15 @@ pub fn analyse(tool: &Tool, p: &Program, src: &str, opts: &Options) -> Analysis 
     let explicit_ok = !opts.force_decomposition && estimate(p, &setup) <= opts.explicit_limit as u128;
     let done = explicit_ok && analyse_explicit(tool, p, &setup, opts, &mut a);
     if !done && budget::reason().is_none() {
-        decompose::analyse(tool, p, &setup, opts, &mut a);
+        if p.types.is_empty() {
+            decompose::analyse(tool, p, &setup, opts, &mut a);
+        } else {
+            a.undecided = Some(
+                "not proved: the tool is too large for the explicit search, and the decomposition does not take \
+                 wafer types yet (check with `--no-deadlock`)"
+                    .into(),
+            );
+        }
     }
     if let Some(why) = budget::reason().filter(|_| !a.proved) {
         // A budget that ran out decides nothing that was not decided

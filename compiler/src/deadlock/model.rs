@@ -120,6 +120,10 @@ pub struct Setup {
     pub pair: bool,
     /// Number of recipe steps.
     pub k_max: u32,
+    /// The step of the wafer the load port hands out at each position of
+    /// its supply cycle (`[1]` without wafer types). With several, the load
+    /// port's slot holds the position of the next wafer.
+    pub supply: Vec<u8>,
 }
 
 impl Setup {
@@ -170,7 +174,7 @@ impl Setup {
                 Command::Pick => {
                     moves[r].push(a.id.0);
                     let e: &mut Vec<u8> = &mut arm_contents[2 * r + (a.arm as usize - 1)];
-                    for k in source_steps(p, t.index(), k_max) {
+                    for k in source_steps(p, t.index()) {
                         if !e.contains(&(k as u8)) {
                             e.push(k as u8);
                         }
@@ -196,6 +200,11 @@ impl Setup {
             pending: vec![Vec::new(); n_rob],
             pair: p.options.pair_actions,
             k_max,
+            supply: if p.mix.is_empty() {
+                vec![1]
+            } else {
+                p.mix.iter().map(|&t| p.first_step(t as usize) as u8).collect()
+            },
         };
         s.unstable = unstable_picks(p, &s);
         for &a in &s.unstable {
@@ -212,12 +221,11 @@ impl Setup {
 }
 
 /// The steps a wafer picked from `m` can be at (the load port hands out
-/// step-1 wafers only; no module holds a finished wafer).
-pub fn source_steps(p: &Program, m: usize, k_max: u32) -> Vec<u32> {
-    if m == p.loadport.index() {
-        return if p.modules[m].steps.contains(&1) { vec![1] } else { Vec::new() };
-    }
-    p.modules[m].steps.iter().copied().filter(|&k| k < k_max).collect()
+/// wafers at the first step of their recipe only; no module holds a
+/// finished wafer).
+pub fn source_steps(p: &Program, m: usize) -> Vec<u32> {
+    let lp = m == p.loadport.index();
+    p.modules[m].steps.iter().copied().filter(|&k| if lp { p.is_first_step(k) } else { !p.is_last_step(k) }).collect()
 }
 
 /// Picks whose deadlock guards read a module that another robot places
@@ -438,13 +446,17 @@ impl<'a> Model<'a> {
     pub fn initial(&self) -> Box<[u8]> {
         let mut v = vec![0u8; self.s.len()];
         if self.p.start == StartState::Full {
+            let mut filled = 0usize;
             for (m, md) in self.p.modules.iter().enumerate() {
                 if m != self.s.lp {
                     if let Some(&k) = md.steps.first() {
                         v[m] = k as u8;
+                        filled += 1;
                     }
                 }
             }
+            // The fill takes wafers from the supply cycle too.
+            v[self.s.lp] = (filled.min(self.p.wafers as usize) % self.s.supply.len()) as u8;
         }
         self.canonical(&mut v);
         v.into_boxed_slice()
@@ -551,8 +563,13 @@ impl<'a> Model<'a> {
         let mut ret = (false, false);
         match act.command {
             Command::Pick => {
-                v[arm] = if t == self.s.lp { 1 } else { v[t] };
-                if t != self.s.lp {
+                if t == self.s.lp {
+                    // The next wafer of the supply cycle.
+                    let pos = v[t] as usize;
+                    v[arm] = self.s.supply[pos];
+                    v[t] = ((pos + 1) % self.s.supply.len()) as u8;
+                } else {
+                    v[arm] = v[t];
                     v[t] = 0;
                 }
                 if self.s.pair {
@@ -681,7 +698,8 @@ impl<'a> Model<'a> {
 
     /// Number of wafers in the tool (modules and arms).
     pub fn wafers(&self, s: &[u8]) -> usize {
-        s[..self.s.n_mod + 2 * self.s.n_rob].iter().filter(|&&x| x != 0).count()
+        let lp = self.s.lp;
+        s[..self.s.n_mod + 2 * self.s.n_rob].iter().enumerate().filter(|&(i, &x)| i != lp && x != 0).count()
     }
 }
 

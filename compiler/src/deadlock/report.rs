@@ -469,11 +469,10 @@ pub fn diagnostics(tool: &Tool, p: &Program, s: &Setup, src: &str, a: &Analysis)
 /// recipe edit that shifted the step numbers. Names what each step is now.
 fn stale_steps(tool: &Tool, p: &Program, pi: usize) -> Option<Diagnostic> {
     let pat = &tool.deadlocks[pi];
-    let k_max = p.recipe.len() as u32;
     let mut picked: Vec<u32> = Vec::new();
     for a in p.actions.iter().filter(|a| a.command == Command::Pick && pat.robots.contains(&a.robot.index())) {
         if let Some(t) = a.target {
-            for k in super::model::source_steps(p, t.index(), k_max) {
+            for k in super::model::source_steps(p, t.index()) {
                 if !picked.contains(&k) {
                     picked.push(k);
                 }

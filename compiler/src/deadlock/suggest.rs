@@ -157,7 +157,7 @@ pub fn candidates(tool: &Tool, p: &Program) -> Vec<Candidate> {
         let mut to_lp = false;
         for a in &p.actions[p.robot_actions(ctool_program::RobotId::from_index(r))] {
             match (a.command, a.target) {
-                (Command::Pick, Some(t)) => src_steps.extend(super::model::source_steps(p, t.index(), k_max)),
+                (Command::Pick, Some(t)) => src_steps.extend(super::model::source_steps(p, t.index())),
                 (Command::Place, Some(t)) if t.index() != lp => {
                     places.insert(t.index());
                 }
@@ -175,7 +175,7 @@ pub fn candidates(tool: &Tool, p: &Program) -> Vec<Candidate> {
         for &k in &src_steps {
             let next: Vec<usize> = places.iter().copied().filter(|&m| p.modules[m].steps.contains(&(k + 1))).collect();
             if next.is_empty() {
-                if !(to_lp && k + 1 == k_max) {
+                if !(to_lp && p.is_last_step(k + 1)) {
                     // It can place such wafers nowhere: never pick them.
                     push(
                         Candidate {

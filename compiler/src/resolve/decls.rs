@@ -482,24 +482,15 @@ impl Resolver {
         }
     }
 
-    /// A `recipe` statement; a tool has only one.
+    /// A `recipe` statement: its steps (`None` when it has a mistake),
+    /// kept for [`Resolver::flow`] in source order.
     pub(super) fn recipe_statement(&mut self, rc: &ast::Recipe, names: &Names<'_>, s: &mut Statements) {
-        if let Some((_, first)) = &s.recipe {
-            let first = *first;
-            self.err(
-                Diagnostic::error(codes::resolve::MANY_RECIPES, "a tool has exactly one recipe")
-                    .with_primary(rc.span, "second recipe")
-                    .with_label(first, "first recipe")
-                    .with_help("join the two into one linear recipe `A -> B -> ...`"),
-            );
-            return;
-        }
-        let steps = self.recipe(rc, names).unwrap_or_default();
-        s.recipe = Some((steps, rc.span));
+        let steps = self.recipe(rc, names);
+        s.recipes.push((rc.name.clone(), steps, rc.span));
     }
 
     /// The steps of a recipe, patterns expanded.
-    fn recipe(&mut self, rc: &ast::Recipe, names: &Names<'_>) -> Option<Vec<Step>> {
+    pub(super) fn recipe(&mut self, rc: &ast::Recipe, names: &Names<'_>) -> Option<Vec<Step>> {
         let mut steps = Vec::new();
         let mut ok = true;
         for s in &rc.steps {
@@ -551,19 +542,6 @@ impl Resolver {
             );
         }
         0.0
-    }
-
-    /// The steps of the recipe; a missing `recipe` is reported here.
-    pub(super) fn required_recipe(&mut self, t: &ast::Tool, recipe: Option<(Vec<Step>, Span)>) -> Vec<Step> {
-        if let Some((steps, _)) = recipe {
-            return steps;
-        }
-        self.err(
-            Diagnostic::error(codes::resolve::MISSING_RECIPE, format!("tool `{}` has no recipe", t.name.text))
-                .with_primary(t.name.span, "declared here")
-                .with_help("add the flow, e.g. `recipe LoadPort -> Chamber* -> LoadPort`"),
-        );
-        Vec::new()
     }
 }
 

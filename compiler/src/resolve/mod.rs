@@ -16,6 +16,7 @@ mod decls;
 mod patterns;
 mod reach;
 mod settings;
+mod types;
 mod units;
 
 use crate::codes;
@@ -60,8 +61,11 @@ struct Statements {
     handling: Option<f64>,
     variation: Option<f64>,
     start: Option<StartState>,
-    /// The steps of the first recipe (none when it has a mistake) and its span.
-    recipe: Option<(Vec<Step>, Span)>,
+    /// Every recipe in source order: its type name, its steps (none when it
+    /// has a mistake) and its span.
+    recipes: Vec<(Option<ast::Ident>, Option<Vec<Step>>, Span)>,
+    /// The `mix`, where first given.
+    mix: Option<ast::Mix>,
     settings: Settings,
     /// Where each statement or block that may appear once was first given.
     seen: IndexMap<&'static str, Span>,
@@ -78,10 +82,10 @@ impl Resolver {
         // Declarations first, so references can point forwards.
         let Decls { mut modules, mut robots, robot_decls } = self.declarations(t);
         let names = Names { modules: &modules, robots: &robots };
-        let s = self.statements(t, &names);
+        let mut s = self.statements(t, &names);
         let handling = self.required_handling(t, s.handling, s.seen.contains_key("handling"));
-        let recipe_ok = s.recipe.as_ref().is_some_and(|r| !r.0.is_empty());
-        let steps = self.required_recipe(t, s.recipe);
+        let flow = self.flow(t, &mut s);
+        let (recipe_ok, steps) = (flow.ok, flow.steps);
         // Actions, in robot order then clause order then target order.
         let (actions, ranges) = self.actions(&robot_decls, &robots, &names);
         let deadlocks = self.deadlocks(t, &names, recipe_ok.then_some(steps.len()));
@@ -108,6 +112,8 @@ impl Resolver {
             robots,
             actions,
             recipe: steps,
+            types: flow.types,
+            mix: flow.mix,
             deadlocks,
             deadlock_auto: s.deadlock_auto,
             reward,
@@ -126,6 +132,11 @@ impl Resolver {
                 Item::Variation(v) => self.variation(v, &mut s),
                 Item::Start(st) => self.start(st, &mut s),
                 Item::Recipe(rc) => self.recipe_statement(rc, names, &mut s),
+                Item::Mix(m) => {
+                    if self.once(&mut s.seen, "mix", m.span) {
+                        s.mix = Some(m.clone());
+                    }
+                }
                 Item::Settings(b) => self.settings(b, &mut s),
                 // Declarations were read before, deadlock patterns come after the reach.
                 Item::DeadlockAuto(span) => {

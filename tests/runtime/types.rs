@@ -1,0 +1,153 @@
+//! Wafer types (docs/semantics.md, "Wafer types"): the load port releases
+//! the mix's cycle, each wafer follows its type's recipe, the per-type
+//! counts sum to the total, the observation shows the types, the
+//! synthesised masks keep the tool live for the mix, and a spec without
+//! types keeps its program (tests/runtime/properties.rs checks the masks
+//! against an oracle on the typed fixture; tests/bound.rs draws types).
+
+use ctool_program::{Command, Program};
+use ctool_runtime::policy::{by_name, Policy};
+use ctool_runtime::{Env, EnvConfig, Event};
+use std::sync::Arc;
+
+fn example(name: &str) -> Arc<Program> {
+    let src = std::fs::read_to_string(format!("{}/../{name}", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    Arc::new(ctool_compiler::compile_source(&src).unwrap().program)
+}
+
+fn env(p: &Arc<Program>, dt: f64, horizon: f64) -> Env {
+    let mut cfg = EnvConfig::from_program(p);
+    cfg.dt = dt;
+    cfg.horizon = horizon;
+    Env::new(p.clone(), cfg).unwrap()
+}
+
+#[test]
+fn the_load_port_releases_the_mix_and_each_wafer_follows_its_recipe() {
+    let p = example("examples/types.ctool");
+    assert_eq!(p.format_version, 4);
+    assert_eq!(p.types.iter().map(|t| (t.first, t.last)).collect::<Vec<_>>(), [(1, 6), (7, 11)]);
+    assert_eq!(p.mix, [0, 0, 1]);
+    let mut e = env(&p, 0.1, 1200.0);
+    e.set_recording(true);
+    let mut pol = by_name("lookahead", &p, 0).unwrap();
+    pol.reset(0);
+    e.reset(0);
+    // Per wafer ID: the steps it has been seen at.
+    let mut seen: std::collections::BTreeMap<u32, Vec<u32>> = Default::default();
+    let mut done = Vec::new();
+    loop {
+        let r = e.step(pol.act(&e));
+        for ev in e.events() {
+            match *ev {
+                Event::Completed { command: Command::Pick, target, wafer, .. } if target == p.loadport => {
+                    // Released in ID order, at its type's first step.
+                    let step = e.state().robots.iter().flat_map(|r| r.arms).find(|a| a.wafer == wafer).unwrap().step;
+                    assert_eq!(step, p.types[p.mix[(wafer as usize - 1) % 3] as usize].first, "wafer {wafer}");
+                }
+                Event::WaferDone { wafer } => done.push(wafer),
+                _ => {}
+            }
+        }
+        let s = e.state();
+        for slot in s.modules.iter().map(|m| m.slot).chain(s.robots.iter().flat_map(|r| r.arms)) {
+            if slot.full() {
+                seen.entry(slot.wafer).or_default().push(slot.step);
+            }
+        }
+        if r.terminated || r.truncated {
+            break;
+        }
+    }
+    let s = e.state();
+    assert!(s.after > 20, "{} wafers", s.after);
+    assert_eq!(s.done_by_type.iter().sum::<u32>(), s.after);
+    // Two Logic wafers per Memory wafer among those done, within a cycle.
+    let (logic, memory) = (s.done_by_type[0] as i64, s.done_by_type[1] as i64);
+    assert!((logic - 2 * memory).abs() <= 3, "{logic} Logic, {memory} Memory");
+    // A wafer's steps stay inside its type's recipe.
+    for (w, steps) in &seen {
+        let t = &p.types[p.mix[(*w as usize - 1) % 3] as usize];
+        assert!(steps.iter().all(|k| (t.first..=t.last).contains(k)), "wafer {w} at {steps:?}");
+    }
+    assert_eq!(done.len() as u32, s.after);
+}
+
+#[test]
+fn the_observation_shows_each_wafers_type() {
+    let p = example("examples/types.ctool");
+    let off = p.observation.type_offset.expect("a type block") as usize;
+    assert_eq!(
+        p.observation.len as usize,
+        off + p.observation.unit_rows as usize + 2 * p.observation.robot_rows as usize
+    );
+    assert_eq!(p.observation.field_name(off + 3, &p), "unit[Etch.1].wafer_type");
+    let mut e = env(&p, 1.0, 600.0);
+    let mut pol = by_name("greedy", &p, 0).unwrap();
+    pol.reset(0);
+    e.reset(0);
+    let mut both = [false; 2];
+    for _ in 0..4000 {
+        let r = e.step(pol.act(&e));
+        let s = e.state();
+        for (m, ms) in s.modules.iter().enumerate() {
+            let v = e.obs()[off + m];
+            if ms.slot.full() && m != p.loadport.index() {
+                let t = p.step_type(ms.slot.step);
+                assert_eq!(v, (t + 1) as f64 / 2.0);
+                both[t] = true;
+            } else {
+                assert_eq!(v, 0.0);
+            }
+        }
+        if r.terminated || r.truncated {
+            break;
+        }
+    }
+    assert_eq!(both, [true, true], "both types were seen in the modules");
+    // Without types: no block, and the reference's length.
+    let radial = example("examples/radial.ctool");
+    assert_eq!(radial.observation.type_offset, None);
+    assert!(radial.types.is_empty() && radial.mix.is_empty() && radial.format_version < 4);
+    assert!(!radial.to_json().contains("\"types\""));
+}
+
+#[test]
+fn the_synthesised_masks_keep_every_mix_live() {
+    // Random choices under `deadlock auto`: never stuck, whatever the mix.
+    for mix in ["mix Logic 2, Memory 1", "mix Memory, Logic, Memory", "mix Memory 3, Logic 1"] {
+        let src = std::fs::read_to_string(format!("{}/../examples/types.ctool", env!("CARGO_MANIFEST_DIR")))
+            .unwrap()
+            .replace("mix Logic 2, Memory 1", mix);
+        let p = Arc::new(ctool_compiler::compile_source(&src).unwrap().program);
+        assert!(p.masks.supervisor.is_some());
+        for seed in 0..4 {
+            let mut e = env(&p, 1.0, 1500.0);
+            let mut pol = by_name("random", &p, seed).unwrap();
+            pol.reset(seed);
+            e.reset(seed);
+            loop {
+                let r = e.step(pol.act(&e));
+                assert!(!e.stuck(), "{mix}, seed {seed}: stuck at {}", e.time());
+                if r.terminated || r.truncated {
+                    break;
+                }
+            }
+            assert!(e.done_count() > 0, "{mix}, seed {seed}");
+        }
+    }
+}
+
+#[test]
+fn the_bound_and_the_ceiling_weight_each_type() {
+    let src = std::fs::read_to_string(format!("{}/../examples/types.ctool", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let c = ctool_compiler::compile_source(&src).unwrap();
+    // The anneal serves a third of the wafers: 3 * 3600 / (80 + 3) and,
+    // at its shortest draw, 3 * 3600 / (72 + 3).
+    assert!((c.ceiling.wafers_per_hour - 3.0 * 3600.0 / 83.0).abs() < 1e-6, "{}", c.ceiling.wafers_per_hour);
+    let b = c.program.bound.as_ref().unwrap();
+    assert!((b.steady_wafers_per_hour - 144.0).abs() < 1e-3, "{}", b.steady_wafers_per_hour);
+    // Only Memory wafers: the anneal alone, 3600 / 75 per hour.
+    let only = ctool_compiler::compile_source(&src.replace("mix Logic 2, Memory 1", "mix Memory")).unwrap();
+    assert!((only.program.bound.unwrap().steady_wafers_per_hour - 48.0).abs() < 1e-3);
+}
