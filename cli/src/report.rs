@@ -242,15 +242,28 @@ fn ceiling_section(o: &mut String, c: &Compiled) {
     o.push_str("</table>\n");
 }
 
-fn eval_row(o: &mut String, name: &str, source: &str, e: &Evaluation, ceiling: f64) {
+/// One policy's row; with wafer types (`types`, their names) the wafers
+/// per episode of each follow the total.
+fn eval_row(o: &mut String, name: &str, source: &str, e: &Evaluation, ceiling: f64, types: &[String]) {
     let (m, ci) = e.upeh();
     let ci = ci.map_or("n/a".to_string(), |c| format!("{c:.1}"));
     let n = e.episodes.len() as f64;
-    let wafers = e.episodes.iter().map(|x| x.wafers as f64).sum::<f64>() / n;
+    let mut wafers = format!("{:.1}", e.episodes.iter().map(|x| x.wafers as f64).sum::<f64>() / n);
+    if !types.is_empty() {
+        let per: Vec<String> = types
+            .iter()
+            .enumerate()
+            .map(|(t, name)| {
+                let sum: u32 = e.episodes.iter().filter_map(|x| x.wafers_by_type.as_ref()?.get(t).copied()).sum();
+                format!("{} {:.1}", escape(name), sum as f64 / n)
+            })
+            .collect();
+        wafers.push_str(&format!(" ({})", per.join(", ")));
+    }
     let dist = e.episodes.iter().map(|x| x.moving_dist as f64).sum::<f64>() / n / 1000.0;
     let _ = writeln!(
         o,
-        "<tr><td>{}</td><td class=\"t\">{}</td><td>{}</td><td><b>{m:.1}</b> ± {ci}</td><td>{:.0} %</td><td>{wafers:.1}</td><td>{dist:.0}</td></tr>",
+        "<tr><td>{}</td><td class=\"t\">{}</td><td>{}</td><td><b>{m:.1}</b> ± {ci}</td><td>{:.0} %</td><td>{wafers}</td><td>{dist:.0}</td></tr>",
         escape(name),
         escape(source),
         e.episodes.len(),
@@ -319,10 +332,11 @@ pub fn build_report(
     ceiling_section(&mut body, c);
 
     // Evaluation table.
+    let types: Vec<String> = c.program.types.iter().map(|t| t.name.clone()).collect();
     page::heading(&mut body, "h2", "Evaluation");
     body.push_str("<table><tr><th>policy</th><th class=\"t\">source</th><th>episodes</th><th>UPEH</th><th>of ceiling</th><th>wafers/episode</th><th>travel, m/episode</th></tr>\n");
     if let Some(e) = &trained_eval {
-        eval_row(&mut body, &format!("trained ({})", e.policy), "evaluated here", e, ceiling);
+        eval_row(&mut body, &format!("trained ({})", e.policy), "evaluated here", e, ceiling, &types);
     }
     if let Some(t) = &eval_table {
         let pts = t.points("step", "upeh");
@@ -347,7 +361,7 @@ pub fn build_report(
         } else {
             "baseline, evaluated here"
         };
-        eval_row(&mut body, &e.policy, source, e, ceiling);
+        eval_row(&mut body, &e.policy, source, e, ceiling, &types);
     }
     let _ = writeln!(body, "<tr><td>ceiling</td><td class=\"t\">compiler bound</td><td>–</td><td><b>{ceiling:.1}</b></td><td>100 %</td><td>–</td><td>–</td></tr>");
     body.push_str("</table>\n");

@@ -306,3 +306,29 @@ fn commands() {
     assert_eq!(o.status.code(), Some(2));
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// Residency violations are markers on their module's row, one per event of
+/// the log, with the legend entry only where there is one.
+#[test]
+fn residency_violations_are_marked() {
+    let src = std::fs::read_to_string(Path::new(ROOT).join("examples/residency.ctool")).unwrap();
+    let program = Arc::new(ctool_compiler::compile_source(&src).unwrap().program);
+    let o = ReportOptions { seeds: 1, horizon: 900.0, ..Default::default() };
+    // greedy ignores the limits (docs/results.md, "Residency limits").
+    let e = report::evaluate_baseline(&program, "greedy", &o).unwrap();
+    let log = gantt::parse_log(&e.log).unwrap();
+    let c = gantt::build(&log);
+    let events =
+        log.events.iter().filter(|e| matches!(e.kind, ctool_runtime::log::EventKind::Residency { .. })).count();
+    assert!(events > 0 && c.violations.len() == events, "{events} events, {} markers", c.violations.len());
+    for v in &c.violations {
+        let row = &c.rows[v.row as usize];
+        assert!(program.modules.iter().any(|m| m.name == row.label && m.residency.is_some()), "{}", row.label);
+    }
+    let svg = gantt::svg(&c, &RenderOptions { to: Some(1e9), ..Default::default() });
+    // One marker per violation, and one in the legend.
+    assert_eq!(svg.matches("<polygon class=\"viol\"").count(), events + 1);
+    assert!(svg.contains("residency limit passed") && svg.contains("passed its residency limit at"));
+    let (_, tiny) = tiny_chart();
+    assert!(!gantt::svg(&tiny, &RenderOptions::default()).contains("viol"));
+}

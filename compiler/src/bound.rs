@@ -102,14 +102,15 @@ fn exchange(tool: &Tool, edges: &[Edge], m: usize) -> f64 {
 
 /// The horizon lines of price set `y` for a tool with wafer types
 /// (docs/analysis.md §9, "Wafer types"). A wafer of type t costs d_t, the
-/// priced work of its steps. Of the R wafers released by H, at least
-/// `s_t R - c_t` are of type t (c_t: its count in the cycle), and at most
-/// H_t of them are still in the tool (the modules and arms that can hold
-/// one), so the M >= R wafers through the tool satisfy `M d - sum_t d_t
-/// (c_t + H_t) <= capacity` with `d = sum_t s_t d_t`; and `M d_min <=
-/// capacity` always. The wafers a full start puts into the tool count one
-/// each, unpriced.
-#[allow(clippy::too_many_arguments)]
+/// priced work of its steps, and `d = sum_t s_t d_t`. Of the R wafers the
+/// load port has released by H, at least `s_t R - e_t` are of type t (e_t:
+/// the cycle's largest shortfall of t over any stretch of it), and of those
+/// `W_t <= H_t` are still in the tool (the modules with a step of t and the
+/// arms of the robots that pick at one; `sum_t W_t` at most what the tool
+/// holds). So the M wafers returned satisfy `M d <= capacity + sum_t d_t
+/// e_t + max_W sum_t (d_t - d)^+ W_t`; and `M min_t d_t <= capacity`
+/// always. The wafers a full start puts into the tool count one each,
+/// unpriced.
 fn typed_lines(
     tool: &Tool,
     label: &str,
@@ -139,7 +140,7 @@ fn typed_lines(
     let window = priced.iter().map(|&(r, p)| p * (r.bonus - r.offset)).sum::<f64>();
     let valid_from = priced.iter().map(|&(r, _)| r.offset - r.bonus).fold(0.0, f64::max);
     // H_t: modules with a step of type t, and the arms of the robots that
-    // pick at one.
+    // pick at one; the tool as a whole holds at most `capacity` wafers.
     let holds = |t: &crate::model::WaferType| {
         let of_t = |k: &u32| (t.first..=t.last).contains(k);
         let modules = tool.modules.iter().enumerate().filter(|&(m, md)| m != lp && md.steps.iter().any(of_t)).count();
@@ -151,16 +152,38 @@ fn typed_lines(
             .sum();
         (modules + arms) as f64
     };
+    let stations = tool.modules.iter().enumerate().filter(|&(m, md)| m != lp && !md.steps.is_empty()).count();
+    let capacity = (stations + tool.robots.iter().map(|r| r.arms as usize).sum::<usize>()) as f64;
     let initial = match tool.start {
-        StartState::Full => (tool.modules.iter().enumerate().filter(|&(m, md)| m != lp && !md.steps.is_empty()).count()
-            as f64)
-            .min(tool.wafers as f64),
+        StartState::Full => (stations as f64).min(tool.wafers as f64),
         StartState::Empty => 0.0,
     };
-    let slack: f64 = in_mix
-        .iter()
-        .map(|&t| cost[t] * (tool.mix.iter().filter(|&&x| x == t).count() as f64 + holds(&tool.types[t])))
-        .sum();
+    // e_t: over every stretch of the cycle (any start, any length up to
+    // its period), the most by which type t falls short of its share.
+    let p = tool.mix.len();
+    let shortfall = |t: usize| {
+        let mut worst = 0.0f64;
+        for start in 0..p {
+            let mut count = 0.0;
+            for n in 1..=p {
+                if tool.mix[(start + n - 1) % p] == t {
+                    count += 1.0;
+                }
+                worst = worst.max(shares[t] * n as f64 - count);
+            }
+        }
+        worst
+    };
+    let mut slack: f64 = in_mix.iter().map(|&t| cost[t] * shortfall(t)).sum();
+    // The wafers in the tool, the dearest types first.
+    let mut dear: Vec<usize> = in_mix.iter().copied().filter(|&t| cost[t] > mean).collect();
+    dear.sort_by(|&a, &b| cost[b].total_cmp(&cost[a]).then(a.cmp(&b)));
+    let mut room = capacity;
+    for t in dear {
+        let w = holds(&tool.types[t]).min(room);
+        slack += (cost[t] - mean) * w;
+        room -= w;
+    }
     let mut lines = vec![BoundLine {
         label: label.to_string(),
         per_second: rate / mean,

@@ -158,8 +158,11 @@ fn observation(tool: &Tool) -> ObsLayout {
     // Residency limits add one value per module row after the time value.
     let residency_offset = tool.modules.iter().any(|m| m.residency.is_some()).then_some(time_offset + 1);
     let after_residency = time_offset + 1 + if residency_offset.is_some() { unit_rows } else { 0 };
+    // Cleaning adds one value per module row.
+    let clean_offset = tool.modules.iter().any(|m| m.clean.is_some()).then_some(after_residency);
+    let after_clean = after_residency + if clean_offset.is_some() { unit_rows } else { 0 };
     // Wafer types add one value per module row and two per robot row.
-    let type_offset = (!tool.types.is_empty()).then_some(after_residency);
+    let type_offset = (!tool.types.is_empty()).then_some(after_clean);
     ObsLayout {
         unit_width: 8,
         robot_width: 20,
@@ -167,13 +170,14 @@ fn observation(tool: &Tool) -> ObsLayout {
         robot_rows,
         robot_offset,
         time_offset,
-        len: after_residency + if type_offset.is_some() { unit_rows + 2 * robot_rows } else { 0 },
+        len: after_clean + if type_offset.is_some() { unit_rows + 2 * robot_rows } else { 0 },
         time_scale: if max_p > 0.0 { py_round(1.0 / max_p, 4) } else { 1.0 },
         waypoint_scale: py_round(1.0 / tool.recipe.len() as f64, 4),
         position_scale: if max_c > 0.0 { py_round(1.0 / max_c, 4) } else { 1.0 },
         wafer_id_scale: py_round(1.0 / 1000.0, 5),
         time_value_scale: 0.1,
         residency_offset,
+        clean_offset,
         type_offset,
     }
 }

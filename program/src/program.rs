@@ -228,6 +228,11 @@ pub struct ObsLayout {
     /// it (absent, and the layout the reference's, without limits).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub residency_offset: Option<u32>,
+    /// With cleaning: offset of one value per module row after the
+    /// residency block, the share of its cleaning interval a module has
+    /// used (wafers picked since its last cleaning / N; 0 without `clean`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clean_offset: Option<u32>,
     /// With wafer types: offset of one value per module row and two per
     /// robot row (its arms), the wafer's type as (type + 1) / types, 0 when
     /// empty (absent without types).
@@ -267,6 +272,9 @@ impl ObsLayout {
                 let name = p.robots.get(row).map_or(format!("pad{row}"), |r| r.name.clone());
                 format!("robot[{name}].arm{arm}_wafer_type")
             }
+        } else if let Some(row) = self.clean_offset.and_then(|r| offset.checked_sub(r as usize)) {
+            let name = p.modules.get(row).map_or(format!("pad{row}"), |m| m.name.clone());
+            format!("unit[{name}].clean_used")
         } else if let Some(row) = self.residency_offset.and_then(|r| offset.checked_sub(r as usize)) {
             let name = p.modules.get(row).map_or(format!("pad{row}"), |m| m.name.clone());
             format!("unit[{name}].residency_left")

@@ -3,8 +3,9 @@
 //! docs/analysis.md §11).
 //!
 //! The table is keyed by the *abstract state*: one byte per module (0 =
-//! empty, `k` = a wafer at recipe step `k`; the load port's byte is always
-//! 0), two per robot for its arms, and one per robot for the pair rule's
+//! empty, `k` = a wafer at recipe step `k`; the load port's byte is 0, or
+//! with wafer types the position of the next wafer in the supply cycle),
+//! two per robot for its arms, and one per robot for the pair rule's
 //! last command (1 = pick, 2 = place; always 0 without the pair rule). The
 //! runtime reads the state as it will be once every pick and place in
 //! flight has completed (the *committed* state), so a decision sees the

@@ -11,6 +11,7 @@ use crate::obs::{self, ObsKind};
 use crate::rng::{Noise, PyRandom, RngMode, Xoshiro};
 pub use crate::state::{ModuleState, RobotState, Running, Slot, State};
 use crate::vm;
+use ctool_program::bytecode::Op;
 use ctool_program::model::{Clean, Residency};
 use ctool_program::{ActionId, Command, ModuleId, ModuleKind, Program, RewardWeights, RobotId, StartState};
 use std::sync::Arc;
@@ -153,6 +154,9 @@ pub struct Env {
     lp: usize,
     /// Each robot's no-op.
     noops: Vec<ActionId>,
+    /// Per action: its program tests that its own robot is idle, so it is
+    /// invalid while the robot is busy (the mask skips its program then).
+    needs_idle: Vec<bool>,
     /// Picks and places completed (to date the last handover).
     handovers: u64,
     seed: u64,
@@ -272,6 +276,12 @@ impl Env {
             done_values,
             lp,
             noops,
+            needs_idle: (0..n_actions)
+                .map(|a| {
+                    let own = p.actions[a].robot;
+                    p.masks.program(a).iter().any(|i| matches!(i.op, Op::RobotIdle { robot } if robot == own))
+                })
+                .collect(),
             handovers: 0,
             seed: 0,
             record: false,
@@ -774,8 +784,11 @@ impl Env {
             let r = self.s.current;
             let range = self.p.robot_actions(r);
             if !self.s.robot(r).selected {
+                // A busy robot fails the idle test of all but its no-op:
+                // the verdict of `vm::eval` without running the programs.
+                let busy = self.s.robot(r).remaining != 0.0;
                 for i in range.clone() {
-                    self.mask[i] = vm::eval(&self.p, &self.s, i).is_ok();
+                    self.mask[i] = !(busy && self.needs_idle[i]) && vm::eval(&self.p, &self.s, i).is_ok();
                 }
             }
             self.mask_range = (range.start, range.end);
@@ -784,8 +797,9 @@ impl Env {
                 if self.s.robot(r).selected {
                     continue;
                 }
+                let busy = self.s.robot(r).remaining != 0.0;
                 for i in self.p.robot_actions(r) {
-                    self.mask[i] = vm::eval(&self.p, &self.s, i).is_ok();
+                    self.mask[i] = !(busy && self.needs_idle[i]) && vm::eval(&self.p, &self.s, i).is_ok();
                 }
             }
             self.mask_range = (0, self.mask.len());

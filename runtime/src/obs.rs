@@ -158,6 +158,12 @@ pub fn write(p: &Program, s: &State, kind: ObsKind, horizon: f64, o: &mut [f64])
             };
         }
     }
+    // Cleaning: how much of its cleaning interval each module has used.
+    if let Some(off) = lay.clean_offset {
+        for (m, (ms, md)) in s.modules.iter().zip(&p.modules).enumerate() {
+            o[off as usize + m] = md.clean.map_or(0.0, |c| r4(ms.since_clean as f64 / c.every as f64));
+        }
+    }
     // Wafer types: each module's wafer, then each robot's two arms, as
     // (type + 1) / types; 0 when empty.
     if let Some(off) = lay.type_offset {

@@ -71,3 +71,34 @@ fn cleanings_follow_every_nth_pick_and_block_the_module() {
     let cvd = ModuleId::from_index(2);
     assert!(cleans[cvd.index()] >= 2, "the hour has cleanings: {cleans:?}");
 }
+
+/// The observation shows each module's progress towards its next cleaning
+/// (docs/semantics.md, "Cleaning"); a tool without cleaning has no such block.
+#[test]
+fn the_observation_shows_the_cleaning_interval_used() {
+    let src = std::fs::read_to_string(format!("{}/../examples/cleaning.ctool", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    let p = Arc::new(ctool_compiler::compile_source(&src).unwrap().program);
+    let off = p.observation.clean_offset.expect("a cleaning block") as usize;
+    let mut cfg = EnvConfig::from_program(&p);
+    cfg.dt = 1.0;
+    cfg.horizon = 3000.0;
+    let mut env = Env::new(p.clone(), cfg).unwrap();
+    let mut pol = Greedy::new(&p);
+    pol.reset(0);
+    env.reset(0);
+    let mut wrapped = false;
+    loop {
+        let r = env.step(pol.act(&env));
+        for (m, ms) in env.state().modules.iter().enumerate() {
+            let want = p.modules[m].clean.map_or(0.0, |c| ms.since_clean as f64 / c.every as f64);
+            assert!((env.obs()[off + m] - want).abs() < 1e-4, "{} at {}", p.modules[m].name, env.time());
+            wrapped |= p.modules[m].clean.is_some() && ms.since_clean == 0 && env.state().after > 20;
+        }
+        if r.terminated || r.truncated {
+            break;
+        }
+    }
+    assert!(wrapped, "a cleaning interval restarted");
+    let radial = std::fs::read_to_string(format!("{}/../examples/radial.ctool", env!("CARGO_MANIFEST_DIR"))).unwrap();
+    assert_eq!(ctool_compiler::compile_source(&radial).unwrap().program.observation.clean_offset, None);
+}

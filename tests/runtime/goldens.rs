@@ -144,6 +144,7 @@ fn check_advertised(means: &[(String, String, f64)]) {
         ("policies/radial", "ppo", 101.0),
         ("policies/radial-auto", "ppo", 101.0),
         ("policies/residency", "ppo", 90.0),
+        ("policies/cleaning", "ppo", 76.0),
         ("policies/types", "ppo", 121.6),
         ("policies/track-swap", "ppo", 318.6),
         ("policies/track", "ppo", 307.4),

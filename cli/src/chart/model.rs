@@ -216,6 +216,22 @@ pub struct Stats {
     pub module_blocking: Vec<f64>,
 }
 
+/// A wafer that waited past its module's residency limit: a marker on the
+/// module's row at the moment it passed the limit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Violation {
+    /// The module's row.
+    pub row: u32,
+    /// When the limit passed, s.
+    pub t: f64,
+    /// The wafer.
+    pub wafer: u32,
+    /// How long it had waited, s.
+    pub waited: f64,
+    /// It was scrapped.
+    pub scrapped: bool,
+}
+
 /// The chart model of a whole log.
 #[derive(Clone, Debug)]
 pub struct Chart {
@@ -231,6 +247,8 @@ pub struct Chart {
     pub groups: Vec<Group>,
     /// Bars, in the order of the events that close them.
     pub bars: Vec<Bar>,
+    /// Residency violations, in log order.
+    pub violations: Vec<Violation>,
     /// Totals.
     pub stats: Stats,
 }
@@ -371,6 +389,7 @@ pub fn build(log: &Log) -> Chart {
 
     let t_end = log.footer.as_ref().map(|f| f.time).unwrap_or_else(|| log.events.last().map_or(0.0, |e| e.t)).max(0.0);
     let mut bars = Vec::with_capacity(log.events.len() * 2);
+    let mut violations = Vec::new();
     // Module state: the wafer waiting or processing, when it is finished,
     // and the process event.
     let mut occupant: Vec<Option<(u32, f64, u32)>> = vec![None; nm];
@@ -449,8 +468,13 @@ pub fn build(log: &Log) -> Chart {
             EventKind::Clean { module, duration } if duration > 0.0 => {
                 bars.push(module_bar(module_row[module as usize], module, 0, BarKind::Clean, e.t, duration, t_end, n))
             }
-            // Not drawn: the Gantt shows the waits themselves.
-            EventKind::Residency { .. } | EventKind::Scrap { .. } | EventKind::Clean { .. } => {}
+            EventKind::Residency { module, wafer, waited, scrapped } => {
+                if let Some(&row) = module_row.get(module as usize) {
+                    violations.push(Violation { row, t: e.t, wafer, waited, scrapped });
+                }
+            }
+            // Not drawn: the scrapped wafer's return is an ordinary place.
+            EventKind::Scrap { .. } | EventKind::Clean { .. } => {}
             EventKind::Complete { robot, command, arm, target, wafer } => {
                 let r = robot as usize;
                 let p =
@@ -560,7 +584,7 @@ pub fn build(log: &Log) -> Chart {
     }
 
     let stats = stats(log, &bars, &rows, t_end);
-    Chart { header: log.header.clone(), handling, rows, module_rows, groups, bars, stats }
+    Chart { header: log.header.clone(), handling, rows, module_rows, groups, bars, violations, stats }
 }
 
 fn stats(log: &Log, bars: &[Bar], rows: &[Row], t_end: f64) -> Stats {

@@ -162,8 +162,15 @@ fn legend_item(k: BarKind) -> (&'static str, f64) {
     }
 }
 
-/// Legend entries and their positions, wrapped to the plot's width.
-fn legend_layout(x0: f64, x1: f64, y0: f64, clean: bool) -> Vec<(BarKind, f64, f64)> {
+/// Legend entries (kind, x, y) and the violation marker's position.
+type Legend = (Vec<(BarKind, f64, f64)>, Option<(f64, f64)>);
+
+/// The legend's label of the residency-violation marker.
+const VIOLATION_LEGEND: &str = "residency limit passed";
+
+/// Legend entries and their positions, wrapped to the plot's width; with
+/// `violations`, the marker's position last.
+fn legend_layout(x0: f64, x1: f64, y0: f64, clean: bool, violations: bool) -> Legend {
     let mut out = Vec::new();
     let (mut x, mut y) = (x0, y0);
     let extra = if clean { Some(BarKind::Clean) } else { None };
@@ -179,7 +186,26 @@ fn legend_layout(x0: f64, x1: f64, y0: f64, clean: bool) -> Vec<(BarKind, f64, f
         out.push((k, x, y));
         x += w;
     }
-    out
+    let marker = violations.then(|| {
+        let w = 24.0 + 6.3 * VIOLATION_LEGEND.chars().count() as f64 + 16.0;
+        if x > x0 && x + w > x1 {
+            (x0, y + 16.0)
+        } else {
+            (x, y)
+        }
+    });
+    (out, marker)
+}
+
+/// A marker of a residency violation at (x, y): a small red triangle
+/// pointing down at the row.
+fn violation_marker(s: &mut Svg, x: f64, y: f64, title: Option<String>) {
+    let pts = format!("{:.1},{:.1} {:.1},{:.1} {:.1},{:.1}", x - 4.0, y, x + 4.0, y, x, y + 6.0);
+    let el = s.el("polygon").class("viol").a("points", &pts);
+    match title {
+        Some(t) => el.title(t).end(),
+        None => el.end(),
+    }
 }
 
 /// The chart as an SVG document.
@@ -193,8 +219,9 @@ pub fn svg(c: &Chart, o: &RenderOptions) -> String {
     let row_h: f64 = if n_rows > 40 { 13.0 } else { 18.0 };
     let robot_gap = 10.0;
     let title_h = 26.0;
-    let legend = legend_layout(x0, x1, title_h + 4.0, c.bars.iter().any(|b| b.kind == BarKind::Clean));
-    let legend_h = 22.0 + legend.last().map_or(0.0, |l| l.2 - (title_h + 4.0));
+    let (legend, marker) =
+        legend_layout(x0, x1, title_h + 4.0, c.bars.iter().any(|b| b.kind == BarKind::Clean), !c.violations.is_empty());
+    let legend_h = 22.0 + marker.map(|m| m.1).or(legend.last().map(|l| l.2)).map_or(0.0, |y| y - (title_h + 4.0));
     let axis_h = 18.0;
     let top = title_h + legend_h + axis_h;
     let row_y = |r: u32| top + r as f64 * row_h + if r >= c.module_rows { robot_gap } else { 0.0 };
@@ -208,7 +235,11 @@ pub fn svg(c: &Chart, o: &RenderOptions) -> String {
     let id = o.id.as_str();
 
     let mut s = Svg::with_id(width, height, Some(id), Some("gantt"));
-    s.style(&css(id));
+    let mut style = css(id);
+    if !c.violations.is_empty() {
+        style.push_str(&format!("#{id} .viol{{fill:#d01c1c;stroke:#fff;stroke-width:.6}}"));
+    }
+    s.style(&style);
     defs(&mut s, id);
     s.el("rect").n("width", width).n("height", height).a("fill", "#fff").end();
 
@@ -236,6 +267,10 @@ pub fn svg(c: &Chart, o: &RenderOptions) -> String {
                 .end();
         }
         s.el("text").class("leg").n("x", lx + 24.0).n("y", ly + 9.5).text(label).end();
+    }
+    if let Some((lx, ly)) = marker {
+        violation_marker(&mut s, lx + 9.5, ly + 2.0, None);
+        s.el("text").class("leg").n("x", lx + 24.0).n("y", ly + 9.5).text(VIOLATION_LEGEND).end();
     }
 
     // Group bands and labels.
@@ -327,6 +362,23 @@ pub fn svg(c: &Chart, o: &RenderOptions) -> String {
         }
     }
     s.close();
+
+    // Residency violations, over the bars.
+    if !c.violations.is_empty() {
+        s.el("g").class("violations").open();
+        for v in c.violations.iter().filter(|v| v.t >= from && v.t <= to) {
+            let name = c.rows.get(v.row as usize).map_or("", |r| r.label.as_str());
+            let what = if v.scrapped { ", scrapped" } else { "" };
+            let title = format!(
+                "wafer {} in {name} passed its residency limit at {} s (waited {} s{what})",
+                v.wafer,
+                svg::fmt_num(v.t),
+                svg::fmt_num(v.waited)
+            );
+            violation_marker(&mut s, x0 + (v.t - from) * scale, row_y(v.row) + 1.0, Some(title));
+        }
+        s.close();
+    }
 
     if o.stats {
         stats_svg(&mut s, c, 8.0, axis_bottom + 14.0, width);

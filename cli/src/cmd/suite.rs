@@ -87,6 +87,13 @@ pub struct Row {
     pub variation: f64,
     /// `patterns` or `auto` (synthesised).
     pub masks: String,
+    /// The constraints of the tool beyond the reference's, e.g.
+    /// `residency, cleaning, 3 types` (empty for none).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub constraints: String,
+    /// With wafer types: their names, in declaration order.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub types: Vec<String>,
     /// How the deadlock analysis decided: `explicit`, `decomposition`, or
     /// `not proved`.
     pub proof: String,
@@ -118,6 +125,12 @@ pub struct Cell {
     pub wafers: Vec<u32>,
     /// Mean UPEH as % of the mean bound (with variation) or of the bound.
     pub of_bound: f64,
+    /// With residency limits: violations per episode, in seed order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub violations: Option<Vec<u32>>,
+    /// With wafer types: per type, its wafers per episode in seed order.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub by_type: Option<Vec<Vec<u32>>>,
 }
 
 /// Wall times of a row, s.
@@ -218,6 +231,12 @@ fn row(path: &Path, a: &Args, ctx: &Ctx, protocol: &Protocol) -> Result<Row, Cli
             upeh: r2(e.upeh_mean),
             wafers: e.episodes.iter().map(|x| x.wafers).collect(),
             of_bound: r2(100.0 * e.upeh_mean / of),
+            violations: e.episodes.iter().map(|x| x.residency_violations).collect(),
+            by_type: (!p.types.is_empty()).then(|| {
+                (0..p.types.len())
+                    .map(|t| e.episodes.iter().map(|x| x.wafers_by_type.as_ref().map_or(0, |w| w[t])).collect())
+                    .collect()
+            }),
         });
         Ok(())
     };
@@ -244,6 +263,8 @@ fn row(path: &Path, a: &Args, ctx: &Ctx, protocol: &Protocol) -> Result<Row, Cli
         start: format!("{:?}", tool.start).to_lowercase(),
         variation: r2(100.0 * tool.variation),
         masks: if tool.deadlock_auto.is_some() { "auto" } else { "patterns" }.into(),
+        constraints: constraints(p),
+        types: p.types.iter().map(|t| t.name.clone()).collect(),
         proof: proof.into(),
         ceiling: r2(spec.compiled.ceiling.wafers_per_hour),
         bound_steady: r2(b.steady_wafers_per_hour),
@@ -252,6 +273,21 @@ fn row(path: &Path, a: &Args, ctx: &Ctx, protocol: &Protocol) -> Result<Row, Cli
         results,
         wall: Wall { check: (check * 1000.0).round() / 1000.0, results: walls },
     })
+}
+
+/// `residency, cleaning, 2 types`: what the tool adds to the reference's model.
+fn constraints(p: &ctool_program::Program) -> String {
+    let mut c = Vec::new();
+    if p.modules.iter().any(|m| m.residency.is_some()) {
+        c.push("residency".to_string());
+    }
+    if p.modules.iter().any(|m| m.clean.is_some()) {
+        c.push("cleaning".to_string());
+    }
+    if !p.types.is_empty() {
+        c.push(format!("{} types", p.types.len()));
+    }
+    c.join(", ")
 }
 
 /// Runs `suite`.
@@ -330,9 +366,12 @@ pub fn compare(old: &Table, new: &Table) -> Vec<String> {
                 out.push(format!("{}: {name} committed {x}, now {y}", o.tool));
             }
         }
-        for (name, x, y) in
-            [("start", &o.start, &n.start), ("masks", &o.masks, &n.masks), ("proof", &o.proof, &n.proof)]
-        {
+        for (name, x, y) in [
+            ("start", &o.start, &n.start),
+            ("masks", &o.masks, &n.masks),
+            ("proof", &o.proof, &n.proof),
+            ("constraints", &o.constraints, &n.constraints),
+        ] {
             if x != y {
                 out.push(format!("{}: {name} committed {x}, now {y}", o.tool));
             }
@@ -347,6 +386,14 @@ pub fn compare(old: &Table, new: &Table) -> Vec<String> {
                 Some(m) if m.wafers != c.wafers => {
                     out.push(format!("{}: {} wafers committed {:?}, now {:?}", o.tool, c.policy, c.wafers, m.wafers))
                 }
+                Some(m) if m.violations != c.violations => out.push(format!(
+                    "{}: {} residency violations committed {:?}, now {:?}",
+                    o.tool, c.policy, c.violations, m.violations
+                )),
+                Some(m) if m.by_type != c.by_type => out.push(format!(
+                    "{}: {} wafers per type committed {:?}, now {:?}",
+                    o.tool, c.policy, c.by_type, m.by_type
+                )),
                 Some(_) => {}
             }
         }
@@ -433,9 +480,48 @@ pub fn markdown(t: &Table) -> String {
             }
         }
     }
+    // Residency violations and each wafer type's UPEH, where the tool has them.
+    let special: Vec<&Row> =
+        t.rows.iter().filter(|r| r.results.iter().any(|c| c.violations.is_some() || c.by_type.is_some())).collect();
+    if !special.is_empty() {
+        let _ = writeln!(s, "\n## Residency limits and wafer types\n");
+        let _ = writeln!(
+            s,
+            "Per scheduler: residency violations per episode (mean) and each wafer type's UPEH, for the tools that \
+             have them.\n"
+        );
+        let _ = writeln!(
+            s,
+            "| tool | constraints | scheduler | UPEH | violations | per type |\n|---|---|---|---:|---:|---|"
+        );
+        for r in special {
+            for c in &r.results {
+                let n = c.wafers.len().max(1) as f64;
+                let v = c.violations.as_ref().map(|v| v.iter().sum::<u32>() as f64 / n);
+                let per = c.by_type.as_ref().map_or("–".to_string(), |b| {
+                    let h = t.protocol.horizon;
+                    b.iter()
+                        .zip(&r.types)
+                        .map(|(w, name)| format!("{name} {:.1}", w.iter().sum::<u32>() as f64 / n * 3600.0 / h))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                });
+                let _ = writeln!(
+                    s,
+                    "| `{}` | {} | {} | {:.1} | {} | {per} |",
+                    r.tool,
+                    r.constraints,
+                    c.policy,
+                    c.upeh,
+                    cell(v)
+                );
+            }
+        }
+    }
     let _ = writeln!(s, "\n## The tools\n");
     for r in &t.rows {
-        let _ = writeln!(s, "* `{}` ({}, {} actions): {}", r.tool, r.path, r.actions, r.about);
+        let extra = if r.constraints.is_empty() { String::new() } else { format!("; {}", r.constraints) };
+        let _ = writeln!(s, "* `{}` ({}, {} actions{extra}): {}", r.tool, r.path, r.actions, r.about);
     }
     let _ = writeln!(s, "\n## Wall times (s)\n");
     let _ = writeln!(s, "`check` (compile, bound, deadlock analysis) and each scheduler's {} episodes, on the machine and load that wrote this file.\n", t.protocol.episodes);
