@@ -17,7 +17,7 @@ mod read;
 pub mod schema;
 
 pub use read::{parse, Event, EventKind, Log, LogError, LogErrorKind};
-pub use schema::{Cmd, EventLine, EventRecord, Footer, FooterLine, Header, ModuleEntry, RobotEntry, TypeEntry};
+pub use schema::{Cmd, EventLine, EventRecord, Footer, FooterLine, Header, ModuleEntry, RobotEntry};
 
 /// Format name in the header.
 pub const FORMAT: &str = "ctool-log/1";
@@ -63,7 +63,7 @@ impl<W: Write> EventLog<W> {
             robots: p.robots.iter().map(|r| RobotEntry { name: r.name.clone(), arms: r.arms }).collect(),
             recipe: p.recipe.iter().map(|s| s.iter().map(|m| m.0).collect()).collect(),
             actions: p.actions.len() as u32,
-            types: p.types.iter().map(|t| TypeEntry { name: t.name.clone(), first: t.first, last: t.last }).collect(),
+            types: p.types.clone(),
             mix: p.mix.clone(),
         };
         writeln!(out, "{}", line(&header)?)?;

@@ -77,22 +77,11 @@ pub struct Header {
     pub actions: u32,
     /// With wafer types: each type's name and steps (absent without types).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub types: Vec<TypeEntry>,
+    pub types: Vec<ctool_program::ProgType>,
     /// With wafer types: the load port's supply cycle, type indices; wafer
     /// `i` is of type `mix[(i - 1) % mix.len()]`.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub mix: Vec<u32>,
-}
-
-/// A wafer type as the header describes it.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct TypeEntry {
-    /// Name.
-    pub name: String,
-    /// First step (1-based).
-    pub first: u32,
-    /// Last step.
-    pub last: u32,
 }
 
 /// A robot command as logged (no-ops are not logged).
