@@ -151,3 +151,43 @@ fn the_bound_and_the_ceiling_weight_each_type() {
     let only = ctool_compiler::compile_source(&src.replace("mix Logic 2, Memory 1", "mix Memory")).unwrap();
     assert!((only.program.bound.unwrap().steady_wafers_per_hour - 48.0).abs() < 1e-3);
 }
+
+/// The smallest tool where the next wafer's type decides a deadlock: one
+/// single-arm robot, chamber P for type A and Q for type B. Taking a wafer
+/// from the load port while its type's chamber is full locks the tool (the
+/// arm is needed to empty it). The synthesised masks must read the cycle
+/// position to forbid exactly those picks; the same tool without them
+/// deadlocks.
+#[test]
+fn the_masks_follow_the_type_of_the_next_wafer() {
+    let spec = |mix: &str, auto: bool| {
+        format!(
+            "tool pq {{\n    handling 1 s\n    loadport LP at (0, 0, 0) wafers 200\n    module P at (1000, 0, 0) process 30 s\n    \
+             module Q at (0, 1000, 0) process 50 s\n    robot R arms 1 speed 1 m/s at (0, 0, 0) {{\n        pick from LP, P, Q\n        \
+             place into LP, P, Q\n    }}\n    recipe A: LP -> P -> LP\n    recipe B: LP -> Q -> LP\n    {mix}\n{}}}\n",
+            if auto { "    deadlock auto\n" } else { "" }
+        )
+    };
+    for mix in ["mix A, B", "mix A 2, B 1", "mix B 3, A 1"] {
+        let plain = ctool_compiler::analyse_source(&spec(mix, false), &Default::default()).unwrap();
+        assert!(!plain.analysis.proved && !plain.analysis.deadlocks.is_empty(), "{mix}: deadlocks without masks");
+        let auto = ctool_compiler::analyse_source(&spec(mix, true), &Default::default()).unwrap();
+        assert!(auto.analysis.proved, "{mix}: proved with the synthesised masks");
+        let p = Arc::new(auto.compiled.program);
+        for seed in 0..8 {
+            let mut e = env(&p, 1.0, 1200.0);
+            let mut pol = by_name("random", &p, seed).unwrap();
+            pol.reset(seed);
+            e.reset(seed);
+            loop {
+                let r = e.step(pol.act(&e));
+                assert!(!e.stuck(), "{mix}, seed {seed}: stuck at {}", e.time());
+                if r.terminated || r.truncated {
+                    break;
+                }
+            }
+            let s = e.state();
+            assert!(s.done_by_type.iter().all(|&n| n > 0), "{mix}, seed {seed}: {:?}", s.done_by_type);
+        }
+    }
+}

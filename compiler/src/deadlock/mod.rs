@@ -315,7 +315,7 @@ fn raw_step(m: &Model<'_>, c: &[u8], l: Label, b: usize) -> Option<(Vec<u8>, u8)
     let moved = |v: &[u8]| {
         if act.command == Command::Pick {
             if t == lp {
-                1
+                m.s.loadport_step(v)
             } else {
                 v[t] & model::STEP
             }
@@ -331,7 +331,7 @@ fn raw_step(m: &Model<'_>, c: &[u8], l: Label, b: usize) -> Option<(Vec<u8>, u8)
             }
             let step = moved(&v);
             v[m.s.pend_slot(r)] = 0;
-            apply_raw(m, &mut v, b);
+            m.apply(&mut v, b);
             Some((v, step))
         }
         Label::Issue(_) => {
@@ -348,38 +348,10 @@ fn raw_step(m: &Model<'_>, c: &[u8], l: Label, b: usize) -> Option<(Vec<u8>, u8)
                 return None;
             }
             let step = moved(&v);
-            apply_raw(m, &mut v, b);
+            m.apply(&mut v, b);
             Some((v, step))
         }
         Label::Env(_) => None,
-    }
-}
-
-fn apply_raw(m: &Model<'_>, v: &mut [u8], a: usize) {
-    let act = &m.p.actions[a];
-    let r = act.robot.index();
-    let t = act.target.expect("target").index();
-    let arm = m.s.arm_slot(r, act.arm);
-    match act.command {
-        Command::Pick => {
-            v[arm] = if t == m.s.lp { 1 } else { v[t] };
-            if t != m.s.lp {
-                v[t] = 0;
-            }
-            if m.s.pair {
-                v[m.s.pair_slot(r)] = 1;
-            }
-        }
-        Command::Place => {
-            if t != m.s.lp {
-                v[t] = ((v[arm] & model::STEP) + 1) | (v[arm] & model::MARK);
-            }
-            v[arm] = 0;
-            if m.s.pair {
-                v[m.s.pair_slot(r)] = 2;
-            }
-        }
-        _ => {}
     }
 }
 

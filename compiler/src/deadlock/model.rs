@@ -148,6 +148,11 @@ impl Setup {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+    /// The step of the wafer the load port hands out next in state `v`
+    /// (its slot holds the position in the supply cycle).
+    pub fn loadport_step(&self, v: &[u8]) -> u8 {
+        self.supply[v[self.lp] as usize % self.supply.len()]
+    }
     /// The robot and arm of an arm slot.
     pub fn arm_of_slot(&self, slot: usize) -> (usize, u32) {
         let i = slot - self.n_mod;
@@ -555,7 +560,7 @@ impl<'a> Model<'a> {
 
     /// Applies the effect of action `a` (pick or place) to `v`; returns
     /// `(returned, marked_returned)`.
-    fn apply(&self, v: &mut [u8], a: usize) -> (bool, bool) {
+    pub(crate) fn apply(&self, v: &mut [u8], a: usize) -> (bool, bool) {
         let act = &self.p.actions[a];
         let r = act.robot.index();
         let t = act.target.expect("picks and places have targets").index();
@@ -565,9 +570,8 @@ impl<'a> Model<'a> {
             Command::Pick => {
                 if t == self.s.lp {
                     // The next wafer of the supply cycle.
-                    let pos = v[t] as usize;
-                    v[arm] = self.s.supply[pos];
-                    v[t] = ((pos + 1) % self.s.supply.len()) as u8;
+                    v[arm] = self.s.loadport_step(v);
+                    v[t] = ((v[t] as usize + 1) % self.s.supply.len()) as u8;
                 } else {
                     v[arm] = v[t];
                     v[t] = 0;
@@ -756,7 +760,7 @@ impl GuardState for Abstract<'_, '_, '_> {
     }
     fn pick_step(&self, m: ModuleId) -> u32 {
         if m.index() == self.m.s.lp {
-            1
+            self.m.s.loadport_step(self.s) as u32
         } else {
             (self.s[m.index()] & STEP) as u32
         }

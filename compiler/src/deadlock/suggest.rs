@@ -588,7 +588,7 @@ fn sup_matches(p: &Program, s: &Setup, pat: &SupPattern, st: &[u8], a: usize) ->
         return false;
     }
     let t = act.target.expect("target").index();
-    let w = if t == s.lp { 1 } else { st[t] & super::model::STEP };
+    let w = if t == s.lp { s.loadport_step(st) } else { st[t] & super::model::STEP };
     w == pat.step
         && pat.full.iter().all(|&f| f == t || st[f] != 0)
         && pat.holding.iter().all(|&y| y == act.arm || st[s.arm_slot(pat.robot, y)] != 0)
@@ -703,7 +703,7 @@ fn supervisor(tool: &Tool, p0: &Program, src: &str, opts: &Options) -> Result<Ve
                 robot: r,
                 holding: (1..=p.robots[r].arms).filter(|&y| y == act.arm || state[s.arm_slot(r, y)] != 0).collect(),
                 full: (0..s.n_mod).filter(|&f| f != s.lp && f != t && state[f] != 0).collect(),
-                step: if t == s.lp { 1 } else { state[t] & super::model::STEP },
+                step: if t == s.lp { s.loadport_step(state) } else { state[t] & super::model::STEP },
             };
             if found.iter().any(|q| q == &pat) {
                 continue;
