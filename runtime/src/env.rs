@@ -640,7 +640,7 @@ impl Env {
                 rs.idle_flag = true;
                 rs.last_move = Some(t);
                 let q = self.info[t.index()].pos;
-                rs.action = Some(Running { command: Command::Move, arm: 0, target: t });
+                rs.action = Some(Running { command: Command::Move, arm: 0, target: t, wafer: 0 });
                 rs.remaining = ctool_program::distance(rs.pos, q) / self.p.robots[r].speed;
                 let duration = rs.remaining;
                 if self.record {
@@ -651,6 +651,12 @@ impl Env {
             Command::Pick | Command::Place => {
                 let t = act.target.expect("picks and places have targets");
                 let q = self.info[t.index()].pos;
+                // Wafer types: the pick reserves the next wafer of the cycle.
+                let wafer = if act.command == Command::Pick && t == self.p.loadport && !self.p.mix.is_empty() {
+                    self.p.wafers - self.s.before + 1 + self.s.loadport_picks_in_flight(&self.p)
+                } else {
+                    0
+                };
                 let rs = &mut self.s.robots[r];
                 if rs.idle_flag {
                     if rs.pos == q {
@@ -660,7 +666,7 @@ impl Env {
                     }
                 }
                 rs.idle_flag = false;
-                rs.action = Some(Running { command: act.command, arm: act.arm, target: t });
+                rs.action = Some(Running { command: act.command, arm: act.arm, target: t, wafer });
                 rs.remaining = ctool_program::distance(rs.pos, q) / self.p.robots[r].speed + self.p.handling;
                 let duration = rs.remaining;
                 if self.record {

@@ -55,6 +55,11 @@ pub struct Running {
     pub arm: u32,
     /// Target module.
     pub target: ModuleId,
+    /// With wafer types, a pick from the load port reserves its wafer when
+    /// issued (its ID; 0 otherwise): picks in flight at once then take the
+    /// wafers, and so the types, in the order they were issued.
+    #[serde(default)]
+    pub wafer: u32,
 }
 
 /// State of one robot.

@@ -129,18 +129,8 @@ pub fn committed_key<'k>(p: &Program, s: &State, key: &'k mut [u8]) -> &'k [u8] 
                 } else if p.mix.is_empty() {
                     1
                 } else {
-                    // Picks from the load port take wafers in the order they complete.
-                    let earlier = s
-                        .robots
-                        .iter()
-                        .enumerate()
-                        .filter(|&(q, o)| {
-                            o.action.is_some_and(|x| x.command == Command::Pick && x.target == p.loadport)
-                                && (o.remaining < rs.remaining || o.remaining == rs.remaining && q < r)
-                        })
-                        .count() as u32;
-                    let id = p.wafers - s.before + 1 + earlier;
-                    step(p.first_step(p.wafer_type(id)))
+                    // With types the pick reserved its wafer when issued.
+                    step(p.first_step(p.wafer_type(run.wafer)))
                 };
             }
             Command::Place => {

@@ -306,18 +306,8 @@ fn supervisor_forbids(env: &Env, a: usize) -> bool {
             } else if p.mix.is_empty() {
                 1
             } else {
-                // Types: the wafers in the order the picks complete.
-                let before_it = s
-                    .robots
-                    .iter()
-                    .enumerate()
-                    .filter(|&(q, o)| {
-                        o.action.is_some_and(|x| x.command == Command::Pick && x.target.index() == lp)
-                            && (o.remaining, q) < (rs.remaining, r)
-                    })
-                    .count() as u32;
-                let i = (p.wafers - s.before + before_it) as usize % p.mix.len();
-                p.types[p.mix[i] as usize].first as u8
+                // Types: the wafer the pick reserved when it was issued.
+                p.types[p.mix[(run.wafer as usize - 1) % p.mix.len()] as usize].first as u8
             };
             if m != lp {
                 raw[m] = 0;

@@ -191,3 +191,37 @@ fn the_masks_follow_the_type_of_the_next_wafer() {
         }
     }
 }
+
+/// Two robots picking from the load port at once: each pick reserves its
+/// wafer when issued, so the synthesised masks, which read the type of the
+/// next wafer, stay right whichever pick completes first (before, a
+/// robot could complete first and take the wafer of the other's type, and
+/// lock the tool).
+#[test]
+fn two_picks_from_the_load_port_in_flight_keep_their_types() {
+    let p = example("tests/fixtures/pass/types-two-robots.ctool");
+    let mut overlapped = false;
+    for seed in 0..12 {
+        let mut e = env(&p, 0.1, 1800.0);
+        let mut pol = by_name("random", &p, seed).unwrap();
+        pol.reset(seed);
+        e.reset(seed);
+        loop {
+            let r = e.step(pol.act(&e));
+            assert!(!e.stuck(), "seed {seed}: stuck at {}", e.time());
+            let s = e.state();
+            overlapped |= s.loadport_picks_in_flight(&p) == 2;
+            // A robot holds only wafers it can place.
+            for (ri, rs) in s.robots.iter().enumerate() {
+                for a in rs.arms.iter().filter(|a| a.full()) {
+                    let t = p.step_type(a.step);
+                    assert_eq!(t, ri, "seed {seed}: robot {ri} holds a wafer of type {t}");
+                }
+            }
+            if r.terminated || r.truncated {
+                break;
+            }
+        }
+    }
+    assert!(overlapped, "two picks from the load port were in flight at once");
+}

@@ -15,7 +15,7 @@ impl Env {
         match run.command {
             Command::Pick => {
                 let slot = if t == self.lp {
-                    let id = self.p.wafers - self.s.before + 1;
+                    let id = if run.wafer != 0 { run.wafer } else { self.p.wafers - self.s.before + 1 };
                     self.s.before -= 1;
                     Slot { wafer: id, step: self.p.first_step(self.p.wafer_type(id)), scrapped: false }
                 } else {
