@@ -225,3 +225,37 @@ fn two_picks_from_the_load_port_in_flight_keep_their_types() {
     }
     assert!(overlapped, "two picks from the load port were in flight at once");
 }
+
+/// The decomposition takes wafer types: its local models let the load
+/// port's cycle be anywhere (other robots' picks move it on), so it proves
+/// what the explicit search proves and never a tool that deadlocks.
+#[test]
+fn the_decomposition_agrees_with_the_explicit_search_on_types() {
+    let tool = |patterns: &str| {
+        format!(
+            "tool pq {{\n    handling 1 s\n    loadport LP at (0, 0, 0) wafers 200\n    module P at (1000, 0, 0) process 30 s\n    \
+             module Q at (0, 1000, 0) process 50 s\n    module Q2 at (1000, 1000, 0) process 50 s\n    \
+             robot R1 arms 1 speed 1 m/s at (0, 0, 0) {{\n        pick from LP, P\n        place into LP, P\n    }}\n    \
+             robot R2 arms 1 speed 1 m/s at (0, 0, 0) {{\n        pick from LP, Q, Q2\n        place into LP, Q, Q2\n    }}\n    \
+             recipe A: LP -> P -> LP\n    recipe B: LP -> [Q, Q2] -> LP\n    mix A, B 2\n{patterns}}}\n"
+        )
+    };
+    // R1 may only take A wafers (step 1), R2 only B wafers (step 4), each
+    // while its chambers have room.
+    let safe =
+        "    deadlock {\n        holding R1.1\n        full P\n        step 1, 4\n    }\n    deadlock {\n        \
+                holding R1.1\n        step 4\n    }\n    deadlock {\n        holding R2.1\n        step 1\n    }\n    \
+                deadlock {\n        holding R2.1\n        full Q, Q2\n        step 4\n    }\n";
+    for (patterns, live) in [("", false), (safe, true)] {
+        let src = tool(patterns);
+        let explicit = ctool_compiler::analyse_source(&src, &Default::default()).unwrap().analysis;
+        assert_eq!(explicit.proved, live, "explicit: {:?}", explicit.undecided);
+        let opts = ctool_compiler::deadlock::Options { force_decomposition: true, ..Default::default() };
+        let decomposed = ctool_compiler::analyse_source(&src, &opts).unwrap().analysis;
+        assert!(!decomposed.proved || live, "the decomposition proved a tool that deadlocks");
+        if live {
+            assert!(decomposed.proved, "the decomposition could not prove it: {:?}", decomposed.undecided);
+            assert!(matches!(decomposed.method, ctool_compiler::deadlock::Method::Decomposed { .. }));
+        }
+    }
+}

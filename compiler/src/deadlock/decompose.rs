@@ -87,6 +87,18 @@ pub fn local_model<'a>(p: &'a Program, s: &'a Setup, r: usize) -> Model<'a> {
             m.env.push(EnvMove::Arm { slot, content: c });
         }
     }
+    // Wafer types: other robots' picks from the load port move its supply
+    // cycle on, so the environment may set the cycle's position to any
+    // value (an over-approximation: the next wafer can be of any type in
+    // the mix). The slot is in no robot's view, so the join ignores it.
+    let picks_lp = p
+        .robot_actions(RobotId::from_index(r))
+        .any(|a| p.actions[a].command == Command::Pick && p.actions[a].target == Some(p.loadport));
+    if s.supply.len() > 1 && picks_lp {
+        for pos in 0..s.supply.len() {
+            m.env.push(EnvMove::Arm { slot: s.lp, content: pos as u8 });
+        }
+    }
     m
 }
 

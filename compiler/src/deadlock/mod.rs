@@ -440,15 +440,7 @@ pub fn analyse(tool: &Tool, p: &Program, src: &str, opts: &Options) -> Analysis 
     let explicit_ok = !opts.force_decomposition && estimate(p, &setup) <= opts.explicit_limit as u128;
     let done = explicit_ok && analyse_explicit(tool, p, &setup, opts, &mut a);
     if !done && budget::reason().is_none() {
-        if p.types.is_empty() {
-            decompose::analyse(tool, p, &setup, opts, &mut a);
-        } else {
-            a.undecided = Some(
-                "not proved: the tool is too large for the explicit search, and the decomposition does not take \
-                 wafer types yet (check with `--no-deadlock`)"
-                    .into(),
-            );
-        }
+        decompose::analyse(tool, p, &setup, opts, &mut a);
     }
     if let Some(why) = budget::reason().filter(|_| !a.proved) {
         // A budget that ran out decides nothing that was not decided
