@@ -206,7 +206,12 @@ impl Greedy {
         let lp = p.loadport.index();
         let stations =
             p.modules.iter().enumerate().filter(|(m, _)| *m != lp && !p.modules[*m].steps.is_empty()).count();
-        let shared = p.modules.iter().enumerate().filter(|(m, md)| *m != lp && md.steps.len() > 1).count();
+        // Re-entrant: two steps of one recipe (a module that serves two
+        // wafer types is not).
+        let reentrant = |steps: &[u32]| {
+            steps.iter().enumerate().any(|(i, &a)| steps[i + 1..].iter().any(|&b| p.step_type(a) == p.step_type(b)))
+        };
+        let shared = p.modules.iter().enumerate().filter(|(m, md)| *m != lp && reentrant(&md.steps)).count();
         let wip_cap = if shared == 0 { u32::MAX } else { (stations - shared).max(1) as u32 };
         Greedy { places, wip_cap }
     }
@@ -295,7 +300,11 @@ impl Greedy {
                     // A re-entrant module is kept for the wafers that come
                     // back to it: no upstream wafer goes in while a wafer
                     // that needs its later step is waiting anywhere.
-                    let later = p.modules[t].steps.iter().any(|&j| j > w + 1 && wafer_at_step(env, j - 1));
+                    let ty = p.step_type(w + 1);
+                    let later = p.modules[t]
+                        .steps
+                        .iter()
+                        .any(|&j| j > w + 1 && p.step_type(j) == ty && wafer_at_step(env, j - 1));
                     if later && rules.hold_back {
                         continue;
                     }
