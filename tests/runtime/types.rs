@@ -259,3 +259,25 @@ fn the_decomposition_agrees_with_the_explicit_search_on_types() {
         }
     }
 }
+
+/// greedy and lookahead keep a re-entrant module for the wafers that come
+/// back to it and cap the wafers in a re-entrant tool; a module that
+/// serves two wafer types is not re-entrant. On the typed track they made
+/// 62 and 61 wafers in 1000 s (seed 0) while they read it as re-entrant.
+#[test]
+fn the_baselines_do_not_take_two_types_for_reentry() {
+    let p = example("suite/track-types.ctool");
+    for name in ["greedy", "lookahead"] {
+        let mut e = env(&p, 1.0, 1000.0);
+        let mut pol = by_name(name, &p, 0).unwrap();
+        pol.reset(0);
+        e.reset(0);
+        loop {
+            let r = e.step(pol.act(&e));
+            if r.terminated || r.truncated {
+                break;
+            }
+        }
+        assert!(e.done_count() >= 80, "{name}: {} wafers", e.done_count());
+    }
+}
