@@ -179,6 +179,9 @@ pub struct Summary {
     pub modules: usize,
     /// Recipe steps.
     pub recipe: Vec<StepSummary>,
+    /// With wafer types: the load port's supply cycle, by type name.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub mix: Vec<String>,
     /// Robots.
     pub robots: Vec<RobotSummary>,
     /// Total number of actions.
@@ -200,6 +203,9 @@ pub struct StepSummary {
     pub written: String,
     /// Modules of the step.
     pub modules: Vec<String>,
+    /// With wafer types: the type whose recipe the step is in.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub wafer_type: Option<String>,
 }
 
 /// One robot in the summary.
@@ -232,8 +238,14 @@ pub fn summary(tool: &Tool, src: &str) -> Summary {
                 step: i + 1,
                 written: src[s.span.start..s.span.end].to_string(),
                 modules: s.modules.iter().map(|&m| tool.modules[m].name.clone()).collect(),
+                wafer_type: tool
+                    .types
+                    .iter()
+                    .find(|t| (t.first..=t.last).contains(&(i as u32 + 1)))
+                    .map(|t| t.name.clone()),
             })
             .collect(),
+        mix: tool.mix.iter().map(|&t| tool.types[t].name.clone()).collect(),
         robots: tool
             .robots
             .iter()
@@ -287,7 +299,14 @@ pub fn summary_text_as(s: &Summary, file_name: &str, verdict: &str) -> String {
     );
     let _ = writeln!(o, "  recipe ({})", count(s.recipe.len(), "step"));
     let w = s.recipe.iter().map(|st| st.written.len()).max().unwrap_or(0);
-    for st in &s.recipe {
+    for (i, st) in s.recipe.iter().enumerate() {
+        // With wafer types, a heading where each type's recipe starts.
+        if let Some(t) = &st.wafer_type {
+            if i == 0 || s.recipe[i - 1].wafer_type.as_ref() != Some(t) {
+                let steps = s.recipe.iter().filter(|x| x.wafer_type.as_ref() == Some(t)).count();
+                let _ = writeln!(o, "    wafer type {t} ({})", count(steps, "step"));
+            }
+        }
         let n = st.modules.len();
         let list = if n <= 6 {
             st.modules.join(", ")
@@ -296,6 +315,10 @@ pub fn summary_text_as(s: &Summary, file_name: &str, verdict: &str) -> String {
         };
         let _ =
             writeln!(o, "    {:>2}  {:<w$}  {n} module{}: {list}", st.step, st.written, if n == 1 { "" } else { "s" });
+    }
+    if !s.mix.is_empty() {
+        let shown = if s.mix.len() <= 12 { s.mix.join(", ") } else { format!("{}, ...", s.mix[..12].join(", ")) };
+        let _ = writeln!(o, "  mix: {shown} (a cycle of {})", count(s.mix.len(), "wafer"));
     }
     let _ = writeln!(o, "  robots ({})", s.robots.len());
     let w = s.robots.iter().map(|r| r.name.len()).max().unwrap_or(0);
