@@ -22,6 +22,30 @@ fn env(p: &Arc<Program>, dt: f64, horizon: f64) -> Env {
     Env::new(p.clone(), cfg).unwrap()
 }
 
+/// Runs one episode of `policy` (seed `seed`), calling `each` after every
+/// sub-step; returns the environment at the end.
+fn episode(p: &Arc<Program>, policy: &str, seed: u64, dt: f64, horizon: f64, mut each: impl FnMut(&Env)) -> Env {
+    let mut e = env(p, dt, horizon);
+    let mut pol = by_name(policy, p, seed).unwrap();
+    pol.reset(seed);
+    e.reset(seed);
+    loop {
+        let r = e.step(pol.act(&e));
+        each(&e);
+        if r.terminated || r.truncated {
+            return e;
+        }
+    }
+}
+
+/// [`episode`] of the random policy, which must never leave the tool stuck.
+fn live_episode(p: &Arc<Program>, seed: u64, dt: f64, horizon: f64, what: &str, mut each: impl FnMut(&Env)) -> Env {
+    episode(p, "random", seed, dt, horizon, |e| {
+        assert!(!e.stuck(), "{what}, seed {seed}: stuck at {}", e.time());
+        each(e);
+    })
+}
+
 #[test]
 fn the_load_port_releases_the_mix_and_each_wafer_follows_its_recipe() {
     let p = example("examples/types.ctool");
@@ -122,17 +146,7 @@ fn the_synthesised_masks_keep_every_mix_live() {
         let p = Arc::new(ctool_compiler::compile_source(&src).unwrap().program);
         assert!(p.masks.supervisor.is_some());
         for seed in 0..4 {
-            let mut e = env(&p, 1.0, 1500.0);
-            let mut pol = by_name("random", &p, seed).unwrap();
-            pol.reset(seed);
-            e.reset(seed);
-            loop {
-                let r = e.step(pol.act(&e));
-                assert!(!e.stuck(), "{mix}, seed {seed}: stuck at {}", e.time());
-                if r.terminated || r.truncated {
-                    break;
-                }
-            }
+            let e = live_episode(&p, seed, 1.0, 1500.0, mix, |_| {});
             assert!(e.done_count() > 0, "{mix}, seed {seed}");
         }
     }
@@ -175,17 +189,7 @@ fn the_masks_follow_the_type_of_the_next_wafer() {
         assert!(auto.analysis.proved, "{mix}: proved with the synthesised masks");
         let p = Arc::new(auto.compiled.program);
         for seed in 0..8 {
-            let mut e = env(&p, 1.0, 1200.0);
-            let mut pol = by_name("random", &p, seed).unwrap();
-            pol.reset(seed);
-            e.reset(seed);
-            loop {
-                let r = e.step(pol.act(&e));
-                assert!(!e.stuck(), "{mix}, seed {seed}: stuck at {}", e.time());
-                if r.terminated || r.truncated {
-                    break;
-                }
-            }
+            let e = live_episode(&p, seed, 1.0, 1200.0, mix, |_| {});
             let s = e.state();
             assert!(s.done_by_type.iter().all(|&n| n > 0), "{mix}, seed {seed}: {:?}", s.done_by_type);
         }
@@ -202,13 +206,7 @@ fn two_picks_from_the_load_port_in_flight_keep_their_types() {
     let p = example("tests/fixtures/pass/types-two-robots.ctool");
     let mut overlapped = false;
     for seed in 0..12 {
-        let mut e = env(&p, 0.1, 1800.0);
-        let mut pol = by_name("random", &p, seed).unwrap();
-        pol.reset(seed);
-        e.reset(seed);
-        loop {
-            let r = e.step(pol.act(&e));
-            assert!(!e.stuck(), "seed {seed}: stuck at {}", e.time());
+        live_episode(&p, seed, 0.1, 1800.0, "two robots", |e| {
             let s = e.state();
             overlapped |= s.loadport_picks_in_flight(&p) == 2;
             // A robot holds only wafers it can place.
@@ -218,10 +216,7 @@ fn two_picks_from_the_load_port_in_flight_keep_their_types() {
                     assert_eq!(t, ri, "seed {seed}: robot {ri} holds a wafer of type {t}");
                 }
             }
-            if r.terminated || r.truncated {
-                break;
-            }
-        }
+        });
     }
     assert!(overlapped, "two picks from the load port were in flight at once");
 }
@@ -268,16 +263,7 @@ fn the_decomposition_agrees_with_the_explicit_search_on_types() {
 fn the_baselines_do_not_take_two_types_for_reentry() {
     let p = example("suite/track-types.ctool");
     for name in ["greedy", "lookahead"] {
-        let mut e = env(&p, 1.0, 1000.0);
-        let mut pol = by_name(name, &p, 0).unwrap();
-        pol.reset(0);
-        e.reset(0);
-        loop {
-            let r = e.step(pol.act(&e));
-            if r.terminated || r.truncated {
-                break;
-            }
-        }
+        let e = episode(&p, name, 0, 1.0, 1000.0, |_| {});
         assert!(e.done_count() >= 80, "{name}: {} wafers", e.done_count());
     }
 }
