@@ -313,3 +313,26 @@ fn the_pattern_of_a_counterexample_can_be_pasted() {
     }
     assert!(pasted >= 2, "only {pasted} counterexamples with a pattern");
 }
+
+/// A tool too large for the explicit search and for the local models, with
+/// a short deadlock: a breadth-first search of the whole model finds it
+/// before the analysis gives up (it said "could not decide" before).
+#[test]
+fn a_short_deadlock_of_a_tool_too_large_to_decide_is_found() {
+    // 14 distinct chambers in series, one dual-arm robot, no patterns.
+    let mut src = String::from("tool serial_14 {\n    handling 1 s\n    loadport LP at (0, 0, 0)\n");
+    for i in 1..=14 {
+        src += &format!("    module PM{i} at ({}, {}, 0) process {} s\n", 1000 + 100 * i, 50 * i, 29 + i);
+    }
+    src += "    robot R arms 2 speed 1 m/s at (1200, 0, 0) {\n        pick arm 1, 2 from LP, PM*\n        \
+            place arm 1, 2 into LP, PM*\n    }\n";
+    src += &format!(
+        "    recipe LP -> {} -> LP\n}}\n",
+        (1..=14).map(|i| format!("PM{i}")).collect::<Vec<_>>().join(" -> ")
+    );
+    let a = ctool_compiler::analyse_source(&src, &Default::default()).unwrap().analysis;
+    assert!(a.undecided.is_none(), "{:?}", a.undecided);
+    let cex = a.deadlocks.first().expect("a deadlock");
+    assert_eq!(cex.steps.len(), 4, "the shortest deadlock takes 4 actions");
+    assert!(matches!(a.method, ctool_compiler::deadlock::Method::Decomposed { .. }));
+}

@@ -498,6 +498,56 @@ pub fn directed_search(
     (None, states.len())
 }
 
+/// A path of the global model: its labels and the states along it.
+pub type Path = (Vec<Label>, Vec<Box<[u8]>>);
+
+/// Breadth-first search of the global (atomic) model for a dead state (a
+/// wafer in the tool, no action possible), up to `limit` states: the
+/// shortest way to deadlock a tool too large to decide, when there is a
+/// short one.
+pub fn shortest_deadlock(m: &Model<'_>, limit: usize) -> (Option<Path>, usize) {
+    let init = m.initial();
+    let mut states: IndexSet<Box<[u8]>> = IndexSet::new();
+    let mut parent: Vec<Option<(u32, Label)>> = vec![None];
+    states.insert(init.clone());
+    let mut succ = Vec::new();
+    let dead = |s: &[u8]| m.wafers(s) > 0 && (0..m.s.n_rob).all(|r| m.terminal(s, r));
+    // `states` in insertion order is the queue.
+    let mut next = 0;
+    while next < states.len() {
+        if super::budget::over(super::budget::bytes(states.len(), init.len(), 0), "breadth-first search") {
+            break;
+        }
+        let i = next;
+        next += 1;
+        let s = states.get_index(i).expect("state").clone();
+        if dead(&s) {
+            let mut path = Vec::new();
+            let mut nodes = vec![s.clone()];
+            let mut x = i;
+            while let Some((p, l)) = parent[x] {
+                path.push(l);
+                x = p as usize;
+                nodes.push(states.get_index(x).expect("state").clone());
+            }
+            path.reverse();
+            nodes.reverse();
+            return (Some((path, nodes)), states.len());
+        }
+        if states.len() >= limit {
+            continue;
+        }
+        m.successors(&s, &mut succ);
+        for x in succ.drain(..) {
+            if !states.contains(&x.state) {
+                states.insert(x.state);
+                parent.push(Some((i as u32, x.label)));
+            }
+        }
+    }
+    (None, states.len())
+}
+
 /// Best-first search of the global (atomic) model for a first wafer that
 /// goes back to the load port: `Some(true)` found, `Some(false)` the whole
 /// reachable state space has none, `None` the limit was reached first.
@@ -546,7 +596,32 @@ pub fn analyse(tool: &Tool, p: &Program, s: &Setup, opts: &Options, a: &mut Anal
     }
     let mut searched = 0;
     if d.truncated {
-        a.undecided = Some(format!("a local model has more than {} states", opts.explicit_limit));
+        // Too large to decide: a short deadlock may still be found.
+        let m = Model::global(p, s, false);
+        let (found, n) = shortest_deadlock(&m, opts.search_limit);
+        searched = n;
+        match found {
+            Some((path, nodes)) => {
+                let (steps, state) = concretise(&m, &nodes[0], &path, &nodes);
+                let forbidding = super::forbidding(&m, &state);
+                a.deadlocks.push(Counterexample {
+                    kind: Kind::Deadlock,
+                    steps,
+                    state,
+                    stuck: Vec::new(),
+                    shortest: true,
+                    count: 0,
+                    forbidding,
+                });
+            }
+            None => {
+                a.undecided = Some(format!(
+                    "a local model has more than {} states, and a breadth-first search of {n} global states found no \
+                     deadlock",
+                    opts.explicit_limit
+                ))
+            }
+        }
     } else if d.budget_exhausted {
         a.undecided = Some("the join of the local models ran out of budget".to_string());
     } else if let Some((target, terminal)) =
