@@ -389,8 +389,10 @@ pub struct JsonReport {
     pub omitted: usize,
 }
 
-/// Builds the JSON report.
-pub fn json_report(file_name: &str, src: &str, out: &Outcome) -> JsonReport {
+/// Builds the JSON report:
+/// `src` is the checked text, `shown` the text the diagnostics point into
+/// (the JSON a config was translated from, or `src`).
+pub fn json_report(file_name: &str, src: &str, shown: &str, out: &Outcome) -> JsonReport {
     JsonReport {
         file: file_name.to_string(),
         ok: out.ok(),
@@ -399,8 +401,12 @@ pub fn json_report(file_name: &str, src: &str, out: &Outcome) -> JsonReport {
         bound: out.compiled.as_ref().and_then(|c| json_bound(&c.program)),
         program_hash: out.compiled.as_ref().map(|c| c.program.hash.clone()),
         diagnostics: {
-            let index = ctool_grammar::ast::LineIndex::new(src);
-            out.diagnostics.iter().take(render::MAX_SHOWN).map(|d| JsonDiagnostic::with_index(d, src, &index)).collect()
+            let index = ctool_grammar::ast::LineIndex::new(shown);
+            out.diagnostics
+                .iter()
+                .take(render::MAX_SHOWN)
+                .map(|d| JsonDiagnostic::with_index(d, shown, &index))
+                .collect()
         },
         error_count: out.diagnostics.error_count(),
         warning_count: out.diagnostics.len() - out.diagnostics.error_count(),

@@ -64,28 +64,32 @@ impl Spec {
         checks: Checks,
         masks: Masks,
     ) -> Result<Spec, CliError> {
-        let src = if json {
-            match ctool_compiler::import::import_json_file(&text, &name) {
-                Ok(i) => {
-                    if !i.warnings.is_empty() {
-                        eprint!("{}", render_all(&i.warnings, &name, &text, style));
+        // A JSON config is translated, then checked once as a `.ctool` text
+        // would be; its diagnostics are moved back onto the JSON.
+        let refuse = |d: &ctool_compiler::Diagnostics, on: &str| {
+            eprint!("{}", render_all(d, &name, on, style));
+            CliError::Spec { name: name.clone(), count: d.error_count() }
+        };
+        let (src, translation) = if json {
+            match ctool_compiler::import::translate_json_file(&text, &name, masks) {
+                Ok(t) => {
+                    if !t.warnings.is_empty() {
+                        eprint!("{}", render_all(&t.warnings, &name, &text, style));
                     }
-                    i.text
+                    (t.text.clone(), Some(t))
                 }
-                Err(d) => {
-                    eprint!("{}", render_all(&d, &name, &text, style));
-                    return Err(CliError::Spec { name, count: d.error_count() });
-                }
+                Err(d) => return Err(refuse(&d, &text)),
             }
         } else {
-            text
-        };
-        let src = match ctool_compiler::with_masks(&src, masks) {
-            Ok(s) => s,
-            Err(d) => {
-                eprint!("{}", render_all(&d, &name, &src, style));
-                return Err(CliError::Spec { name, count: d.error_count() });
+            match ctool_compiler::with_masks(&text, masks) {
+                Ok(s) => (s, None),
+                Err(d) => return Err(refuse(&d, &text)),
             }
+        };
+        // Where the diagnostics point: the JSON, or the text itself.
+        let shown = |d: ctool_compiler::Diagnostics| match &translation {
+            Some(t) => (t.remap_all(d), text.as_str()),
+            None => (d, src.as_str()),
         };
         match ctool_compiler::compile_source(&src) {
             Ok(compiled) => {
@@ -97,44 +101,25 @@ impl Spec {
                     diags.extend(std::mem::take(&mut a.diagnostics));
                     analysis = Some(a);
                 }
-                if !diags.is_empty() {
-                    eprint!("{}", render_all(&diags, &name, &src, style));
-                }
+                let (diags, on) = shown(diags);
                 if diags.has_errors() {
-                    return Err(CliError::Spec { name, count: diags.error_count() });
+                    return Err(refuse(&diags, on));
+                }
+                if !diags.is_empty() {
+                    eprint!("{}", render_all(&diags, &name, on, style));
                 }
                 let program = Arc::new(compiled.program.clone());
-                let run = run_block(&src, compiled.program.run);
+                let w = compiled.tool.run_written;
+                let run = Defaults::Spec {
+                    dt: w.dt.then_some(compiled.program.run.dt),
+                    horizon: w.horizon.then_some(compiled.program.run.horizon),
+                };
                 Ok(Spec { name, src, compiled, program, run, analysis })
             }
             Err(d) => {
-                eprint!("{}", render_all(&d, &name, &src, style));
-                Err(CliError::Spec { name, count: d.error_count() })
+                let (d, on) = shown(d);
+                Err(refuse(&d, on))
             }
         }
     }
-}
-
-/// The time step and horizon the spec's `run` block writes, read from the
-/// syntax tree (the program holds the values, defaults included, but not
-/// whether they were written).
-fn run_block(src: &str, values: ctool_compiler::model::RunParams) -> Defaults {
-    use ctool_grammar::ast::{Item, SettingsKind};
-    let (mut dt, mut horizon) = (None, None);
-    if let Ok(file) = ctool_grammar::parse(src) {
-        for item in &file.tool.items {
-            if let Item::Settings(b) = item {
-                if b.kind == SettingsKind::Run {
-                    for e in &b.entries {
-                        match e.key.text.as_str() {
-                            "dt" => dt = Some(values.dt),
-                            "horizon" => horizon = Some(values.horizon),
-                            _ => {}
-                        }
-                    }
-                }
-            }
-        }
-    }
-    Defaults::Spec { dt, horizon }
 }

@@ -355,3 +355,48 @@ fn suggest_keeps_to_its_budget_on_a_large_supervisor() {
     assert!(secs <= budget + 2.0, "took {secs:.1} s for a budget of {budget} s: {all}");
     assert!(all.contains("within budget") || all.contains("suggest:"), "{all}");
 }
+
+#[test]
+fn a_reference_json_config_is_read_the_same_way_by_every_command() {
+    // The reference's radial config lacks a pattern (examples/radial.ctool
+    // adds it): every command refuses it with the same diagnostic, shown on
+    // the JSON's own lines.
+    let dir = scratch("json");
+    for (cmd, o) in every_command("tests/data/reference/radial.json", &dir) {
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{cmd}: {e}");
+        assert!(e.contains("ctool::deadlock::reachable"), "{cmd}: {e}");
+        assert!(e.contains("the JSON describes an invalid tool"), "{cmd}: {e}");
+        assert!(e.contains(r#"["pick", 1, ["Airlock_Entry", "Chamber*"]]"#), "{cmd}: not on the JSON: {e}");
+        assert!(!e.contains("robot VTM arms 2"), "{cmd}: the .ctool text shown under the JSON's name: {e}");
+    }
+    // `check` reads a config as `import` translates it.
+    let o = ctoolc(&["--color", "never", "check", "tests/data/reference/track.json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("proved free of deadlocks"));
+    // With synthesised masks, the JSON's patterns give way to `deadlock auto`.
+    let o = ctoolc(&["--color", "never", "check", "--masks", "auto", "tests/data/reference/radial.json"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+#[test]
+fn a_json_config_is_compiled_and_analysed_once() {
+    let path = Path::new(ROOT).join("tests/data/reference/track.json");
+    let text = std::fs::read_to_string(&path).unwrap();
+    let before = ctool_compiler::pipeline::runs();
+    let spec = ctoolc::spec::Spec::from_text(
+        "track.json".into(),
+        text,
+        true,
+        ctoolc::render::Style::PLAIN,
+        ctoolc::spec::Checks::Full,
+        ctool_compiler::Masks::Spec,
+    )
+    .unwrap();
+    let after = ctool_compiler::pipeline::runs();
+    assert_eq!((after.0 - before.0, after.1 - before.1), (1, 1), "front end and analysis runs");
+    assert!(spec.analysis.unwrap().proved);
+    // The time step the JSON writes is the spec's own; `run_block` reads it
+    // from the tool, not from a third parse.
+    assert!(matches!(spec.run, ctoolc::args::Defaults::Spec { dt: Some(_), horizon: Some(_) }));
+}

@@ -188,8 +188,21 @@ pub struct Tool {
     pub padding: Padding,
     /// Default run parameters.
     pub run: RunParams,
+    /// Which of them the spec's `run` block writes (the others are defaults,
+    /// which a command's own defaults may replace).
+    #[serde(skip)]
+    pub run_written: RunWritten,
     /// Reference switches.
     pub options: Options,
+}
+
+/// Which run parameters a spec writes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RunWritten {
+    /// `run { dt ... }` is written.
+    pub dt: bool,
+    /// `run { horizon ... }` is written.
+    pub horizon: bool,
 }
 
 impl Tool {

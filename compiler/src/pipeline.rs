@@ -17,8 +17,22 @@ pub struct Checked {
     pub warnings: Diagnostics,
 }
 
+thread_local! {
+    /// How often this thread ran the front end.
+    static RUNS: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// How many times this thread has run the front end ([`check_source`]) and
+/// the deadlock analysis ([`deadlock::analyse`]): the tests use it to check
+/// that a spec goes through each once.
+#[doc(hidden)]
+pub fn runs() -> (usize, usize) {
+    (RUNS.with(|r| r.get()), deadlock::analyses())
+}
+
 /// Parses and resolves a `.ctool` source text (the first pass only).
 pub fn check_source(src: &str) -> Result<Checked, Diagnostics> {
+    RUNS.with(|r| r.set(r.get() + 1));
     let file = ctool_grammar::parse(src)?;
     let (tool, mut warnings) = resolve::resolve(&file)?;
     let limits = limits::check(&tool);
@@ -139,7 +153,12 @@ pub fn compile_source(src: &str) -> Result<Compiled, Diagnostics> {
 
 /// [`compile_source`] with options.
 pub fn compile_source_with(src: &str, opts: &CompileOptions) -> Result<Compiled, Diagnostics> {
-    let Checked { tool, warnings } = check_source(src)?;
+    compile_checked(check_source(src)?, src, opts)
+}
+
+/// The passes after [`check_source`] on the tool it resolved from `src`.
+pub fn compile_checked(checked: Checked, src: &str, opts: &CompileOptions) -> Result<Compiled, Diagnostics> {
+    let Checked { tool, warnings } = checked;
     let mut diags = warnings;
     let g = transfer::TransferGraph::build(&tool);
     // A recipe of the wrong shape (not from the load port back to it) makes

@@ -4,7 +4,7 @@
 
 #![allow(clippy::type_complexity)]
 
-use ctool_compiler::import::{import_json, import_json_file, tool_name, Imported};
+use ctool_compiler::import::{import_json, import_json_file, tool_name, translate_json_file, Imported};
 use ctool_compiler::model::{ModuleKind, Tool};
 use ctool_compiler::Diagnostics;
 
@@ -161,6 +161,41 @@ fn output_is_formatted() {
         let file = ctool_grammar::parse(&text).unwrap();
         assert_eq!(ctool_grammar::format(&file, &text), text, "{stem}");
     }
+}
+
+#[test]
+fn an_import_runs_the_front_end_and_the_analysis_once() {
+    let before = ctool_compiler::pipeline::runs();
+    let i = import(TRACK_JSON, "track");
+    let after = ctool_compiler::pipeline::runs();
+    assert_eq!((after.0 - before.0, after.1 - before.1), (1, 1));
+    assert!(i.check_errors.is_empty());
+}
+
+#[test]
+fn a_translation_with_synthesised_masks_says_deadlock_auto() {
+    let t = translate_json_file(RADIAL_JSON, "radial.json", ctool_compiler::Masks::Auto).unwrap();
+    assert!(t.text.contains("    deadlock auto\n"), "{}", t.text);
+    assert!(!t.text.contains("deadlock {"));
+    // The same text as `--masks auto` makes of the imported spec.
+    let spec = import(RADIAL_JSON, "radial").text;
+    let auto = ctool_compiler::with_masks(&spec, ctool_compiler::Masks::Auto).unwrap();
+    let a = ctool_compiler::compile_source(&auto).unwrap();
+    let b = ctool_compiler::compile_source(&t.text).unwrap();
+    assert_eq!(a.program.hash, b.program.hash);
+}
+
+#[test]
+fn diagnostics_of_the_formatted_text_land_on_the_json() {
+    // A label on the formatted text (the recipe is broken over lines there)
+    // lands on the JSON value it came from.
+    let t = translate_json_file(TRACK_JSON, "track.json", ctool_compiler::Masks::Spec).unwrap();
+    let at = t.text.find("-> UnitC.*").unwrap() + 3;
+    let d = ctool_compiler::Diagnostic::warning("ctool::test", "here")
+        .with_primary(ctool_grammar::ast::Span::new(at, at + "UnitC.*".len()), "this");
+    let d = t.remap(d);
+    let s = d.primary_span().unwrap();
+    assert_eq!(&TRACK_JSON[s.start..s.end], "\"UnitC.*\"");
 }
 
 #[test]

@@ -244,34 +244,40 @@ pub fn compile_text(
 ) -> PyResult<ProgramCore> {
     let mut warnings = Vec::new();
     let mut codes = Vec::new();
-    let src = if json {
-        match ctool_compiler::import::import_json_file(&text, &name) {
-            Ok(i) => {
-                if !i.warnings.is_empty() {
-                    warnings.push(rendered(&i.warnings, &name, &text));
-                    codes.extend(i.warnings.iter().map(|d| d.code.clone()));
+    // A JSON config is translated and compiled once, its diagnostics moved
+    // back onto the JSON.
+    let (src, translation) = if json {
+        match ctool_compiler::import::translate_json_file(&text, &name, masks) {
+            Ok(t) => {
+                if !t.warnings.is_empty() {
+                    warnings.push(rendered(&t.warnings, &name, &text));
+                    codes.extend(t.warnings.iter().map(|d| d.code.clone()));
                 }
-                i.text
+                (t.text.clone(), Some(t))
             }
             Err(d) => return Err(spec_error(py, &name, &d, &text)),
         }
     } else {
-        text
-    };
-    let src = match ctool_compiler::with_masks(&src, masks) {
-        Ok(s) => s,
         // A text that does not parse reports its syntax errors below.
-        Err(_) => src,
+        (ctool_compiler::with_masks(&text, masks).unwrap_or_else(|_| text.clone()), None)
+    };
+    let shown = |d: Diagnostics| match &translation {
+        Some(t) => (t.remap_all(d), text.as_str()),
+        None => (d, src.as_str()),
     };
     match py.detach(|| ctool_compiler::compile_source(&src)) {
         Ok(c) => {
             if !c.warnings.is_empty() {
-                warnings.push(rendered(&c.warnings, &name, &src));
-                codes.extend(c.warnings.iter().map(|d| d.code.clone()));
+                let (w, on) = shown(c.warnings.clone());
+                warnings.push(rendered(&w, &name, on));
+                codes.extend(w.iter().map(|d| d.code.clone()));
             }
             Ok(ProgramCore::new(c, name, src, warnings.join("\n"), codes))
         }
-        Err(d) => Err(spec_error(py, &name, &d, &src)),
+        Err(d) => {
+            let (d, on) = shown(d);
+            Err(spec_error(py, &name, &d, on))
+        }
     }
 }
 

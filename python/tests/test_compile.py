@@ -73,6 +73,18 @@ def test_reference_json_and_run_folders():
     assert q.hash == ctool.compile(RADIAL).hash
 
 
+def test_a_json_config_error_points_at_the_json(tmp_path):
+    # One deadlock pattern's step beyond the recipe: reported on the JSON's own line.
+    text = (REFERENCE / "radial.json").read_text().replace('"waypoint": [3]', '"waypoint": [9]')
+    bad = tmp_path / "broken.json"
+    bad.write_text(text)
+    with pytest.raises(ctool.SpecError) as e:
+        ctool.compile(bad)
+    assert "ctool::resolve::no-such-step" in e.value.codes
+    assert '"waypoint": [9]' in e.value.diagnostics
+    assert "deadlock {" not in e.value.diagnostics
+
+
 BAD = """tool bad {
     handling 1.5 s
     loadport LP at (0, 0, 0)

@@ -14,7 +14,7 @@ use std::process::ExitCode;
 /// 2 on usage errors (missing or unreadable file).
 #[derive(Clone, Debug, clap::Args)]
 pub struct Args {
-    /// The `.ctool` files.
+    /// The `.ctool` files (or reference `.json` configs, checked as `ctoolc import` translates them).
     #[arg(required = true)]
     pub files: Vec<PathBuf>,
     /// Output format: text for people, json for scripts (one object per
@@ -67,8 +67,35 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
         let started = std::time::Instant::now();
         let name = path.display().to_string();
         let text = read_text(path)?;
+        // A reference JSON config is checked as the `.ctool` text it
+        // translates to, as every command reads it (crate::spec), with the
+        // diagnostics moved back onto the JSON.
+        let translation = if path.extension().is_some_and(|e| e == "json") {
+            match ctool_compiler::import::translate_json_file(&text, &name, a.masks.into()) {
+                Ok(t) => Some(t),
+                Err(d) => {
+                    code = exit::INVALID;
+                    let out = check::Outcome { tool: None, compiled: None, diagnostics: d };
+                    match a.format {
+                        Format::Json => reports.push(
+                            serde_json::to_value(check::json_report(&name, &text, &text, &out)).expect("serialisable"),
+                        ),
+                        Format::Text => {
+                            eprint!("{}", check::diagnostics_text(&out, &name, &text, ctx.style));
+                            eprintln!("{}", count_line(&name, out.diagnostics.error_count()));
+                        }
+                    }
+                    continue;
+                }
+            }
+        } else {
+            None
+        };
         // A text that does not parse is checked as it is (its syntax errors).
-        let src = ctool_compiler::with_masks(&text, a.masks.into()).unwrap_or(text);
+        let src = match &translation {
+            Some(t) => t.text.clone(),
+            None => ctool_compiler::with_masks(&text, a.masks.into()).unwrap_or_else(|_| text.clone()),
+        };
         let mut out = check::check_source(&src);
         let mut file_args = dl_args.clone();
         file_args.budget = Some(ctool_compiler::deadlock::budget::Budget {
@@ -76,18 +103,27 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
             ..budget
         });
         let dl = crate::deadlock::run(&mut out, &src, &file_args);
+        let shown = match &translation {
+            Some(t) => {
+                let mut d = t.warnings.clone();
+                d.extend(t.remap_all(std::mem::take(&mut out.diagnostics)));
+                out.diagnostics = d;
+                text.as_str()
+            }
+            None => src.as_str(),
+        };
         if !out.ok() || dl.as_ref().is_some_and(|d| d.failed()) {
             code = exit::INVALID;
         }
         match a.format {
             Format::Json => {
-                let mut v = serde_json::to_value(check::json_report(&name, &src, &out)).expect("serialisable");
+                let mut v = serde_json::to_value(check::json_report(&name, &src, shown, &out)).expect("serialisable");
                 crate::deadlock::add_json(&mut v, dl.as_ref());
                 reports.push(v);
             }
             Format::Text => {
                 if !out.diagnostics.is_empty() {
-                    eprint!("{}", check::diagnostics_text(&out, &name, &src, ctx.style));
+                    eprint!("{}", check::diagnostics_text(&out, &name, shown, ctx.style));
                 }
                 match (&out.tool, &out.compiled) {
                     (Some(t), Some(c)) => {

@@ -431,9 +431,20 @@ fn run_explicit(m: &Model<'_>, limit: usize) -> Option<ExplicitRun> {
     Some(ExplicitRun { graph: g, live, dead })
 }
 
+thread_local! {
+    static ANALYSES: std::cell::Cell<usize> = const { std::cell::Cell::new(0) };
+}
+
+/// How many times this thread has run [`analyse`] (for the tests, through
+/// `pipeline::runs`).
+pub(crate) fn analyses() -> usize {
+    ANALYSES.with(|a| a.get())
+}
+
 /// Analyses a compiled tool. `tool` and `src` give names and spans for the
 /// diagnostics.
 pub fn analyse(tool: &Tool, p: &Program, src: &str, opts: &Options) -> Analysis {
+    ANALYSES.with(|a| a.set(a.get() + 1));
     let _budget = budget::start(opts.budget);
     let setup = Setup::new(tool, p);
     let mut a = Analysis::start(tool, &setup);

@@ -87,8 +87,9 @@ fn family(name: &str) -> &str {
 }
 
 /// The `.ctool` text of `spec`: a tool named `tool`, with a header comment
-/// saying it was imported from `file`.
-pub(super) fn generate(spec: &Spec, tool: &str, file: &str) -> Out {
+/// saying it was imported from `file`; with `auto`, `deadlock auto` in place
+/// of the JSON's deadlock patterns.
+pub(super) fn generate(spec: &Spec, tool: &str, file: &str, auto: bool) -> Out {
     let mut o = Out { text: String::new(), map: Vec::new() };
     let a = &spec.args;
     let args_span = spec.args_span.unwrap_or(spec.top_span);
@@ -260,7 +261,12 @@ pub(super) fn generate(spec: &Spec, tool: &str, file: &str) -> Out {
     o.blank();
 
     // Deadlock patterns.
-    for d in &spec.deadlocks {
+    if auto {
+        o.push("    ");
+        o.tok("deadlock auto", spec.top_span);
+        o.push("\n");
+    }
+    for d in spec.deadlocks.iter().filter(|_| !auto) {
         o.push("    ");
         let start = o.pos();
         o.push("deadlock {\n");

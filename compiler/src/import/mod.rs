@@ -35,12 +35,12 @@
 mod emit;
 mod json;
 mod lists;
+mod map;
 mod reader;
 mod spec;
 
 use crate::codes;
-use crate::resolve;
-use ctool_grammar::ast::Span;
+use crate::pipeline::{CompileOptions, Masks};
 use ctool_grammar::diag::{Diagnostic, Diagnostics};
 use ctool_grammar::KEYWORDS;
 
@@ -58,25 +58,58 @@ pub struct Imported {
     pub check_errors: Diagnostics,
 }
 
+/// A JSON config translated to `.ctool` text, not yet checked: the commands
+/// that take a spec run the pipeline once on [`Translation::text`] and move
+/// its diagnostics onto the JSON with [`Translation::remap`].
+#[derive(Clone, Debug)]
+pub struct Translation {
+    /// A complete `.ctool` file in the formatter's canonical layout.
+    pub text: String,
+    /// Warnings about the JSON itself; spans point into the JSON.
+    pub warnings: Diagnostics,
+    map: map::SpanMap,
+}
+
+impl Translation {
+    /// A diagnostic about [`Translation::text`], its labels moved onto the
+    /// JSON text the `.ctool` text was made from, saying so.
+    pub fn remap(&self, d: Diagnostic) -> Diagnostic {
+        self.map.remap(d)
+    }
+
+    /// [`Translation::remap`] on each diagnostic.
+    pub fn remap_all(&self, ds: Diagnostics) -> Diagnostics {
+        Diagnostics(ds.into_iter().map(|d| self.remap(d)).collect())
+    }
+}
+
 /// Converts the reference JSON `src` into `.ctool` text. The tool is named
 /// after `file_stem` (made into a valid name by [`tool_name`]); the header
-/// comment says the text was imported from `{file_stem}.json`.
+/// comment says the text was imported from `{file_stem}.json`. The text is
+/// checked as `ctoolc check` checks it, once.
 ///
 /// On failure returns every error (and the warnings found on the way); every
 /// label's span is a byte range of `src`.
 pub fn import_json(src: &str, file_stem: &str) -> Result<Imported, Diagnostics> {
-    import_inner(src, &tool_name(file_stem), &format!("{file_stem}.json"))
+    checked(translate_inner(src, &tool_name(file_stem), &format!("{file_stem}.json"), Masks::Spec)?)
 }
 
 /// Like [`import_json`], given the JSON file's path (or name): the header
 /// comment names the file, the tool is named after its stem.
 pub fn import_json_file(src: &str, path: &str) -> Result<Imported, Diagnostics> {
+    checked(translate_json_file(src, path, Masks::Spec)?)
+}
+
+/// Translates the JSON `src` (read from `path`) into `.ctool` text with
+/// `masks` (for [`Masks::Auto`], `deadlock auto` in place of the JSON's
+/// patterns), without checking the text. Errors are about the JSON itself
+/// (its syntax, keys, arities, numbers and names).
+pub fn translate_json_file(src: &str, path: &str, masks: Masks) -> Result<Translation, Diagnostics> {
     let p = std::path::Path::new(path);
     let file = p.file_name().map_or(path.to_string(), |f| f.to_string_lossy().into_owned());
     let stem = p.file_stem().map_or(path.to_string(), |f| f.to_string_lossy().into_owned());
-    import_inner(src, &tool_name(&stem), &file)
+    translate_inner(src, &tool_name(&stem), &file, masks)
 }
-
 /// Makes a valid `.ctool` tool name of a file stem: characters other than
 /// ASCII letters, digits and `_` become `_`, a leading digit gets a `_` in
 /// front, a keyword gets a `_` appended, and an empty stem becomes `imported`.
@@ -94,15 +127,24 @@ pub fn tool_name(stem: &str) -> String {
     s
 }
 
-fn import_inner(src: &str, tool: &str, file: &str) -> Result<Imported, Diagnostics> {
+fn translate_inner(src: &str, tool: &str, file: &str, masks: Masks) -> Result<Translation, Diagnostics> {
     let root = json::parse(src).map_err(|d| Diagnostics(vec![d]))?;
     let (spec, mut diags) = reader::read(&root);
     if diags.has_errors() {
         return Err(diags);
     }
-    let out = emit::generate(&spec, tool, file);
-    let file_ast = match ctool_grammar::parse(&out.text) {
-        Ok(f) => f,
+    let out = emit::generate(&spec, tool, file, masks == Masks::Auto);
+    let fallback = spec.units_span.unwrap_or(spec.top_span);
+    let (text, align) = match ctool_grammar::parse(&out.text) {
+        Ok(ast) => {
+            let formatted = ctool_grammar::format(&ast, &out.text);
+            match map::Align::new(&formatted, &out.text) {
+                Some(a) => (formatted, Some(a)),
+                // The formatter changes only whitespace; if not, keep the
+                // generated layout rather than misplace the labels.
+                None => (out.text, None),
+            }
+        }
         Err(ds) => {
             // Names and numbers are validated above, so this is a bug.
             for d in ds {
@@ -121,69 +163,38 @@ fn import_inner(src: &str, tool: &str, file: &str) -> Result<Imported, Diagnosti
             return Err(diags);
         }
     };
-    let fallback = spec.units_span.unwrap_or(spec.top_span);
-    let mut resolve_warnings = Vec::new();
-    match resolve::resolve(&file_ast) {
-        Ok((_, warnings)) => {
-            for w in warnings {
-                resolve_warnings.push(w.clone());
-                diags.push(remap(w, &out.map, fallback));
-            }
-        }
+    Ok(Translation { text, warnings: diags, map: map::SpanMap { align, pieces: out.map, fallback } })
+}
+
+/// Checks a translation as `ctoolc check` does (front end, every pass, the
+/// deadlock analysis: each once). A front-end error (a name, an arm, a step
+/// the JSON gets wrong) is an `Err`; the later passes' errors are
+/// [`Imported::check_errors`], as the text is still worth writing.
+fn checked(t: Translation) -> Result<Imported, Diagnostics> {
+    let mut warnings = t.warnings.clone();
+    let checked = match crate::pipeline::check_source(&t.text) {
+        Ok(c) => c,
         Err(ds) => {
-            for d in ds {
-                diags.push(remap(d, &out.map, fallback));
-            }
-            return Err(diags);
+            warnings.extend(t.remap_all(ds));
+            return Err(warnings);
         }
+    };
+    let mut found = Diagnostics::new();
+    let opts = crate::deadlock::Options::default();
+    match crate::pipeline::compile_checked(checked, &t.text, &CompileOptions { budget: opts.budget }) {
+        Ok(c) => {
+            found.extend(c.warnings);
+            found.extend(crate::deadlock::analyse(&c.tool, &c.program, &t.text, &opts).diagnostics);
+        }
+        Err(ds) => found.extend(ds),
     }
-    // The rest of `check`: graph checks, limits, the deadlock analysis.
     let mut check_errors = Diagnostics::new();
-    let checked = match crate::pipeline::analyse_source(&out.text, &crate::deadlock::Options::default()) {
-        Ok(a) => a.compiled.warnings.into_iter().chain(a.analysis.diagnostics).collect::<Vec<_>>(),
-        Err(ds) => ds.into_iter().collect(),
-    };
-    for d in checked {
-        // Resolution warnings were reported above already.
+    for d in t.remap_all(found) {
         if d.is_error() {
-            check_errors.push(remap(d, &out.map, fallback));
-        } else if !resolve_warnings.contains(&d) {
-            diags.push(remap(d, &out.map, fallback));
+            check_errors.push(d);
+        } else {
+            warnings.push(d);
         }
     }
-    let text = ctool_grammar::format(&file_ast, &out.text);
-    Ok(Imported { text, warnings: diags, check_errors })
-}
-
-/// Moves the labels of a diagnostic about the generated text onto the JSON.
-fn remap(d: Diagnostic, map: &[(Span, Span)], fallback: Span) -> Diagnostic {
-    let message = if d.is_error() {
-        format!("the JSON describes an invalid tool: {}", d.message)
-    } else {
-        format!("in the imported tool: {}", d.message)
-    };
-    const NOTE: &str = "found when checking the .ctool text generated from the JSON; fix the JSON";
-    let help = Some(match d.help {
-        Some(h) => format!("{h} ({NOTE})"),
-        None => NOTE.to_string(),
-    });
-    let labels = d
-        .labels
-        .into_iter()
-        .map(|mut l| {
-            l.span = lookup(map, l.span).unwrap_or(fallback);
-            l
-        })
-        .collect();
-    Diagnostic { message, labels, help, ..d }
-}
-
-/// The JSON span of the smallest generated piece containing `s` (or, failing
-/// that, overlapping it).
-fn lookup(map: &[(Span, Span)], s: Span) -> Option<Span> {
-    map.iter()
-        .filter(|(g, _)| g.start <= s.start && s.end <= g.end)
-        .min_by_key(|(g, _)| g.len())
-        .or_else(|| map.iter().filter(|(g, _)| g.start < s.end && s.start < g.end).min_by_key(|(g, _)| g.len()))
-        .map(|(_, j)| *j)
+    Ok(Imported { text: t.text, warnings, check_errors })
 }

@@ -100,7 +100,7 @@ impl Resolver {
             return None;
         }
         let wafers = modules.iter().find(|m| m.kind == ModuleKind::LoadPort).and_then(|m| m.wafers).unwrap_or(1000);
-        let Settings { reward, padding, run, options } = s.settings;
+        let Settings { reward, padding, run, run_written, options } = s.settings;
         Some(Tool {
             name: t.name.text.clone(),
             name_span: t.name.span,
@@ -119,6 +119,7 @@ impl Resolver {
             reward,
             padding,
             run,
+            run_written,
             options,
         })
     }

@@ -4,7 +4,7 @@
 use super::units::Dim;
 use super::{given_twice, Resolver, Statements};
 use crate::codes;
-use crate::model::{Options, Padding, RewardWeights, RunParams};
+use crate::model::{Options, Padding, RewardWeights, RunParams, RunWritten};
 use ctool_grammar::ast::{self, Span};
 use ctool_grammar::diag::{did_you_mean, Diagnostic};
 use indexmap::IndexMap;
@@ -15,6 +15,7 @@ pub(super) struct Settings {
     pub(super) reward: RewardWeights,
     pub(super) padding: Padding,
     pub(super) run: RunParams,
+    pub(super) run_written: RunWritten,
     pub(super) options: Options,
 }
 
@@ -28,7 +29,7 @@ impl Resolver {
         match b.kind {
             ast::SettingsKind::Reward => self.reward(b, &mut s.reward),
             ast::SettingsKind::Padding => self.padding(b, &mut s.padding),
-            ast::SettingsKind::Run => self.run(b, &mut s.run),
+            ast::SettingsKind::Run => self.run(b, &mut s.run, &mut s.run_written),
             ast::SettingsKind::Options => self.options(b, &mut s.options),
         }
     }
@@ -158,7 +159,7 @@ impl Resolver {
     }
 
     /// `run { horizon 1000 s dt 0.1 s }`: the episode length and time step.
-    fn run(&mut self, b: &ast::SettingsBlock, r: &mut RunParams) {
+    fn run(&mut self, b: &ast::SettingsBlock, r: &mut RunParams, written: &mut RunWritten) {
         self.check_keys(b, &["horizon", "dt"]);
         for e in &b.entries {
             let key = e.key.text.as_str();
@@ -180,8 +181,8 @@ impl Resolver {
                 Some(v) if v < 0.0 => {
                     self.negative(q, what);
                 }
-                Some(v) if key == "horizon" => r.horizon = v,
-                Some(v) => r.dt = v,
+                Some(v) if key == "horizon" => (r.horizon, written.horizon) = (v, true),
+                Some(v) => (r.dt, written.dt) = (v, true),
                 None => {}
             }
         }
