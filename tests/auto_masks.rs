@@ -212,3 +212,49 @@ fn episodes_under_synthesised_masks_never_deadlock() {
         }
     }
 }
+
+/// Track is over the exact synthesis's limit: `--masks auto` gets the
+/// compositional synthesis (`compiler/src/deadlock/compose.rs`): patterns
+/// the decomposition proves, each as narrow as the proof allows.
+#[test]
+fn track_gets_compositional_masks_that_are_proved_and_narrower_than_the_references() {
+    let track = read("../examples/track.ctool");
+    let c = compile_source(&pair(&track).0).expect("synthesised");
+    let comp = c.compositional.as_ref().expect("the compositional synthesis ran");
+    assert!(c.program.masks.supervisor.is_none(), "patterns, not a table");
+    assert_eq!(comp.patterns.len(), 7, "{}", comp.text);
+    // Each holds all of its robot's arms and names what the other arm may
+    // carry (the swap is allowed otherwise); none is about UnitD, which the
+    // reference's patterns also guard.
+    assert!(comp.patterns.iter().all(|d| !d.carrying.is_empty()), "{}", comp.text);
+    assert!(!comp.text.contains("UnitD"), "{}", comp.text);
+    // The analysis proves the compiled program, as `check` would.
+    let opts = ctool_compiler::deadlock::Options::default();
+    let src = pair(&track).0;
+    let a = ctool_compiler::deadlock::analyse(&c.tool, &c.program, &src, &opts);
+    assert!(a.proved, "{:?}", a.diagnostics);
+    // Fewer local states removed than by the reference's patterns.
+    let reference = compile_source(&track).unwrap();
+    let r = ctool_compiler::deadlock::analyse(&reference.tool, &reference.program, &track, &opts);
+    let local = |a: &ctool_compiler::deadlock::Analysis| match &a.method {
+        ctool_compiler::deadlock::Method::Decomposed { local_states, .. } => {
+            local_states.iter().map(|x| x.1).sum::<usize>()
+        }
+        _ => panic!("decomposition expected"),
+    };
+    assert!(local(&a) > local(&r), "{} local states against the reference's {}", local(&a), local(&r));
+    // Short episodes of every baseline and random actions never deadlock.
+    let p: Arc<Program> = Arc::new(c.program);
+    for pol in ["random", "greedy", "lookahead"] {
+        for dt in [0.0, 1.0] {
+            let mut cfg = EnvConfig::from_program(&p);
+            cfg.dt = dt;
+            cfg.horizon = 600.0;
+            let mut env = Env::new(p.clone(), cfg).unwrap();
+            let mut policy = policy::by_name(pol, &p, 3).unwrap();
+            let st = run_episode(&mut env, policy.as_mut(), 3, |_| {});
+            assert_eq!(st.deadlocked_at, None, "{pol} dt {dt}");
+            assert_eq!(st.invalid_actions, 0, "{pol} dt {dt}");
+        }
+    }
+}

@@ -28,7 +28,12 @@ impl Outcome {
 
 /// Checks one source text: every compiler pass runs.
 pub fn check_source(src: &str) -> Outcome {
-    match ctool_compiler::compile_source(src) {
+    check_source_with(src, &ctool_compiler::CompileOptions::default())
+}
+
+/// [`check_source`] with compile options (the budget of a mask synthesis).
+pub fn check_source_with(src: &str, opts: &ctool_compiler::CompileOptions) -> Outcome {
+    match ctool_compiler::compile_source_with(src, opts) {
         Ok(c) => Outcome { tool: Some(c.tool.clone()), diagnostics: c.warnings.clone(), compiled: Some(c) },
         Err(d) => Outcome { tool: None, compiled: None, diagnostics: d },
     }

@@ -123,6 +123,37 @@ pub fn summary_text(tool: &Tool, r: &Report) -> String {
     o
 }
 
+/// The masks of the compositional synthesis (`deadlock auto` on a tool too
+/// large for the exact supervisor; docs/analysis.md §11), printed after the
+/// analysis summary.
+pub fn compositional_text(c: &ctool_compiler::deadlock::compose::Compositional) -> String {
+    let mut o = String::new();
+    let n = c.patterns.len();
+    let _ = writeln!(
+        o,
+        "  masks: synthesised compositionally (deadlock auto; the tool is too large for the exact supervisor): {n} \
+         pattern{} proved by the decomposition, {} of {} local states kept; locally maximal (none can be left out or \
+         allow one more carried step), but it may forbid more than the exact supervisor would",
+        if n == 1 { "" } else { "s" },
+        c.local_states.1,
+        c.local_states.0
+    );
+    for line in c.text.lines() {
+        let _ = writeln!(o, "  {line}");
+    }
+    o
+}
+
+/// The compositional synthesis in `check --format json`: `masks.compositional`.
+pub fn add_compositional_json(v: &mut serde_json::Value, c: &ctool_compiler::deadlock::compose::Compositional) {
+    v["masks"]["compositional"] = json!({
+        "patterns": c.text.split_inclusive("    }\n").map(str::to_string).collect::<Vec<_>>(),
+        "local_states_before": c.local_states.0,
+        "local_states_after": c.local_states.1,
+        "tried": c.tried,
+    });
+}
+
 /// How permissive the masks are, in one line (docs/analysis.md §10).
 fn masks_text(a: &Analysis) -> String {
     let m = match &a.masks {

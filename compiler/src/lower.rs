@@ -388,3 +388,21 @@ fn masks(tool: &Tool, lines: &Lines) -> MaskCode {
     code.sources = s.list;
     code
 }
+
+/// A source text through the front end and the lowering, without the later
+/// checks, the bound or a supervisor: what the searches need of a tool with
+/// candidate patterns pasted in.
+pub struct Front {
+    /// The resolved tool.
+    pub tool: Tool,
+    /// Its program (pattern guards only: no supervisor table).
+    pub program: Program,
+}
+
+/// Parses, resolves and lowers `src` (`None` when it does not resolve).
+pub fn front(src: &str) -> Option<Front> {
+    let file = ctool_grammar::parse(src).ok()?;
+    let (tool, _) = crate::resolve::resolve(&file).ok()?;
+    let program = lower(&tool, src);
+    Some(Front { tool, program })
+}

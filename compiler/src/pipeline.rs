@@ -54,6 +54,10 @@ pub struct Compiled {
     pub ceiling: ceiling::Ceiling,
     /// Warnings and advice of every pass.
     pub warnings: Diagnostics,
+    /// For `deadlock auto` on a tool too large for the exact supervisor: the
+    /// patterns of the compositional synthesis, which [`Compiled::tool`]
+    /// holds after its own (docs/analysis.md §11).
+    pub compositional: Option<deadlock::compose::Compositional>,
 }
 
 /// Which masks a compiled program uses.
@@ -158,8 +162,9 @@ pub fn compile_source_with(src: &str, opts: &CompileOptions) -> Result<Compiled,
 
 /// The passes after [`check_source`] on the tool it resolved from `src`.
 pub fn compile_checked(checked: Checked, src: &str, opts: &CompileOptions) -> Result<Compiled, Diagnostics> {
-    let Checked { tool, warnings } = checked;
+    let Checked { mut tool, warnings } = checked;
     let mut diags = warnings;
+    let mut compositional = None;
     let g = transfer::TransferGraph::build(&tool);
     // A recipe of the wrong shape (not from the load port back to it) makes
     // every later check report consequences of that one mistake.
@@ -195,9 +200,28 @@ pub fn compile_checked(checked: Checked, src: &str, opts: &CompileOptions) -> Re
             return Err(diags);
         }
         let _budget = deadlock::budget::start(opts.budget);
-        let limit = deadlock::Options::default().explicit_limit;
-        match deadlock::auto::synthesise(&tool, &program, src, span, limit) {
+        let dopts = deadlock::Options { budget: opts.budget, ..deadlock::Options::default() };
+        match deadlock::auto::synthesise(&tool, &program, src, span, dopts.explicit_limit) {
             Ok(p) => program = p,
+            // Too large for the exact supervisor: patterns the decomposition
+            // proves, unless the budget is already spent.
+            Err(e @ (deadlock::auto::AutoError::TooLarge(_) | deadlock::auto::AutoError::KeyTooLong(_)))
+                if deadlock::budget::reason().is_none() =>
+            {
+                match deadlock::compose::synthesise(&tool, &program, src, span, &dopts) {
+                    Ok(c) => {
+                        tool.deadlocks.extend(c.patterns.iter().cloned());
+                        program = lower::lower(&tool, src);
+                        compositional = Some(c);
+                    }
+                    Err(more) => {
+                        let mut d = auto_error(e, span);
+                        d.message = format!("{}; {more}", d.message);
+                        diags.push(d);
+                        return Err(diags);
+                    }
+                }
+            }
             Err(e) => {
                 diags.push(auto_error(e, span));
                 return Err(diags);
@@ -209,7 +233,7 @@ pub fn compile_checked(checked: Checked, src: &str, opts: &CompileOptions) -> Re
     if let Some(b) = &program.bound {
         diags.extend(flow::horizon(&tool, b));
     }
-    Ok(Compiled { tool, program, ceiling, warnings: diags })
+    Ok(Compiled { tool, program, ceiling, warnings: diags, compositional })
 }
 
 /// A compiled tool with its deadlock analysis.

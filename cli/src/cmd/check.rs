@@ -96,7 +96,7 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
             Some(t) => t.text.clone(),
             None => ctool_compiler::with_masks(&text, a.masks.into()).unwrap_or_else(|_| text.clone()),
         };
-        let mut out = check::check_source(&src);
+        let mut out = check::check_source_with(&src, &ctool_compiler::CompileOptions { budget });
         let mut file_args = dl_args.clone();
         file_args.budget = Some(ctool_compiler::deadlock::budget::Budget {
             time: budget.time.saturating_sub(started.elapsed()).max(std::time::Duration::from_millis(100)),
@@ -119,6 +119,9 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
             Format::Json => {
                 let mut v = serde_json::to_value(check::json_report(&name, &src, shown, &out)).expect("serialisable");
                 crate::deadlock::add_json(&mut v, dl.as_ref());
+                if let Some(cc) = out.compiled.as_ref().and_then(|c| c.compositional.as_ref()) {
+                    crate::deadlock::add_compositional_json(&mut v, cc);
+                }
                 reports.push(v);
             }
             Format::Text => {
@@ -137,6 +140,9 @@ pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
                         crate::out!("{}", check::bound_text(&c.program));
                         if let Some(r) = &dl {
                             crate::out!("{}", crate::deadlock::summary_text(t, r));
+                            if let Some(cc) = &c.compositional {
+                                crate::out!("{}", crate::deadlock::compositional_text(cc));
+                            }
                             if let Some(s) = &r.suggestion {
                                 crate::out!("{}", crate::deadlock::suggestion_text(s));
                             }

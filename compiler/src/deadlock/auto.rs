@@ -55,10 +55,18 @@ pub fn synthesise(tool: &Tool, p: &Program, src: &str, span: Span, limit: usize)
     let model = Model::global(p, &setup, false);
     // The estimate counts every combination; the reachable states are
     // often far fewer (3 clusters in a chain: 17.9 M estimated, 40 k
-    // reachable), so the search itself decides, stopped at the limit.
+    // reachable), so the search itself decides, stopped at the limit; but
+    // not where the estimate is a million times over it (the track: 10^17),
+    // which no overcount seen comes near: the search would only spend the
+    // budget that the compositional synthesis then needs.
+    let estimate = super::estimate(p, &setup);
+    if estimate > (limit as u128).saturating_mul(1_000_000) {
+        return Err(AutoError::TooLarge(format!(
+            "its abstract state space is estimated at {estimate} states, far over the limit of {limit}"
+        )));
+    }
     let g = Graph::explore(&model, model.initial(), limit);
     if g.truncated {
-        let estimate = super::estimate(p, &setup);
         return Err(AutoError::TooLarge(match super::budget::reason() {
             Some(why) => why,
             None => format!(

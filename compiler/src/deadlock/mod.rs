@@ -17,6 +17,7 @@
 
 pub mod auto;
 pub mod budget;
+pub mod compose;
 pub mod decompose;
 pub mod explicit;
 pub mod model;

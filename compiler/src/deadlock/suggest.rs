@@ -44,6 +44,9 @@ pub struct Candidate {
     /// Patterns found by the supervisor synthesis: their text (one pattern
     /// per symmetric image), used instead of the fields above.
     pub custom: Option<String>,
+    /// The steps the robot's other arms must carry (`carrying`; empty: any),
+    /// found by narrowing a proved pattern (docs/analysis.md §5).
+    pub carrying: Vec<u32>,
 }
 
 impl Candidate {
@@ -81,8 +84,14 @@ impl Candidate {
                 .collect();
         }
         let holding: Vec<String> = self.arms.iter().map(|a| format!("{}.{a}", r.name)).collect();
+        let carrying = if self.carrying.is_empty() {
+            String::new()
+        } else {
+            let steps: Vec<String> = self.carrying.iter().map(u32::to_string).collect();
+            format!("        carrying {}\n", steps.join(", "))
+        };
         format!(
-            "    deadlock \"{}\" {{\n        holding {}\n        full {}\n        step {}\n    }}\n",
+            "    deadlock \"{}\" {{\n        holding {}\n        full {}\n        step {}\n{carrying}    }}\n",
             self.label(tool),
             holding.join(", "),
             module_list(tool, &self.full).join(", "),
@@ -186,6 +195,7 @@ pub fn candidates(tool: &Tool, p: &Program) -> Vec<Candidate> {
                             tier: 0,
                             never: true,
                             custom: None,
+                            carrying: Vec::new(),
                         },
                         &mut out,
                     );
@@ -226,6 +236,7 @@ pub fn candidates(tool: &Tool, p: &Program) -> Vec<Candidate> {
                         tier,
                         never: false,
                         custom: None,
+                        carrying: Vec::new(),
                     },
                     &mut out,
                 );
@@ -249,6 +260,7 @@ pub fn candidates(tool: &Tool, p: &Program) -> Vec<Candidate> {
                         tier: 2,
                         never: false,
                         custom: None,
+                        carrying: Vec::new(),
                     },
                     &mut out,
                 );
@@ -260,8 +272,8 @@ pub fn candidates(tool: &Tool, p: &Program) -> Vec<Candidate> {
 
 /// The outcome of analysing one candidate set.
 #[derive(Clone, Debug)]
-struct Eval {
-    proved: bool,
+pub(super) struct Eval {
+    pub(super) proved: bool,
     /// No wafer can finish from the initial state (explicit only).
     no_progress: bool,
     /// Lower is better; (0, 0) when proved.
@@ -275,11 +287,11 @@ struct Eval {
 
 /// Local states a local model may have while candidates are compared (a
 /// candidate whose model is larger counts as not proved).
-const LOCAL_LIMIT: usize = 50_000;
+pub(super) const LOCAL_LIMIT: usize = 50_000;
 
-type Cache = BTreeMap<String, decompose::Local>;
+pub(super) type Cache = BTreeMap<String, decompose::Local>;
 
-fn evaluate(
+pub(super) fn evaluate(
     tool: &Tool,
     src: &str,
     set: &[&Candidate],
@@ -293,7 +305,7 @@ fn evaluate(
     }
     let text: String = set.iter().map(|c| c.text(tool)).collect();
     let patched = if set.is_empty() { src.to_string() } else { paste(src, &text) };
-    let c = crate::pipeline::compile_source(&patched).ok()?;
+    let c = crate::lower::front(&patched)?;
     let n_declared = tool.deadlocks.len();
     let setup = Setup::new(&c.tool, &c.program);
     let n_pat = c.tool.deadlocks.len();
@@ -364,7 +376,7 @@ pub fn suggest(tool: &Tool, p: &Program, src: &str, opts: &Options) -> Suggestio
     out
 }
 
-fn suggest_within_budget(tool: &Tool, _p: &Program, src: &str, opts: &Options) -> Suggestion {
+pub(super) fn suggest_within_budget(tool: &Tool, _p: &Program, src: &str, opts: &Options) -> Suggestion {
     let p = _p;
     let pool = candidates(tool, p);
     let mut cache = Cache::new();
@@ -536,9 +548,14 @@ fn suggest_within_budget(tool: &Tool, _p: &Program, src: &str, opts: &Options) -
             best = Some((chosen, current));
         }
     }
-    out.tried = tried;
-    let Some((mut idx, e)) = best else { return out };
+    let Some((mut idx, e)) = best else {
+        out.tried = tried;
+        return out;
+    };
     idx.sort_unstable();
+    // Each pattern as narrow as the proof allows: what the other arms carry.
+    narrow(tool, p, src, opts, &mut pool, &idx, &mut cache, &mut tried);
+    out.tried = tried;
     // Re-evaluate the final set, for its states and the removed example.
     let set: Vec<&Candidate> = idx.iter().map(|&i| &pool[i]).collect();
     let fin = evaluate(tool, src, &set, opts, true, &mut cache).unwrap_or(e);
@@ -568,6 +585,55 @@ fn suggest_within_budget(tool: &Tool, _p: &Program, src: &str, opts: &Options) -
         }
     }
     out
+}
+
+/// The steps of the wafers robot `r`'s arms can hold: those of the wafers
+/// it picks.
+fn held_steps(p: &Program, r: usize) -> BTreeSet<u32> {
+    let mut steps = BTreeSet::new();
+    for a in &p.actions[p.robot_actions(ctool_program::RobotId::from_index(r))] {
+        if let (Command::Pick, Some(t)) = (a.command, a.target) {
+            steps.extend(super::model::source_steps(p, t.index()));
+        }
+    }
+    steps
+}
+
+/// Narrows each chosen pattern of the robot's whole arm set: a step is
+/// dropped from what its other arms may carry while the set stays proved
+/// (ascending steps; the first drop that fails keeps that step).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn narrow(
+    tool: &Tool,
+    p: &Program,
+    src: &str,
+    opts: &Options,
+    pool: &mut [Candidate],
+    chosen: &[usize],
+    cache: &mut Cache,
+    tried: &mut usize,
+) {
+    for &i in chosen {
+        let c = &pool[i];
+        if c.never || c.custom.is_some() || c.arms.len() < 2 {
+            continue;
+        }
+        let all: Vec<u32> = held_steps(p, c.robot).into_iter().collect();
+        let mut keep = all.clone();
+        for &s in &all {
+            if keep.len() == 1 || super::budget::reason().is_some() {
+                break;
+            }
+            let trial: Vec<u32> = keep.iter().copied().filter(|&x| x != s).collect();
+            pool[i].carrying = trial.clone();
+            let set: Vec<&Candidate> = chosen.iter().map(|&j| &pool[j]).collect();
+            *tried += 1;
+            if evaluate(tool, src, &set, opts, false, cache).is_some_and(|e| e.proved) {
+                keep = trial;
+            }
+        }
+        pool[i].carrying = if keep.len() == all.len() { Vec::new() } else { keep };
+    }
 }
 
 /// A pattern of the supervisor synthesis: robot, held arms, full modules,
@@ -666,7 +732,7 @@ fn supervisor(tool: &Tool, p0: &Program, src: &str, opts: &Options) -> Result<Ve
         }
         let text = sup_text(tool, &classes, &found).ok_or_else(|| EXPRESS.to_string())?;
         let patched = if found.is_empty() { src.to_string() } else { paste(src, &text) };
-        let c = crate::pipeline::compile_source(&patched).map_err(|_| "the patterns do not compile".to_string())?;
+        let c = crate::lower::front(&patched).ok_or_else(|| "the patterns do not compile".to_string())?;
         let p = &c.program;
         let s = Setup::new(&c.tool, p);
         let m = Model::global(p, &s, true);
@@ -746,6 +812,7 @@ fn supervisor(tool: &Tool, p0: &Program, src: &str, opts: &Options) -> Result<Ve
             tier: 3,
             never: false,
             custom: sup_text(tool, &classes, std::slice::from_ref(pat)),
+            carrying: Vec::new(),
         })
         .collect();
     Ok(out)
