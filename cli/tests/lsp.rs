@@ -857,6 +857,20 @@ fn hover_on_deadlock_auto_shows_the_table() {
 }
 
 #[test]
+fn hover_on_deadlock_auto_of_a_large_tool_shows_the_compositional_patterns() {
+    let (mut c, _) = Client::initialized(json!({}), json!({"deadlockIdleMs": 0}));
+    let track = std::fs::read_to_string(format!("{ROOT}/examples/track.ctool")).unwrap();
+    let spec = ctool_compiler::with_masks(&track, ctool_compiler::Masks::Auto).unwrap();
+    c.open(&spec);
+    assert!(c.diagnostics(1).iter().all(|d| d["severity"] != 1), "the spec compiles");
+    let h = c.at("textDocument/hover", pos16(&spec, "deadlock auto", 0), json!({}));
+    let text = h["result"]["contents"]["value"].as_str().unwrap_or_default().to_string();
+    assert!(text.contains("compositional synthesis") && text.contains("7 deadlock patterns"), "{text}");
+    assert!(text.contains("carrying 4"), "{text}");
+    assert_eq!(c.shutdown(), 0);
+}
+
+#[test]
 fn wafer_types_hover_complete_and_outline() {
     let (mut c, _) = Client::initialized(json!({}), json!({"deadlockIdleMs": 0}));
     let spec = std::fs::read_to_string(format!("{ROOT}/tests/fixtures/pass/wafer-types.ctool")).unwrap();

@@ -9,7 +9,8 @@ baseline on every tool under each mask set it has, with the paper's protocol
 
 Mask sets: `spec` (the spec's own patterns; for track the reference's), the
 swap-aware patterns of examples/track-swap.ctool, and `--masks auto` (the
-synthesised supervisor, where the tool's state space allows it).
+synthesised supervisor, where the tool's state space allows it; the patterns
+of the compositional synthesis for the track and track-paper).
 """
 import json
 import os
@@ -27,7 +28,9 @@ ROWS = [
     ("radial, `--masks auto`", "examples/radial.ctool", "auto", [PLANNER]),
     ("track, the reference's patterns", "examples/track.ctool", "spec", []),
     ("track, swap-aware patterns (`examples/track-swap.ctool`)", "examples/track-swap.ctool", "spec", []),
+    ("track, `--masks auto` (the compositional synthesis's patterns)", "examples/track.ctool", "auto", []),
     ("track-paper, the reference's patterns", "examples/track-paper.ctool", "spec", []),
+    ("track-paper, `--masks auto` (the compositional synthesis's patterns)", "examples/track-paper.ctool", "auto", []),
     ("shared load lock (`examples/shared-loadlock.ctool`, `deadlock auto`)", "examples/shared-loadlock.ctool", "spec", []),
     ("two clusters and a bridge (`tests/fixtures/pass/twin-cluster.ctool`, `deadlock auto`)",
      "tests/fixtures/pass/twin-cluster.ctool", "spec", []),

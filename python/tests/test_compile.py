@@ -167,3 +167,9 @@ def test_synthesised_masks():
     assert r.episodes[0]["wafers"] > 0
     with pytest.raises(ValueError, match="masks"):
         ctool.compile(RADIAL, masks="none")
+    # The track is too large for the exact supervisor: the compositional
+    # synthesis's patterns (with `carrying`: format version 2), no table.
+    track = ctool.compile(TRACK, masks="auto")
+    assert track.hash != ctool.compile(TRACK).hash
+    program = json.loads(track.to_json())
+    assert program["format_version"] == 2 and program["masks"].get("supervisor") is None

@@ -437,6 +437,17 @@ pub fn symbol(doc: &Document, sym: &Sym) -> Option<String> {
         }
         Sym::DeadlockAuto => {
             let c = compiled?;
+            if let Some(comp) = &c.compositional {
+                return Some(format!(
+                    "**deadlock auto**: the tool is too large for the exact supervisor, so the masks are {} deadlock \
+                     patterns of the compositional synthesis (docs/analysis.md §11), proved by the decomposition and \
+                     each narrowed to what the other arms carry; {} of {} local states kept\n\n```ctool\n{}```",
+                    comp.patterns.len(),
+                    comp.local_states.1,
+                    comp.local_states.0,
+                    comp.text
+                ));
+            }
             let Some(t) = &c.program.masks.supervisor else {
                 return Some("**deadlock auto**: synthesised masks (not compiled for this version)".to_string());
             };
