@@ -147,7 +147,7 @@ fn check_advertised(means: &[(String, String, f64)]) {
         ("policies/cleaning", "ppo", 76.0),
         ("policies/types", "ppo", 121.6),
         ("policies/track-swap", "ppo", 318.6),
-        ("policies/track-auto", "ppo", 321.0),
+        ("policies/track-auto", "ppo", 321.6),
         ("policies/track", "ppo", 307.4),
         ("policies/track-paper", "ppo", 304.8),
     ];
