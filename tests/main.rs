@@ -28,6 +28,7 @@ mod supervisor;
 mod runtime {
     mod baselines;
     mod cleaning;
+    mod cyclic;
     mod deadlock_traces;
     mod goldens;
     mod log_replay;

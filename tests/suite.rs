@@ -56,21 +56,25 @@ fn every_suite_tool_is_proved_with_the_committed_bounds() {
     }
 }
 
-/// Greedy on the one-robot tools, as the table says (the evaluation
-/// protocol itself: `ctool_runtime::eval::evaluate`).
+/// Greedy and the cyclic scheduler on the one-robot tools, as the table
+/// says (the evaluation protocol itself: `ctool_runtime::eval::evaluate`).
 #[test]
-fn greedy_makes_the_committed_counts_on_the_small_tools() {
+fn greedy_and_cyclic_make_the_committed_counts_on_the_small_tools() {
     let t = table();
-    let mut n = 0;
+    let (mut n, mut cyclic) = (0, 0);
     for row in t.rows.iter().filter(|r| r.robots == 1) {
         let src = std::fs::read_to_string(Path::new(ROOT).join(&row.path)).unwrap();
         let p = Arc::new(ctool_compiler::compile_source(&src).unwrap().program);
-        let cell = row.results.iter().find(|c| c.policy == "greedy").expect("a greedy column");
-        let make = || resolve("greedy", &p, 0).unwrap();
-        let e = evaluate(&p, &EnvConfig::from_program(&p), &t.protocol, &make, Default::default()).unwrap();
-        let wafers: Vec<u32> = e.episodes.iter().map(|x| x.wafers).collect();
-        assert_eq!(wafers, cell.wafers, "{}", row.path);
+        assert!(row.results.iter().any(|c| c.policy == "greedy"), "{}: no greedy column", row.path);
+        for cell in row.results.iter().filter(|c| c.policy == "greedy" || c.policy == "cyclic") {
+            let make = || resolve(&cell.policy, &p, 0).unwrap();
+            let e = evaluate(&p, &EnvConfig::from_program(&p), &t.protocol, &make, Default::default()).unwrap();
+            let wafers: Vec<u32> = e.episodes.iter().map(|x| x.wafers).collect();
+            assert_eq!(wafers, cell.wafers, "{} {}", row.path, cell.policy);
+            cyclic += usize::from(cell.policy == "cyclic");
+        }
         n += 1;
     }
     assert!(n >= 8, "{n} one-robot tools");
+    assert!(cyclic >= 5, "{cyclic} one-robot tools with a cyclic column");
 }

@@ -10,6 +10,7 @@
 //! the one [`catalogue`].
 
 pub mod catalogue;
+pub mod cyclic;
 pub mod planner;
 
 pub use catalogue::{baselines, check_name, resolve, Entry, Kind, PolicyError, CATALOGUE};

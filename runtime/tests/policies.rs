@@ -258,7 +258,7 @@ fn a_new_policy_is_one_catalogue_entry() {
     let unknown = check_name_in(&catalogue, "nope", 0).map(|_| ()).unwrap_err().to_string();
     assert_eq!(
         unknown,
-        "unknown policy `nope`; policies: random, greedy, lookahead, paper-track, rollout, first-valid"
+        "unknown policy `nope`; policies: random, greedy, lookahead, paper-track, rollout, cyclic, first-valid"
     );
     // The shipped catalogue: what the commands and Python resolve.
     assert!(policy::resolve("rollout:h=60,n=1", &radial, 0).is_ok());

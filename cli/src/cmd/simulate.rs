@@ -28,8 +28,10 @@ pub struct Args {
     /// Scheduler: random, greedy, lookahead, paper-track, the rollout
     /// planner (`rollout` or `rollout:base=lookahead,h=120,n=4`: base policy
     /// greedy|lookahead, continuation length h in simulated s, n sampled
-    /// continuations per candidate; also w=WEIGHT, seed=SEED, moves=on|off),
-    /// or a run folder with a trained policy (e.g. examples/policies/radial).
+    /// continuations per candidate; also w=WEIGHT, seed=SEED, moves=on|off,
+    /// ev=on|off), the cyclic scheduler of single-arm robots (`cyclic` or
+    /// `cyclic:h=900`: each order simulated h s), or a run folder with a
+    /// trained policy (e.g. examples/policies/radial).
     #[arg(long, default_value = "greedy")]
     pub policy: String,
     /// Episodes.

@@ -42,11 +42,14 @@ pub struct Args {
     #[arg(long, value_name = "FILE", conflicts_with_all = ["markdown", "json"])]
     pub check: Option<PathBuf>,
     /// The schedulers of the table (any `--policy` name of `simulate` but a
-    /// run folder).
-    #[arg(long, value_delimiter = ',', default_value = "greedy,lookahead,rollout")]
+    /// run folder; a name's own options keep their commas:
+    /// `greedy,rollout:h=60,n=1`).
+    #[arg(long, value_delimiter = ',', default_value = "greedy,lookahead,rollout,rollout:h=60,n=1,w=1,ev=on,cyclic")]
     pub policies: Vec<String>,
-    /// The planner (`rollout...`) runs on tools with at most this many
-    /// robots (one track episode takes it about 3 minutes).
+    /// The planners whose continuations tick at the episode's dt (`rollout`
+    /// without `ev=on`) run on tools with at most this many robots (one track
+    /// episode takes `rollout` about 3 minutes); event-driven ones
+    /// (`ev=on`) run on every tool.
     #[arg(long, value_name = "N", default_value_t = 4)]
     pub planner_robots: usize,
     /// Folders of shipped policies (repeatable): each policy trained on a
@@ -241,7 +244,7 @@ fn row(path: &Path, a: &Args, ctx: &Ctx, protocol: &Protocol) -> Result<Row, Cli
         Ok(())
     };
     for name in &a.policies {
-        if name.starts_with("rollout") && p.robots.len() > a.planner_robots {
+        if ticks_at_dt(name) && p.robots.len() > a.planner_robots {
             continue;
         }
         if ctool_runtime::policy::resolve(name, p, 0).is_err() {
@@ -275,6 +278,29 @@ fn row(path: &Path, a: &Args, ctx: &Ctx, protocol: &Protocol) -> Result<Row, Cli
     })
 }
 
+/// The list of `--policies` split at its commas, with the options of a
+/// name put back together: `rollout:h=60,n=1` is one name (a piece with `=`
+/// and no `:` continues the name before it).
+fn policy_names(raw: &[String]) -> Vec<String> {
+    let mut out: Vec<String> = Vec::new();
+    for piece in raw {
+        match out.last_mut() {
+            Some(last) if piece.contains('=') && !piece.contains(':') && last.contains(':') => {
+                last.push(',');
+                last.push_str(piece);
+            }
+            _ => out.push(piece.clone()),
+        }
+    }
+    out
+}
+
+/// A rollout planner whose continuations tick at the episode's dt (not
+/// event-driven): many times the cost of an `ev=on` one on a large tool.
+fn ticks_at_dt(name: &str) -> bool {
+    ctool_runtime::policy::planner::RolloutOptions::parse(name, 0).is_ok_and(|o| !o.event)
+}
+
 /// `residency, cleaning, 2 types`: what the tool adds to the reference's model.
 fn constraints(p: &ctool_program::Program) -> String {
     let mut c = Vec::new();
@@ -291,7 +317,8 @@ fn constraints(p: &ctool_program::Program) -> String {
 }
 
 /// Runs `suite`.
-pub fn run(a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
+pub fn run(mut a: Args, ctx: &Ctx) -> Result<ExitCode, CliError> {
+    a.policies = policy_names(&a.policies);
     let files = tools(&a.paths)?;
     let committed: Option<Table> = match &a.check {
         Some(f) => Some(
@@ -427,7 +454,9 @@ pub fn markdown(t: &Table) -> String {
          dt {} s, {} s, seeds {}-{}, the seeded generator. UPEH is the mean over the episodes; **% bound** is the \
          best scheduler's UPEH as a share of the mean bound (with variation) or of the bound (docs/analysis.md §9). \
          `ctoolc suite --check docs/suite.json` recomputes every number but the wall times and compares. The \
-         planner (`rollout`) runs on tools with at most 4 robots (one track episode takes it about 3 minutes); \
+         planner `rollout` (default options) runs on tools with at most 4 robots (one track episode takes it about 3 \
+         minutes), the event-driven `rollout:h=60,n=1,w=1,ev=on` on every tool; `cyclic` (the best cyclic order \
+         of each single-arm robot's transfers, chosen by simulation) on the tools of single-arm robots; \
          `ppo` is a shipped policy of `examples/policies/` or `suite/policies/` trained on the tool's very program \
          (selected on seeds from 1000, never on the table's).\n",
         t.rows.len(),
@@ -541,4 +570,16 @@ pub fn markdown(t: &Table) -> String {
         let _ = writeln!(s);
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::policy_names;
+
+    #[test]
+    fn a_policy_name_keeps_the_commas_of_its_options() {
+        let raw: Vec<String> =
+            ["greedy", "rollout:h=60", "n=1", "ev=on", "cyclic", "rollout"].iter().map(|s| s.to_string()).collect();
+        assert_eq!(policy_names(&raw), ["greedy", "rollout:h=60,n=1,ev=on", "cyclic", "rollout"]);
+    }
 }

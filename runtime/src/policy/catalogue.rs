@@ -4,6 +4,7 @@
 //! one [`Entry`] here and its own file (docs/architecture.md, "How to add a
 //! policy"). Run folders (trained policies) are resolved by the trainer.
 
+use super::cyclic::{Cyclic, CyclicOptions};
 use super::planner::{Rollout, RolloutOptions};
 use super::{Greedy, Lookahead, PaperTrack, Policy, RandomPolicy};
 use ctool_program::Program;
@@ -58,6 +59,15 @@ fn make_rollout(name: &str, p: &Program, seed: u64) -> Box<dyn Policy> {
     Box::new(Rollout::new(p, o))
 }
 
+fn cyclic_options(name: &str, seed: u64) -> Result<(), String> {
+    CyclicOptions::parse(name, seed).map(|_| ())
+}
+
+fn make_cyclic(name: &str, p: &Program, seed: u64) -> Box<dyn Policy> {
+    let o = CyclicOptions::parse(name, seed).expect("options checked by the catalogue");
+    Box::new(Cyclic::new(p, o))
+}
+
 /// Every named policy, in the order lists show them.
 pub const CATALOGUE: &[Entry] = &[
     Entry {
@@ -105,6 +115,16 @@ pub const CATALOGUE: &[Entry] = &[
         options: rollout_options,
         fits: fits_any,
         make: make_rollout,
+    },
+    Entry {
+        name: "cyclic",
+        description: "the best cyclic order of each single-arm robot's transfers, chosen by simulation: \
+                      cyclic:h=SECONDS,seed=SEED",
+        kind: Kind::Planner,
+        compare: false,
+        options: cyclic_options,
+        fits: super::cyclic::fits,
+        make: make_cyclic,
     },
 ];
 
