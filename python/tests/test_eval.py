@@ -11,7 +11,13 @@ from conftest import RADIAL, ROOT, TRACK, ctoolc_json
 POLICY = ROOT / "examples" / "policies" / "radial"
 
 
-@pytest.mark.parametrize("spec,policy", [(RADIAL, "greedy"), (TRACK, "greedy"), (TRACK, "paper-track"), (RADIAL, "random")])
+SINGLE8 = ROOT / "suite" / "single-8.ctool"
+
+
+@pytest.mark.parametrize(
+    "spec,policy",
+    [(RADIAL, "greedy"), (TRACK, "greedy"), (TRACK, "paper-track"), (RADIAL, "random"), (SINGLE8, "cyclic")],
+)
 def test_evaluate_equals_ctoolc_simulate(spec, policy):
     e = ctool.evaluate(spec, policy, episodes=3, dt=0.1, horizon=3600, seed=0)
     cli = ctoolc_json("simulate", str(spec), "--policy", policy, "--dt", "0.1", "--horizon", "3600", "--episodes", "3", "--seed", "0")

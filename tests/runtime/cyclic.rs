@@ -12,8 +12,11 @@ use ctool_runtime::{Env, EnvConfig};
 use std::sync::Arc;
 
 fn compile(rel: &str) -> Arc<ctool_compiler::Program> {
-    let src = std::fs::read_to_string(format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"))).unwrap();
-    Arc::new(ctool_compiler::compile_source(&src).unwrap_or_else(|d| panic!("{d:#?}")).program)
+    compile_text(&std::fs::read_to_string(format!("{}/../{rel}", env!("CARGO_MANIFEST_DIR"))).unwrap())
+}
+
+fn compile_text(src: &str) -> Arc<ctool_compiler::Program> {
+    Arc::new(ctool_compiler::compile_source(src).unwrap_or_else(|d| panic!("{d:#?}")).program)
 }
 
 fn env(p: &Arc<ctool_compiler::Program>, horizon: f64) -> Env {
@@ -69,6 +72,25 @@ fn options_are_checked_and_unfit_tools_refused_with_the_reason() {
     let radial = compile("examples/radial.ctool");
     assert!(policy::fits("cyclic", &radial).is_err());
     assert!(policy::fits("cyclic", &compile("suite/single-8.ctool")).is_ok());
+    // Two robots that both move PM1's wafers on; eight serial chambers (9
+    // transfers: 8! orders).
+    let two = "tool two {\n handling 2 s\n loadport LoadPort at (0, 0, 0) wafers 50\n \
+               module PM1 at (1000, 0, 0) process 30 s\n \
+               robot A arms 1 speed 1000 mm/s at (500, 0, 0) { pick arm 1 from LoadPort, PM1\n place arm 1 into LoadPort, PM1 }\n \
+               robot B arms 1 speed 1000 mm/s at (500, 0, 0) { pick arm 1 from LoadPort, PM1\n place arm 1 into LoadPort, PM1 }\n \
+               recipe LoadPort -> PM1 -> LoadPort\n deadlock auto\n}\n";
+    let why = policy::fits("cyclic", &compile_text(two)).unwrap_err();
+    assert!(why.contains("by 2 robots"), "{why}");
+    let modules: String =
+        (1..=8).map(|i| format!(" module PM{i} at ({}, 0, 0) process 30 s\n", 1000 + 300 * i)).collect();
+    let chain: String = (1..=8).map(|i| format!("PM{i} -> ")).collect();
+    let long = format!(
+        "tool long {{\n handling 2 s\n loadport LoadPort at (0, 0, 0) wafers 50\n{modules} \
+         robot TM arms 1 speed 1000 mm/s at (500, 0, 0) {{ pick arm 1 from LoadPort, PM*\n place arm 1 into LoadPort, PM* }}\n \
+         recipe LoadPort -> {chain}LoadPort\n deadlock auto\n}}\n"
+    );
+    let why = policy::fits("cyclic", &compile_text(&long)).unwrap_err();
+    assert!(why.contains("40320 combinations"), "{why}");
 }
 
 #[test]

@@ -23,7 +23,10 @@
 //!   parallel and are reduced in order, so the choice does not depend on
 //!   the thread count.
 //! * **Within a transfer.** Picks take the oldest wafer (FIFO over parallel
-//!   chambers), places go into the nearest free module of the next step.
+//!   chambers), and only a wafer that a module of the next step can take
+//!   now (a single arm holding one could only wait, for a module being
+//!   cleaned say, while the rest of the tool starves); places go into the
+//!   nearest free module of the next step.
 //! * **Never stuck.** When the order leaves the robot nothing to do and the
 //!   whole tool is frozen, it takes greedy's action.
 //!
@@ -122,9 +125,14 @@ pub fn fits(p: &Program) -> Result<(), String> {
     if let Some(w) = (1..p.recipe.len()).find(|&w| !p.is_last_step(w as u32) && owners[w] > 1) {
         return Err(format!("step {w}'s wafers can be moved on by {} robots; it needs one per transfer", owners[w]));
     }
-    let n = combinations(&plans);
-    if n.is_none_or(|n| n > MAX_ORDERS) {
-        return Err(format!("its robots' cyclic orders are more than {MAX_ORDERS} combinations"));
+    match combinations(&plans) {
+        Some(n) if n <= MAX_ORDERS => {}
+        Some(n) => {
+            return Err(format!(
+                "its robots' cyclic orders make {n} combinations, more than the {MAX_ORDERS} it simulates"
+            ))
+        }
+        None => return Err(format!("its robots' cyclic orders are far more than the {MAX_ORDERS} it simulates")),
     }
     Ok(())
 }
@@ -339,7 +347,14 @@ impl Cyclic {
                         wait = Some((ms.remaining, m.index()));
                     }
                 }
-                if let Some((_, a)) = pick {
+                // Never a wafer it cannot put down at once: a single arm
+                // holding it could only wait (for a module being cleaned,
+                // say) while the rest of the tool starves.
+                let deliverable = p
+                    .recipe
+                    .get(w as usize)
+                    .is_some_and(|to| to.iter().any(|&m| pl.place[m.index()].is_some() && s.ready_to_place(p, m)));
+                if let Some((_, a)) = pick.filter(|_| deliverable) {
                     pl.next = at;
                     choice = Some(a);
                     break;
