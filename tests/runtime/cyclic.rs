@@ -4,10 +4,11 @@
 //! a cycle far better than greedy's (the order the literature calls the
 //! backward sequence is one candidate; the one it picks is better).
 
+use super::planner::Checked;
 use ctool_program::ActionId;
 use ctool_runtime::eval::run_episode;
 use ctool_runtime::policy::cyclic::{Cyclic, CyclicOptions};
-use ctool_runtime::policy::{self, Greedy, Policy};
+use ctool_runtime::policy::{self, Greedy};
 use ctool_runtime::{Env, EnvConfig};
 use std::sync::Arc;
 
@@ -24,27 +25,6 @@ fn env(p: &Arc<ctool_compiler::Program>, horizon: f64) -> Env {
     cfg.dt = 0.1;
     cfg.horizon = horizon;
     Env::new(p.clone(), cfg).unwrap()
-}
-
-/// Checks every action against the mask and records it.
-struct Checked<P> {
-    inner: P,
-    actions: Vec<ActionId>,
-}
-
-impl<P: Policy> Policy for Checked<P> {
-    fn act(&mut self, env: &Env) -> ActionId {
-        let a = self.inner.act(env);
-        assert!(env.is_valid(a), "action {a:?} is masked at t = {}", env.time());
-        self.actions.push(a);
-        a
-    }
-    fn reset(&mut self, seed: u64) {
-        self.inner.reset(seed)
-    }
-    fn name(&self) -> &str {
-        self.inner.name()
-    }
 }
 
 fn episode(threads: usize, p: &Arc<ctool_compiler::Program>, seed: u64) -> (u32, Vec<ActionId>, Vec<Vec<u32>>) {

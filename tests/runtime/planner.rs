@@ -33,10 +33,11 @@ fn opts(base: Base, horizon: f64, samples: usize) -> RolloutOptions {
     RolloutOptions { base, horizon, samples, seed: 11, ..RolloutOptions::default() }
 }
 
-/// A policy that records every action the inner one takes and checks it is valid.
-struct Checked<P> {
-    inner: P,
-    actions: Vec<ActionId>,
+/// A policy that records every action the inner one takes and checks it is
+/// valid (the cyclic scheduler's tests use it too).
+pub(super) struct Checked<P> {
+    pub(super) inner: P,
+    pub(super) actions: Vec<ActionId>,
 }
 
 impl<P: Policy> Policy for Checked<P> {
