@@ -163,7 +163,9 @@ proptest! {
         horizon in 50.0f64..1500.0,
     ) {
         let p = compile(&spec(&g));
-        for name in baselines().map(|e| e.name) {
+        // The cyclic scheduler's 1-unit cycles are the strongest schedules
+        // of the single-arm tools, whose robots the transportation plan prices.
+        for name in baselines().map(|e| e.name).chain(["cyclic:h=300"]) {
             if fits(name, &p).is_err() {
                 continue;
             }
@@ -308,4 +310,72 @@ fn the_exchange_tightens_the_single_arm_bound() {
     let dual = src.replace("arms 1", "arms 2").replace("arm 1 ", "arm 1, 2 ");
     let b2 = compile(&dual).bound.clone().expect("a bound");
     assert!((b2.steady_wafers_per_hour - 3600.0 / 86.0).abs() < 0.01, "{}", b2.steady_wafers_per_hour);
+}
+
+/// Each leg is priced at its own crossing, and the flow into and out of
+/// every module balances (docs/analysis.md §9, "The steady-state LP"): a
+/// dual-arm robot feeding a near and a far chamber (1 s and 4 s from the
+/// load port, 12 s per wafer each) can only use the near one at its own
+/// rate, so the far one's dearer legs bound the rest. Per wafer via A the
+/// robot spends 2 x (2 x 1 s + 1 s / 2 arms) = 5 s, via B 8 s; with A full
+/// (1/12 per s), B takes (1 - 5/12) / 8 = 7/96 per s: 562.5 wafers/h, where
+/// pricing every leg at the cheapest crossing allowed both chambers' 600.
+#[test]
+fn each_leg_is_priced_at_its_own_module() {
+    let src = "tool legs {
+    handling 1 s
+    variation 0 %
+    start empty
+    loadport LoadPort at (0, 0, 0) wafers 1000
+    module A at (1000, 0, 0) process 10 s
+    module B at (0, 4000, 0) process 10 s
+    robot TM arms 2 speed 1000 mm/s at (0, 0, 0) {
+        pick arm 1, 2 from LoadPort, A, B
+        place arm 1, 2 into LoadPort, A, B
+        move to LoadPort, A, B
+    }
+    recipe LoadPort -> [A, B] -> LoadPort
+    deadlock auto
+}
+";
+    let p = compile(src);
+    let b = p.bound.clone().expect("a bound");
+    assert!((b.steady_wafers_per_hour - 562.5).abs() < 0.01, "{}", b.steady_wafers_per_hour);
+    for name in ["greedy", "lookahead"] {
+        episode(&p, name, 0, 0.1, 1800.0).unwrap();
+    }
+}
+
+/// A robot's transfer of more than 1,024 edges (two stages of 33 chambers
+/// joined: 1,089) gets one variable priced at its cheapest edge and leaves
+/// the module steps it reaches unbalanced (docs/analysis.md §9): the LP
+/// stays linear in the tool, and it is still a bound.
+#[test]
+fn a_transfer_of_many_edges_is_priced_together() {
+    let mut src = String::from(
+        "tool wide {\n    handling 1.5 s\n    variation 10 %\n    start empty\n    loadport LoadPort at (0, 0, 0) wafers 1000\n",
+    );
+    for s in 1..=2 {
+        for i in 1..=33 {
+            let y = if s == 1 { 1500 + 300 * i } else { -1500 - 300 * i };
+            src += &format!("    module PM{s}.{i} at ({}, {y}, 0) process 60 s\n", 1500 + 20 * i);
+        }
+    }
+    src += "    robot TM arms 2 speed 1000 mm/s at (1200, 0, 0) {
+        pick arm 1, 2 from LoadPort, PM*
+        place arm 1, 2 into LoadPort, PM*
+        move to LoadPort, PM*
+    }
+    recipe LoadPort -> PM1.* -> PM2.* -> LoadPort
+    deadlock \"TM would fill its last arm (PM1.* full)\" { holding TM.1, TM.2 full PM1.* step 1 }
+    deadlock \"TM would fill its last arm (PM2.* full)\" { holding TM.1, TM.2 full PM2.* step 2 }
+}
+";
+    let p = compile(&src);
+    let b = p.bound.clone().expect("a bound");
+    // Never above a stage's 33 chambers at the shortest draw (54 s + 2 x 1.5 s).
+    assert!(b.steady_wafers_per_hour <= 3600.0 * 33.0 / 57.0 + 1e-6, "{}", b.steady_wafers_per_hour);
+    for name in ["greedy", "lookahead"] {
+        episode(&p, name, 0, 0.1, 1200.0).unwrap();
+    }
 }

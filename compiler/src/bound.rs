@@ -9,16 +9,20 @@
 //!   robot serves alone (it must put the wafer down and fetch the next
 //!   one while the module stands empty). Variables `y[m, k]` (wafers of step k through m)
 //!   with `sum_m y[m, k] = lambda` and `sum_k c_m y[m, k] <= 1`.
-//! * Robot r moving wafers from step k to k + 1 spends one pick and one
-//!   place handling and its shortest loaded crossing (divided by its arms: a
-//!   leg carries at most that many wafers); a single-arm robot also travels
-//!   from where it last placed to the pick. Variables `x[r, k]` with
-//!   `sum_r x[r, k] = lambda` and `sum_k w[r, k] x[r, k] <= 1`.
+//! * Robot r moving a wafer along transfer edge e (module m at step k to
+//!   n at step k + 1) spends one pick and one place handling and the edge's
+//!   loaded crossing (divided by its arms: a leg carries at most that
+//!   many wafers). Variables `f[e]` with `sum_e f[e] = lambda` per
+//!   transfer, the flows into and out of every module step equal to its
+//!   `y[m, k]`, and `sum_e w[e] f[e] <= 1` per robot. A single-arm robot
+//!   also travels from where it last placed to the pick.
 //!
 //! The horizon bound prices the same resources with the optimal shadow
 //! prices: each resource's work for the wafers finished by H must fit into
-//! the window in which it can serve them (weak duality; the prices are
-//! re-checked here, so any non-negative prices give a valid bound).
+//! the window in which it can serve them, and every wafer costs at least
+//! the least priced way through the transfer graph (`Paths`; weak duality:
+//! the prices are re-checked here, so any non-negative prices give a valid
+//! bound).
 
 use crate::model::{ModuleKind, StartState, Tool};
 use crate::transfer::{targets, TransferGraph};
@@ -55,10 +59,15 @@ struct Edge {
 #[derive(Clone, Debug)]
 struct Resource {
     name: String,
+    /// The module's or robot's index.
+    index: usize,
     /// Module resource (else a robot).
     module: bool,
     /// (step or transfer k, work per wafer s, LP variable).
     work: Vec<(u32, f64, Variable)>,
+    /// A robot's transfer edges of each work entry (indices into the
+    /// edges): one, or every edge of a transfer with more than `MAX_EDGES`.
+    edges: Vec<Vec<usize>>,
     /// The window is `H - offset + bonus` (offset: time before and after
     /// in which it cannot serve a wafer that finishes; bonus: the airlock's
     /// last pump-back).
@@ -73,6 +82,97 @@ fn significant(x: f64, digits: i32) -> f64 {
     }
     let scale = 10f64.powi(digits - 1 - x.abs().log10().floor() as i32);
     (x * scale).round() / scale
+}
+
+/// A robot's empty approach from its last place at `from` (its start
+/// position for `None`) to a pick at `m`: the crossing, or, where it placed
+/// into the very module it now picks from (not the load port), the process
+/// `pmin` of the wafer it just placed there (a module holds one wafer).
+fn approach(tool: &Tool, r: usize, from: Option<usize>, m: usize, pmin: f64) -> f64 {
+    let robot = &tool.robots[r];
+    let at = tool.modules[m].position;
+    match from {
+        Some(n) if n == m && m != tool.loadport() => pmin,
+        Some(n) => ctool_program::distance(tool.modules[n].position, at) / robot.speed,
+        None => ctool_program::distance(robot.position, at) / robot.speed,
+    }
+}
+
+/// A robot's transfer edges of one transfer beyond which they are priced
+/// together, at the cheapest (a transfer between two groups of n chambers
+/// has n^2 edges: the LP would grow with the square of the tool).
+const MAX_EDGES: usize = 1024;
+
+/// Least priced cost of a wafer's way through the transfer graph: a module
+/// step costs its module's price times its work, a leg its robot's price
+/// times its work. `tail[(m, k)]`: the least cost from a wafer at module m
+/// at step k (that step not counted) to its return.
+struct Paths {
+    tail: BTreeMap<(usize, u32), f64>,
+}
+
+/// A robot work entry as a leg of the ways: (transfer, pick modules, place
+/// modules, resource, work per wafer), every pair of modules joined.
+type Leg = (u32, Vec<usize>, Vec<usize>, usize, f64);
+
+/// The legs of the robots' work entries.
+fn legs(res: &[Resource], edges: &[Edge]) -> Vec<Leg> {
+    let mut legs = Vec::new();
+    for (i, r) in res.iter().enumerate().filter(|(_, r)| !r.module) {
+        for (es, &(k, w, _)) in r.edges.iter().zip(&r.work) {
+            let from = dedup(es.iter().map(|&e| edges[e].m));
+            let to = dedup(es.iter().map(|&e| edges[e].n));
+            legs.push((k, from, to, i, w));
+        }
+    }
+    legs
+}
+
+impl Paths {
+    fn new(res: &[Resource], legs: &[Leg], y: &[f64], segments: &[(u32, u32)], lp: usize) -> Paths {
+        let mut node: BTreeMap<(usize, u32), f64> = BTreeMap::new();
+        for (i, r) in res.iter().enumerate().filter(|(_, r)| r.module) {
+            for &(k, c, _) in &r.work {
+                let x = node.entry((r.index, k)).or_insert(INF);
+                *x = x.min(y[i] * c);
+            }
+        }
+        // Per transfer: its legs and their priced costs.
+        let mut arcs: BTreeMap<u32, Vec<(&Leg, f64)>> = BTreeMap::new();
+        for leg in legs {
+            arcs.entry(leg.0).or_default().push((leg, y[leg.3] * leg.4));
+        }
+        let mut tail: BTreeMap<(usize, u32), f64> = BTreeMap::new();
+        for &(f, l) in segments {
+            tail.insert((lp, l), 0.0);
+            for k in (f..l).rev() {
+                for &((_, from, to, _, _), c) in arcs.get(&k).map_or(&[][..], |v| v) {
+                    let on = |b: usize| {
+                        let here = if k + 1 == l { (b == lp).then_some(0.0) } else { node.get(&(b, k + 1)).copied() };
+                        here.zip(tail.get(&(b, k + 1))).map_or(INF, |(x, t)| x + t)
+                    };
+                    let best = to.iter().map(|&b| on(b)).fold(INF, f64::min);
+                    if best.is_finite() {
+                        for &a in from {
+                            let x = tail.entry((a, k)).or_insert(INF);
+                            *x = x.min(c + best);
+                        }
+                    }
+                }
+            }
+        }
+        Paths { tail }
+    }
+
+    /// Least cost from a wafer at (m, s) (its own step not counted) to its return.
+    fn tail(&self, m: usize, s: u32) -> f64 {
+        self.tail.get(&(m, s)).copied().unwrap_or(INF)
+    }
+}
+
+/// The sorted distinct values.
+fn dedup(it: impl Iterator<Item = usize>) -> Vec<usize> {
+    it.collect::<std::collections::BTreeSet<_>>().into_iter().collect()
 }
 
 /// The exchange at module `m` (docs/analysis.md §9, "The exchange"): when one single-arm
@@ -111,24 +211,8 @@ fn exchange(tool: &Tool, edges: &[Edge], m: usize) -> f64 {
 /// e_t + max_W sum_t (d_t - d)^+ W_t`; and `M min_t d_t <= capacity`
 /// always. The wafers a full start puts into the tool count one each,
 /// unpriced.
-fn typed_lines(
-    tool: &Tool,
-    label: &str,
-    res: &[Resource],
-    y: &[f64],
-    nu: &BTreeMap<u32, f64>,
-    mu: &BTreeMap<u32, f64>,
-    lp: usize,
-) -> Vec<BoundLine> {
+fn typed_lines(tool: &Tool, label: &str, res: &[Resource], y: &[f64], cost: Vec<f64>, lp: usize) -> Vec<BoundLine> {
     let shares = tool.shares();
-    let cost: Vec<f64> = tool
-        .types
-        .iter()
-        .map(|t| {
-            nu.range(t.first..=t.last).map(|(_, x)| x).sum::<f64>()
-                + mu.range(t.first..=t.last).map(|(_, x)| x).sum::<f64>()
-        })
-        .collect();
     let in_mix: Vec<usize> = (0..cost.len()).filter(|&t| shares[t] > 0.0).collect();
     let mean: f64 = in_mix.iter().map(|&t| shares[t] * cost[t]).sum();
     let least = in_mix.iter().map(|&t| cost[t]).fold(INF, f64::min);
@@ -373,53 +457,69 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
         let work = steps.iter().map(|&k| (k, cycle(m, x), vars.add(variable().min(0.0)))).collect();
         res.push(Resource {
             name: module.name.clone(),
+            index: m,
             module: true,
             work,
+            edges: Vec::new(),
             offset: start.max(0.0) + end,
             bonus: bonus(m, x),
         });
     }
-    // Robots.
+    // Robots: one variable per transfer edge (its wafers per second), so the
+    // flows into and out of every module step balance and each leg is priced
+    // at its own crossing.
     for (r, robot) in tool.robots.iter().enumerate() {
-        let mine: Vec<&Edge> = edges.iter().filter(|e| e.r == r).collect();
+        let mine: Vec<usize> = (0..edges.len()).filter(|&i| edges[i].r == r).collect();
         if mine.is_empty() {
             continue;
         }
-        let places = targets(tool, r, Command::Place);
         let single = robot.arms == 1;
-        let mut work = Vec::new();
-        let mut start = INF;
-        let mut end = INF;
+        let places = targets(tool, r, Command::Place);
+        let gap = |n: Option<usize>, m: usize| approach(tool, r, n, m, pmin(m));
+        // The least approach to a pick at m: from any place it can make, or its start.
+        let mut least: BTreeMap<usize, f64> = BTreeMap::new();
+        for &i in &mine {
+            let m = edges[i].m;
+            least.entry(m).or_insert_with(|| {
+                places.iter().map(|&n| Some(n)).chain([None]).map(|n| gap(n, m)).fold(INF, f64::min)
+            });
+        }
+        let cost = |e: &Edge| {
+            // A single-arm robot alternates pick and place, so before every
+            // pick it comes from its last place.
+            let empty = if single { least[&e.m] } else { 0.0 };
+            2.0 * h + travel(e) / robot.arms.max(1) as f64 + empty
+        };
+        let (mut work, mut entries) = (Vec::new(), Vec::new());
+        let (mut start, mut end) = (INF, INF);
         for &k in &transfers {
-            let ek: Vec<&&Edge> = mine.iter().filter(|e| e.k == k).collect();
-            if ek.is_empty() {
-                continue;
-            }
-            let loaded = ek.iter().map(|e| travel(e)).fold(INF, f64::min);
-            let empty = if single {
-                // From its last place at n (or its start) to the pick at m:
-                // the crossing, or, where n = m (not the load port), the
-                // process of the wafer it just placed there.
-                let gap = |n: Option<usize>, m: usize| match n {
-                    Some(n) if n == m && m != lp => pmin(m),
-                    Some(n) => {
-                        ctool_program::distance(tool.modules[n].position, tool.modules[m].position) / robot.speed
-                    }
-                    None => ctool_program::distance(robot.position, tool.modules[m].position) / robot.speed,
-                };
-                ek.iter()
-                    .flat_map(|e| places.iter().map(|&n| Some(n)).chain([None]).map(move |n| gap(n, e.m)))
-                    .fold(INF, f64::min)
+            let ek: Vec<usize> = mine.iter().copied().filter(|&i| edges[i].k == k).collect();
+            if ek.len() > MAX_EDGES {
+                let w = ek.iter().map(|&i| cost(&edges[i])).fold(INF, f64::min);
+                work.push((k, w, vars.add(variable().min(0.0))));
+                entries.push(ek.clone());
             } else {
-                0.0
-            };
-            let w = 2.0 * h + loaded / robot.arms.max(1) as f64 + empty;
-            work.push((k, w, vars.add(variable().min(0.0))));
-            start = ek.iter().map(|e| pick[&(e.m, k)] - h).fold(start, f64::min);
-            end = ek.iter().map(|e| after_place[&(e.n, k + 1)]).fold(end, f64::min);
+                for &i in &ek {
+                    work.push((k, cost(&edges[i]), vars.add(variable().min(0.0))));
+                    entries.push(vec![i]);
+                }
+            }
+            for &i in &ek {
+                let e = &edges[i];
+                start = start.min(pick[&(e.m, e.k)] - h);
+                end = end.min(after_place[&(e.n, e.k + 1)]);
+            }
         }
         let start = if single { 0.0 } else { start.max(0.0) };
-        res.push(Resource { name: robot.name.clone(), module: false, work, offset: start + end, bonus: 0.0 });
+        res.push(Resource {
+            name: robot.name.clone(),
+            index: r,
+            module: false,
+            work,
+            edges: entries,
+            offset: start + end,
+            bonus: 0.0,
+        });
     }
 
     // The steady-state LP.
@@ -443,6 +543,35 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
             model.add_constraint((sum - share * lambda).eq(0.0));
         }
     }
+    // Every wafer placed into a module at a step is picked from it at that
+    // step: the edge flows in and out of a module step are its flow.
+    // (A module step that a transfer priced together reaches is left free
+    // on that side.)
+    let mut into: BTreeMap<(usize, u32), Option<Expression>> = BTreeMap::new();
+    let mut out: BTreeMap<(usize, u32), Option<Expression>> = BTreeMap::new();
+    for q in res.iter().filter(|q| !q.module) {
+        for (es, &(_, _, f)) in q.edges.iter().zip(&q.work) {
+            for &i in es {
+                let e = &edges[i];
+                for (side, key) in [(&mut into, (e.n, e.k + 1)), (&mut out, (e.m, e.k))] {
+                    let sum = side.entry(key).or_insert_with(|| Some(Expression::from(0.0)));
+                    match (es.len(), sum.as_mut()) {
+                        (1, Some(x)) => *x += f,
+                        _ => *sum = None,
+                    }
+                }
+            }
+        }
+    }
+    for r in res.iter().filter(|r| r.module) {
+        for &(k, _, y) in &r.work {
+            for side in [&mut into, &mut out] {
+                if let Some(sum) = side.remove(&(r.index, k)).unwrap_or_else(|| Some(Expression::from(0.0))) {
+                    model.add_constraint((sum - y).eq(0.0));
+                }
+            }
+        }
+    }
     let caps: Vec<_> = res
         .iter()
         .map(|r| {
@@ -462,7 +591,7 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
     let used: Vec<f64> = used.iter().map(|&u| (u * 1e4).round() / 1e4).collect();
 
     // Lines: the LP prices, then every step's module group and every robot alone.
-    let module_steps: Vec<u32> = inner.clone();
+    let legs = legs(&res, &edges);
     let mut lines = Vec::new();
     let mut price_sets: Vec<(String, Vec<f64>)> = vec![("LP".into(), prices.clone())];
     for &k in &inner {
@@ -475,21 +604,13 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
         price_sets.push((r.name.clone(), (0..res.len()).map(|j| if j == i { 1.0 } else { 0.0 }).collect()));
     }
     for (label, y) in price_sets {
-        // Price of one wafer at each module step (nu) and transfer (mu): the cheapest way to serve it.
-        let cheapest = |module: bool, k: u32| {
-            res.iter()
-                .zip(&y)
-                .filter(|(r, _)| r.module == module)
-                .flat_map(|(r, &p)| r.work.iter().filter(move |w| w.0 == k).map(move |w| p * w.1))
-                .fold(INF, f64::min)
-        };
-        let nu: BTreeMap<u32, f64> = module_steps.iter().map(|&k| (k, cheapest(true, k))).collect();
-        let mu: BTreeMap<u32, f64> = transfers.iter().map(|&k| (k, cheapest(false, k))).collect();
+        let paths = Paths::new(&res, &legs, &y, &segments, lp);
         if !tool.types.is_empty() {
-            lines.extend(typed_lines(tool, &label, &res, &y, &nu, &mu, lp));
+            let cost = tool.types.iter().map(|t| paths.tail(lp, t.first)).collect();
+            lines.extend(typed_lines(tool, &label, &res, &y, cost, lp));
             continue;
         }
-        let d: f64 = nu.values().chain(mu.values()).sum();
+        let d = paths.tail(lp, segments[0].0);
         if !(d.is_finite() && d > 0.0) {
             continue;
         }
@@ -503,10 +624,8 @@ fn compute_as(tool: &Tool, g: &TransferGraph, src: &str, mean: bool) -> Result<T
             let (mut first, mut credit) = (INF, 0.0f64);
             for s in init_steps(m) {
                 let Some(&rest) = after_pick.get(&(m, s)) else { continue };
-                let tail: f64 =
-                    nu.range(s + 1..).map(|(_, x)| x).sum::<f64>() + mu.range(s..).map(|(_, x)| x).sum::<f64>();
                 first = first.min(h + rest);
-                credit = credit.max(1.0 - tail / d);
+                credit = credit.max(1.0 - paths.tail(m, s) / d);
             }
             if first.is_finite() && credit > 0.0 {
                 init.push([first, credit]);
